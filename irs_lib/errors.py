@@ -1,0 +1,36 @@
+"""Typed errors raised by the library.
+
+Every error a user can meet names what went wrong; the CLI turns them into a one-line message and a
+non-zero exit status, without a traceback.
+"""
+
+
+class IrsLibError(Exception):
+    """Base class of all errors raised on purpose by irs_lib."""
+
+
+class ConfigError(IrsLibError, ValueError):
+    """A parameter is missing, unknown, of the wrong type or out of its allowed range."""
+
+
+class SolverError(IrsLibError, RuntimeError):
+    """A convex solver failed or returned a status other than optimal.
+
+    Attributes
+    ----------
+    subproblem: which sub-problem failed ("P1", "P2", "P3", ...).
+    status: the solver's status string (or the exception text).
+    """
+
+    def __init__(self, subproblem: str, status: str, detail: str = ""):
+        self.subproblem = subproblem
+        self.status = status
+        self.detail = detail
+        msg = f"{subproblem}: solver status {status!r}"
+        if detail:
+            msg += f" ({detail})"
+        super().__init__(msg)
+
+
+class SolutionError(IrsLibError, ValueError):
+    """A solution directory is missing files or holds arrays of the wrong shape or type."""
