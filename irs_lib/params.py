@@ -1,0 +1,434 @@
+"""Typed parameter schema, YAML loading and the resolved system description.
+
+A parameter file (``params/*.yaml``) is validated by :class:`Params` (unknown keys are rejected, every
+field has its unit in its name and its allowed range in the schema). A file may start from another
+one with ``extends: other.yaml`` (deep merge, the child wins). Derived quantities (number of slots,
+powers in watts, noise power, D_max = V_max * dt, element spacing in metres) are resolved once, by
+:func:`resolve`, into the frozen :class:`System` that every algorithm reads.
+
+The ``assumptions`` mapping names each value the paper leaves open (a dotted field path) with the
+reason for the choice; the loader checks that every path names a real field, and the report prints
+the table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import ConfigError
+from .units import db_to_linear, dbm_to_w, noise_power_w
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+
+SCHEMES = ("proposed", "no_irs", "non_robust", "straight_line", "random_phases")
+P2_METHODS = ("bcd", "sdr", "sdr_fast", "align", "maxmin")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class IrsParams(_Strict):
+    """The IRS: a uniform planar array in the x-z plane (eq. 7-8)."""
+
+    position_m: Vec3 = Field(description="IRS reference element position (x, y, z), metres")
+    lx: int = Field(ge=1, le=64, description="elements along x")
+    lz: int = Field(ge=1, le=64, description="elements along z")
+    n_elements: int | None = Field(default=None, ge=1, description="L; if given must equal lx*lz")
+
+    @model_validator(mode="after")
+    def _l_matches(self):
+        if self.n_elements is not None and self.n_elements != self.lx * self.lz:
+            raise ValueError(
+                f"n_elements = {self.n_elements} but lx * lz = {self.lx} * {self.lz} = {self.lx * self.lz}; "
+                "L must equal Lx * Lz"
+            )
+        return self
+
+
+class ScenarioParams(_Strict):
+    """Geometry of section II and IV."""
+
+    q_start_m: Vec3 = Field(description="UAV start q0 (x, y, z), metres")
+    q_end_m: Vec3 = Field(description="UAV end qN (x, y, z), metres")
+    uav_height_m: PositiveFloat = Field(description="fixed flight height H_u, metres")
+    gn_m: Vec3 = Field(description="ground node q_g, metres")
+    jammer_center_m: Vec3 = Field(description="centre of the jammer's uncertainty hemisphere, metres")
+    jammer_radius_m: NonNegativeFloat = Field(description="hemisphere radius D_m, metres (0: location known)")
+    irs: IrsParams | None = Field(default=None, description="the IRS, or null for schemes without one")
+
+
+class RadioParams(_Strict):
+    """Powers, path loss, noise and carrier."""
+
+    p_avg_dbm: FiniteFloat = Field(ge=-60, le=60, description="GN average power p_bar, dBm")
+    p_max_dbm: FiniteFloat = Field(ge=-60, le=60, description="GN peak power p_max, dBm")
+    jammer_power_dbm: FiniteFloat = Field(ge=-150, le=80, description="jammer power p_m, dBm")
+    rho_db: FiniteFloat = Field(ge=-100, le=0, description="path gain at the 1 m reference distance, dB")
+    noise_psd_dbm_per_hz: FiniteFloat = Field(ge=-220, le=-100, description="noise PSD, dBm/Hz")
+    bandwidth_hz: PositiveFloat = Field(le=1e11, description="receiver bandwidth, Hz")
+    wavelength_m: PositiveFloat = Field(le=100, description="carrier wavelength lambda, metres")
+    element_spacing_wavelengths: PositiveFloat = Field(le=10, description="IRS element spacing d / lambda")
+
+    @model_validator(mode="after")
+    def _peak_above_average(self):
+        if self.p_max_dbm < self.p_avg_dbm:
+            raise ValueError(
+                f"p_max_dbm = {self.p_max_dbm} is below p_avg_dbm = {self.p_avg_dbm}; need p_max_dbm >= p_avg_dbm"
+            )
+        return self
+
+
+class MobilityParams(_Strict):
+    """Time grid and speed limit (eq. 3-4)."""
+
+    v_max_mps: PositiveFloat = Field(le=1000, description="UAV maximum speed V_max, m/s")
+    dt_s: PositiveFloat = Field(le=1000, description="slot length Delta t, seconds")
+    flight_time_s: PositiveFloat = Field(le=1e5, description="flight time T_flight, seconds (N = T_flight / dt)")
+
+    @model_validator(mode="after")
+    def _integer_slots(self):
+        n = self.flight_time_s / self.dt_s
+        if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+            raise ValueError(
+                f"flight_time_s / dt_s = {self.flight_time_s} / {self.dt_s} = {n:g} must be a positive integer (N slots)"
+            )
+        return self
+
+
+class DesignParams(_Strict):
+    """Choices of the design algorithm (Algorithms 1-2) and of the scheme."""
+
+    scheme: Literal[SCHEMES] = Field(description="proposed | no_irs | non_robust | straight_line | random_phases")
+    p2_method: Literal[P2_METHODS] = Field(default="bcd", description="solver of P2.3 at fixed alpha")
+    jammer_samples: int = Field(ge=1, le=100_000, description="T, sampled jammer positions in Algorithm 1")
+    mu1: PositiveFloat = Field(le=1.0, description="Algorithm 1 stopping threshold, bit/s/Hz")
+    mu2: PositiveFloat = Field(le=1.0, description="Algorithm 2 stopping threshold, bit/s/Hz")
+    max_ao_iterations: int = Field(ge=1, le=1000, description="cap on Algorithm 2 iterations")
+    max_alpha_iterations: int = Field(ge=1, le=1000, description="cap on Algorithm 1 iterations")
+    max_sca_iterations: int = Field(default=3, ge=1, le=100, description="SCA steps of P3.4 per AO iteration")
+    n_randomisations: int = Field(ge=0, le=100_000, description="Gaussian randomisations after the SDR")
+    sdr_check_slots: int = Field(default=0, ge=0, le=100_000, description="slots per run where the SDR bound is computed")
+    initial_trajectory: Literal["straight_line", "via_gn"] = Field(description="Algorithm 2's start Q^(0)")
+    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the design's jammer samples and randomisations")
+
+
+class EvaluationParams(_Strict):
+    """The honest evaluator's search effort and admissible region (PAPER-NOTES section 4)."""
+
+    jammer_irs_min_distance_m: NonNegativeFloat = Field(le=100, description="admissible jammer-IRS distance >= this, metres")
+    volume_samples: int = Field(ge=1, le=1_000_000, description="jammer positions uniform in the admissible volume")
+    surface_samples: int = Field(ge=0, le=1_000_000, description="positions on each boundary surface (cap, base disc, IRS exclusion sphere)")
+    mc_samples: int = Field(ge=1, le=1_000_000, description="independent positions for the Monte Carlo mean and 5th percentile")
+    refine_candidates: int = Field(ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
+    refine_iterations: int = Field(ge=0, le=10_000, description="compass-search iterations of the local refinement")
+    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the evaluator's samples (independent of the design's)")
+
+
+class Params(_Strict):
+    """A whole parameter file."""
+
+    name: str = Field(min_length=1, description="profile name")
+    scenario: ScenarioParams
+    radio: RadioParams
+    mobility: MobilityParams
+    design: DesignParams
+    evaluation: EvaluationParams
+    assumptions: dict[str, str] = Field(default_factory=dict, description="dotted field path -> reason for a value the paper leaves open")
+
+    @field_validator("assumptions")
+    @classmethod
+    def _paths_exist(cls, value: dict[str, str]):
+        for path, reason in value.items():
+            if not _schema_has_path(cls, path.split(".")):
+                raise ValueError(f"assumption names {path!r}, which is not a parameter")
+            if not str(reason).strip():
+                raise ValueError(f"assumption {path!r} has an empty reason")
+        return value
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        sc, mob, des, ev = self.scenario, self.mobility, self.design, self.evaluation
+        h = sc.uav_height_m
+        for key in ("q_start_m", "q_end_m"):
+            z = getattr(sc, key)[2]
+            if abs(z - h) > 1e-9:
+                raise ValueError(f"scenario.{key}: z = {z} must equal scenario.uav_height_m = {h} (fixed height)")
+        n = round(mob.flight_time_s / mob.dt_s)
+        reach = n * mob.v_max_mps * mob.dt_s
+        dist = math.dist(sc.q_start_m, sc.q_end_m)
+        if dist > reach * (1 + 1e-12):
+            raise ValueError(
+                f"scenario.q_end_m is unreachable: |q_end - q_start| = {dist:.2f} m > N * v_max_mps * dt_s = "
+                f"{n} * {mob.v_max_mps} * {mob.dt_s} = {reach:.2f} m; raise mobility.flight_time_s or v_max_mps"
+            )
+        top = sc.jammer_center_m[2] + sc.jammer_radius_m
+        if top >= h:
+            raise ValueError(
+                f"scenario.jammer_radius_m = {sc.jammer_radius_m}: the hemisphere reaches z = {top} >= uav_height_m = {h}; "
+                "the S-procedure bound needs the UAV above the uncertainty ball (jammer_center z + radius < uav_height_m)"
+            )
+        if des.scheme == "no_irs" and sc.irs is not None:
+            raise ValueError("scenario.irs must be null for design.scheme = 'no_irs' (got an IRS position)")
+        if des.scheme != "no_irs" and sc.irs is None:
+            raise ValueError(f"design.scheme = {des.scheme!r} needs scenario.irs (got null)")
+        if sc.irs is not None:
+            gap = math.dist(sc.irs.position_m, sc.jammer_center_m)
+            if gap < ev.jammer_irs_min_distance_m:
+                raise ValueError(
+                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
+                    f"{gap:.3f} m from the IRS to the jammer's nominal centre: the centre must be admissible"
+                )
+        return self
+
+
+def _schema_has_path(model: type[BaseModel], parts: list[str]) -> bool:
+    """True when the dotted path names a field of the (nested) pydantic model."""
+    if not parts:
+        return True
+    field = model.model_fields.get(parts[0])
+    if field is None:
+        return False
+    if len(parts) == 1:
+        return True
+    ann = field.annotation
+    for candidate in getattr(ann, "__args__", (ann,)):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return _schema_has_path(candidate, parts[1:])
+    return False
+
+
+# ----------------------------------------------------------------------------------------------
+# Loading
+
+
+def _deep_merge(base: dict, child: dict) -> dict:
+    out = dict(base)
+    for key, value in child.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+    path = Path(path)
+    if path.resolve() in seen:
+        raise ConfigError(f"{path}: 'extends' forms a cycle")
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"parameter file not found: {path}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping, got {type(data).__name__}")
+    parent = data.pop("extends", None)
+    if parent is not None:
+        base = _read_yaml(path.parent / str(parent), seen + (path.resolve(),))
+        data = _deep_merge(base, data)
+    return data
+
+
+def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
+    """Apply ``key.path=value`` overrides (value parsed as YAML) to a raw parameter mapping."""
+    data = _deep_merge({}, data)
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: expected key.path=value")
+        path, raw = item.split("=", 1)
+        parts = [p for p in path.strip().split(".") if p]
+        if not parts:
+            raise ConfigError(f"--set {item!r}: empty key")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {path}: value {raw!r} is not valid YAML ({exc})") from None
+        node = data
+        for part in parts[:-1]:
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = {}
+                node[part] = nxt
+            if not isinstance(nxt, dict):
+                raise ConfigError(f"--set {path}: {part!r} is not a mapping")
+            node = nxt
+        node[parts[-1]] = value
+    return data
+
+
+def format_validation_error(exc: ValidationError) -> str:
+    """One line per problem: ``field.path: message (got value)``."""
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown parameter (misspelt or not part of the schema)"
+        got = err.get("input")
+        shown = "" if isinstance(got, dict) else f" (got {got!r})"
+        lines.append(f"{loc}: {msg}{shown}")
+    return "invalid parameters:\n  " + "\n  ".join(lines)
+
+
+def params_from_dict(data: dict) -> Params:
+    """Validate a raw mapping; raises ConfigError naming each bad field."""
+    try:
+        return Params.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc)) from None
+
+
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Params:
+    """Read, merge (``extends``), override and validate a parameter file."""
+    return params_from_dict(apply_overrides(_read_yaml(Path(path)), list(overrides)))
+
+
+# ----------------------------------------------------------------------------------------------
+# The resolved system
+
+
+@dataclass(frozen=True)
+class System:
+    """Every quantity the model and the algorithms read, in SI units, resolved once.
+
+    Positions are float64 arrays of shape (3,), metres. ``irs_m`` is None without an IRS.
+    """
+
+    gn_m: np.ndarray
+    jammer_center_m: np.ndarray
+    jammer_radius_m: float
+    irs_m: np.ndarray | None
+    irs_lx: int
+    irs_lz: int
+    wavelength_m: float
+    element_spacing_m: float
+    rho: float
+    noise_w: float
+    jammer_power_w: float
+    p_avg_w: float
+    p_max_w: float
+    v_max_mps: float
+    dt_s: float
+    n_slots: int
+    q_start_m: np.ndarray
+    q_end_m: np.ndarray
+    uav_height_m: float
+    jammer_irs_min_distance_m: float
+
+    @property
+    def n_elements(self) -> int:
+        """L = Lx * Lz (0 without an IRS)."""
+        return 0 if self.irs_m is None else self.irs_lx * self.irs_lz
+
+    @property
+    def d_max_m(self) -> float:
+        """Longest step per slot, D_max = V_max * dt (eq. 4), metres."""
+        return self.v_max_mps * self.dt_s
+
+    def with_jammer(self, *, jammer_radius_m: float | None = None, jammer_power_w: float | None = None) -> "System":
+        """A copy with another uncertainty radius or jammer power (e.g. the non-robust design)."""
+        from dataclasses import replace
+
+        kwargs = {}
+        if jammer_radius_m is not None:
+            kwargs["jammer_radius_m"] = float(jammer_radius_m)
+        if jammer_power_w is not None:
+            kwargs["jammer_power_w"] = float(jammer_power_w)
+        return replace(self, **kwargs)
+
+    def resolved_dict(self) -> dict[str, Any]:
+        """The ``resolved`` object of config.json (exactly these keys, JSON types)."""
+        vec = lambda a: None if a is None else [float(x) for x in a]  # noqa: E731
+        return {
+            "gn_m": vec(self.gn_m),
+            "jammer_center_m": vec(self.jammer_center_m),
+            "jammer_radius_m": self.jammer_radius_m,
+            "irs_m": vec(self.irs_m),
+            "irs_lx": self.irs_lx,
+            "irs_lz": self.irs_lz,
+            "wavelength_m": self.wavelength_m,
+            "element_spacing_m": self.element_spacing_m,
+            "rho": self.rho,
+            "noise_w": self.noise_w,
+            "jammer_power_w": self.jammer_power_w,
+            "p_avg_w": self.p_avg_w,
+            "p_max_w": self.p_max_w,
+            "v_max_mps": self.v_max_mps,
+            "dt_s": self.dt_s,
+            "n_slots": self.n_slots,
+            "q_start_m": vec(self.q_start_m),
+            "q_end_m": vec(self.q_end_m),
+            "uav_height_m": self.uav_height_m,
+            "jammer_irs_min_distance_m": self.jammer_irs_min_distance_m,
+        }
+
+    @classmethod
+    def from_resolved_dict(cls, d: dict[str, Any]) -> "System":
+        """Inverse of :meth:`resolved_dict` (used when a solution directory is read back)."""
+        arr = lambda v: None if v is None else np.asarray(v, dtype=float)  # noqa: E731
+        return cls(
+            gn_m=arr(d["gn_m"]),
+            jammer_center_m=arr(d["jammer_center_m"]),
+            jammer_radius_m=float(d["jammer_radius_m"]),
+            irs_m=arr(d["irs_m"]),
+            irs_lx=int(d["irs_lx"]),
+            irs_lz=int(d["irs_lz"]),
+            wavelength_m=float(d["wavelength_m"]),
+            element_spacing_m=float(d["element_spacing_m"]),
+            rho=float(d["rho"]),
+            noise_w=float(d["noise_w"]),
+            jammer_power_w=float(d["jammer_power_w"]),
+            p_avg_w=float(d["p_avg_w"]),
+            p_max_w=float(d["p_max_w"]),
+            v_max_mps=float(d["v_max_mps"]),
+            dt_s=float(d["dt_s"]),
+            n_slots=int(d["n_slots"]),
+            q_start_m=arr(d["q_start_m"]),
+            q_end_m=arr(d["q_end_m"]),
+            uav_height_m=float(d["uav_height_m"]),
+            jammer_irs_min_distance_m=float(d["jammer_irs_min_distance_m"]),
+        )
+
+
+def resolve(params: Params) -> System:
+    """Derived quantities, computed once: N, watts, noise power, spacing in metres."""
+    sc, ra, mob, ev = params.scenario, params.radio, params.mobility, params.evaluation
+    irs = sc.irs
+    return System(
+        gn_m=np.asarray(sc.gn_m, dtype=float),
+        jammer_center_m=np.asarray(sc.jammer_center_m, dtype=float),
+        jammer_radius_m=float(sc.jammer_radius_m),
+        irs_m=None if irs is None else np.asarray(irs.position_m, dtype=float),
+        irs_lx=0 if irs is None else irs.lx,
+        irs_lz=0 if irs is None else irs.lz,
+        wavelength_m=float(ra.wavelength_m),
+        element_spacing_m=float(ra.element_spacing_wavelengths * ra.wavelength_m),
+        rho=float(db_to_linear(ra.rho_db)),
+        noise_w=noise_power_w(ra.noise_psd_dbm_per_hz, ra.bandwidth_hz),
+        jammer_power_w=float(dbm_to_w(ra.jammer_power_dbm)),
+        p_avg_w=float(dbm_to_w(ra.p_avg_dbm)),
+        p_max_w=float(dbm_to_w(ra.p_max_dbm)),
+        v_max_mps=float(mob.v_max_mps),
+        dt_s=float(mob.dt_s),
+        n_slots=int(round(mob.flight_time_s / mob.dt_s)),
+        q_start_m=np.asarray(sc.q_start_m, dtype=float),
+        q_end_m=np.asarray(sc.q_end_m, dtype=float),
+        uav_height_m=float(sc.uav_height_m),
+        jammer_irs_min_distance_m=float(ev.jammer_irs_min_distance_m),
+    )

@@ -1,0 +1,82 @@
+# The paper's settings (section IV). Values the paper states are marked "paper"; every value it
+# leaves open is listed under `assumptions` with the reason for the choice (the report prints it).
+name: paper
+scenario:
+  q_start_m: [0.0, 0.0, 100.0]          # paper: q0
+  q_end_m: [400.0, 200.0, 100.0]        # paper: qN
+  uav_height_m: 100.0                   # paper: H_u
+  gn_m: [200.0, 100.0, 0.0]             # paper: q_g
+  jammer_center_m: [250.0, 50.0, 0.0]   # paper: q_m (nominal centre)
+  jammer_radius_m: 20.0                 # paper: D_m in {0, 20}
+  irs:
+    position_m: [201.0, 100.0, 5.0]     # paper: IRS-G; IRS-M is (251, 50, 5)
+    lx: 10
+    lz: 10                              # paper: L = 100
+radio:
+  p_avg_dbm: 30.0                       # paper: p_bar
+  p_max_dbm: 31.76                      # paper: p_max (1.5 W)
+  jammer_power_dbm: 30.0                # paper: p_m (Fig. 2, Fig. 3 at L = 100)
+  rho_db: -30.0                         # paper: rho = 1e-3
+  noise_psd_dbm_per_hz: -169.0          # paper: sigma^2
+  bandwidth_hz: 1.0e6
+  wavelength_m: 0.3974
+  element_spacing_wavelengths: 0.5
+mobility:
+  v_max_mps: 60.0                       # paper: V_max
+  dt_s: 0.5                             # paper: Delta t
+  flight_time_s: 50.0
+design:
+  scheme: proposed
+  p2_method: bcd
+  jammer_samples: 1000                  # paper: "T = 10^3" read as Algorithm 1's sample count
+  mu1: 1.0e-3                           # paper
+  mu2: 1.0e-3                           # paper
+  max_ao_iterations: 20
+  max_alpha_iterations: 30
+  max_sca_iterations: 3
+  n_randomisations: 100
+  sdr_check_slots: 3
+  initial_trajectory: via_gn
+  seed: 20220101
+evaluation:
+  jammer_irs_min_distance_m: 2.0
+  volume_samples: 4000
+  surface_samples: 1000
+  mc_samples: 2000
+  refine_candidates: 4
+  refine_iterations: 40
+  seed: 7
+assumptions:
+  mobility.flight_time_s: >-
+    The paper gives no flight time. 50 s (N = 100 slots of 0.5 s) lets the UAV cover the ~447 m path
+    q0 -> above the GN -> qN (15 slots at 30 m a slot) and still hover for most of the flight.
+  radio.bandwidth_hz: >-
+    Turns -169 dBm/Hz into a noise power; 1 MHz (-109 dBm) is the common choice in this literature.
+  radio.wavelength_m: >-
+    Not given; rho = (lambda / 4 pi)^2 at 1 m with rho = 1e-3 gives lambda = 4 pi sqrt(1e-3) = 0.3974 m
+    (about 755 MHz), so the path loss and the array phases describe the same carrier.
+  radio.element_spacing_wavelengths: The usual half-wavelength spacing of an IRS.
+  scenario.irs.lx: L = 100 arranged as a square 10 x 10 array (the paper gives only L).
+  scenario.irs.lz: L = 100 arranged as a square 10 x 10 array (the paper gives only L).
+  design.max_ao_iterations: Cap on Algorithm 2 (the paper's j_max is not given); runs stop earlier on mu2.
+  design.max_alpha_iterations: Cap on Algorithm 1 (not given); runs stop earlier on mu1.
+  design.max_sca_iterations: SCA steps of P3.4 per AO iteration (the paper solves P3.4 once; a few steps tighten it).
+  design.n_randomisations: >-
+    Gaussian randomisations after the SDR (not given); 100 is common, and in this geometry the
+    relaxation is nearly always rank one, so the leading eigenvector already attains the bound.
+  design.sdr_check_slots: Slots per run where the SDR bound is solved next to the fast method, to certify its gap.
+  design.initial_trajectory: >-
+    Algorithm 2 needs a feasible Q^(0), not given: fly straight towards the point above the GN at
+    V_max, hover, then fly straight to qN so it arrives exactly at the last slot.
+  design.seed: Seed of the design's jammer samples and randomisations (any fixed value).
+  evaluation.jammer_irs_min_distance_m: >-
+    The far-field model's reflected jamming grows like 1 / d_mr as the jammer nears the IRS; IRS-M lies
+    inside the D_m = 20 hemisphere. Jammer positions closer to the IRS than the 2 m x 2 m aperture
+    of the 10 x 10 array are excluded (the model does not hold there); the report shows how the worst
+    case moves with this distance.
+  evaluation.volume_samples: Dense uniform samples for the worst-case searches (independent of the design's samples).
+  evaluation.surface_samples: Samples on each boundary surface, where the worst positions lie.
+  evaluation.mc_samples: Monte Carlo positions for the mean and 5th percentile.
+  evaluation.refine_candidates: Candidates per slot refined by local search.
+  evaluation.refine_iterations: Compass-search iterations of the refinement (step halves on failure).
+  evaluation.seed: Seed of the evaluator's samples, different from the design's.
