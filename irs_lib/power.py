@@ -99,37 +99,51 @@ def water_filling(gain_per_w, p_avg_w: float, p_max_w: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def _p1_problem(n_slots: int):
-    """(P1) in scaled units, built once per N: x = p / p_avg, snr = gain * p_avg, cap = p_max / p_avg."""
-    x = cp.Variable(n_slots, nonneg=True)
-    snr = cp.Parameter(n_slots, nonneg=True)
+def _p1_problem(n_useful: int):
+    """(P1) over the K = n_useful slots with positive gain, in scaled units, built once per K.
+
+    x = p / p_avg (dimensionless), inv_snr = 1 / (gain * p_avg), cap = p_max / p_avg. The objective
+    uses log(1 + snr x) = log(snr) + log(inv_snr + x): the constant is dropped, which keeps the data
+    bounded when the SNR is large (log(1 + 1e10 x) makes the conic solvers fail).
+    """
+    x = cp.Variable(n_useful, nonneg=True)
+    inv_snr = cp.Parameter(n_useful, nonneg=True)
     cap = cp.Parameter(nonneg=True)
-    objective = cp.Maximize(cp.sum(cp.log(1 + cp.multiply(snr, x))) / n_slots)
-    constraints = [cp.sum(x) <= n_slots, x <= cap]
+    budget = cp.Parameter(nonneg=True)
+    objective = cp.Maximize(cp.sum(cp.log(inv_snr + x)))
+    constraints = [cp.sum(x) <= budget, x <= cap]
     problem = cp.Problem(objective, constraints)
-    assert problem.is_dcp(dpp=True)
-    return problem, x, snr, cap
+    if not problem.is_dcp(dpp=True):
+        raise RuntimeError("P1 problem is not DPP")
+    return problem, x, inv_snr, cap, budget
 
 
 def power_cvxpy(gain_per_w, p_avg_w: float, p_max_w: float, solver: str = "CLARABEL") -> np.ndarray:
     """(P1) solved by a conic solver through cvxpy, for cross-checking `water_filling`.
 
-    Same arguments and return value (W) as `water_filling`. The problem is built once per N with
+    Same arguments and return value (W) as `water_filling`. Slots with gain 0 get 0 W (they add
+    nothing to the rate); the others form a problem built once per their number K with
     `cp.Parameter` (DPP) in scaled units and re-solved. Raises SolverError("P1", status) unless the
     solver reports `cp.OPTIMAL`. The solution is clipped to [0, p_max_w] (interior-point iterates sit
     a solver tolerance inside the bounds).
     """
     gain = _check_inputs(gain_per_w, p_avg_w, p_max_w)
-    problem, x, snr, cap = _p1_problem(gain.size)
-    snr.value = gain * p_avg_w
+    useful = gain > 0
+    p = np.zeros(gain.size)
+    if not np.any(useful):
+        return p
+    problem, x, inv_snr, cap, budget = _p1_problem(int(np.count_nonzero(useful)))
+    inv_snr.value = 1.0 / (gain[useful] * p_avg_w)
     cap.value = p_max_w / p_avg_w
+    budget.value = float(gain.size)
     try:
         problem.solve(solver=solver)
     except cp.SolverError as exc:
         raise SolverError("P1", "solver_error", str(exc)) from exc
     if problem.status != cp.OPTIMAL:
         raise SolverError("P1", str(problem.status))
-    return np.clip(np.asarray(x.value, dtype=float), 0.0, cap.value) * p_avg_w
+    p[useful] = np.clip(np.asarray(x.value, dtype=float), 0.0, cap.value) * p_avg_w
+    return p
 
 
 def average_rate_bps_hz(p_w, gain_per_w) -> float:
