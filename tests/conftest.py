@@ -1,0 +1,35 @@
+"""Shared fixtures: the paper's and the smoke profile's systems, seeded generators."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from irs_lib.params import load_params, resolve
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = ROOT / "params"
+IRS_G = [201.0, 100.0, 5.0]
+IRS_M = [251.0, 50.0, 5.0]
+
+
+def system_for(profile: str = "paper.yaml", *overrides: str):
+    params = load_params(PARAMS / profile, list(overrides))
+    return params, resolve(params)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def paper():
+    return system_for("paper.yaml")
+
+
+@pytest.fixture
+def smoke():
+    return system_for("smoke.yaml")

@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from irs_lib.errors import ConfigError
+from irs_lib.params import load_params, resolve
+
+from .conftest import PARAMS
+
+
+def test_paper_profile_resolves_the_derived_quantities(paper):
+    params, s = paper
+    assert s.n_slots == 100
+    assert np.isclose(s.d_max_m, 30.0)
+    assert np.isclose(s.p_avg_w, 1.0) and np.isclose(s.p_max_w, 1.5, rtol=1e-3)
+    assert np.isclose(10 * np.log10(s.noise_w) + 30, -109.0)
+    assert np.isclose(s.element_spacing_m, s.wavelength_m / 2)
+    assert s.n_elements == 100
+    # every value the paper leaves open is named with a reason
+    for key in ("mobility.flight_time_s", "radio.bandwidth_hz", "radio.wavelength_m", "radio.element_spacing_wavelengths",
+                "scenario.irs.lx", "design.n_randomisations", "design.initial_trajectory", "design.seed",
+                "evaluation.jammer_irs_min_distance_m"):
+        assert params.assumptions.get(key, "").strip(), key
+
+
+def test_resolved_dict_has_exactly_the_documented_keys(paper):
+    _, s = paper
+    keys = {"gn_m", "jammer_center_m", "jammer_radius_m", "irs_m", "irs_lx", "irs_lz", "wavelength_m", "element_spacing_m",
+            "rho", "noise_w", "jammer_power_w", "p_avg_w", "p_max_w", "v_max_mps", "dt_s", "n_slots", "q_start_m",
+            "q_end_m", "uav_height_m", "jammer_irs_min_distance_m"}
+    assert set(s.resolved_dict()) == keys
+
+
+def test_smoke_extends_paper():
+    p = load_params(PARAMS / "smoke.yaml")
+    assert p.name == "smoke" and p.scenario.irs.lx == 2 and p.radio.p_avg_dbm == 30.0
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("radio.bandwith_hz=1e6", "radio.bandwith_hz"),                 # misspelt key
+        ("scenario.jammer_radius_m=-1", "scenario.jammer_radius_m"),    # negative radius
+        ("radio.wavelength_m=0", "radio.wavelength_m"),
+        ("mobility.dt_s=-0.5", "mobility.dt_s"),
+        ("radio.bandwidth_hz=fast", "radio.bandwidth_hz"),              # non-numeric
+        ("design.scheme=magic", "design.scheme"),
+        ("design.jammer_samples=0", "design.jammer_samples"),
+        ("radio.p_max_dbm=20", "p_max_dbm"),                            # p_max below p_avg
+        ("scenario.irs.n_elements=99", "n_elements"),                   # L != Lx * Lz
+        ("mobility.flight_time_s=5", "q_end_m"),                        # unreachable end
+        ("scenario.jammer_radius_m=100", "jammer_radius_m"),            # ball reaches the UAV height
+        ("design.scheme=no_irs", "scenario.irs"),                       # an IRS position for no_irs
+        ("assumptions.radio.nonsense=why", "assumptions"),              # assumption naming no field
+    ],
+)
+def test_bad_parameters_name_the_field(override, field):
+    with pytest.raises(ConfigError) as exc:
+        load_params(PARAMS / "paper.yaml", [override])
+    assert field in str(exc.value)
+
+
+def test_wrong_unit_key_is_rejected():
+    with pytest.raises(ConfigError, match="radio.p_avg_w: unknown parameter"):
+        load_params(PARAMS / "paper.yaml", ["radio.p_avg_w=1.0"])
+
+
+def test_resolve_is_deterministic():
+    a = resolve(load_params(PARAMS / "paper.yaml")).resolved_dict()
+    b = resolve(load_params(PARAMS / "paper.yaml")).resolved_dict()
+    assert a == b
