@@ -120,6 +120,8 @@ class DesignParams(_Strict):
     n_randomisations: int = Field(ge=0, le=100_000, description="Gaussian randomisations after the SDR")
     sdr_check_slots: int = Field(default=0, ge=0, le=100_000, description="slots per run where the SDR bound is computed")
     initial_trajectory: Literal["straight_line", "via_gn"] = Field(description="Algorithm 2's start Q^(0)")
+    trust_region_m: PositiveFloat | None = Field(default=None, le=1e4, description="P3 step limit |q[n] - q0[n]|, metres (null: none, the paper's form)")
+    min_trust_region_m: PositiveFloat = Field(default=0.5, le=1e4, description="Algorithm 2 stops when a rejected step shrinks the trust region below this, metres")
     seed: int = Field(ge=0, le=2**32 - 1, description="seed of the design's jammer samples and randomisations")
 
 

@@ -37,6 +37,8 @@ design:
   n_randomisations: 100
   sdr_check_slots: 3
   initial_trajectory: via_gn
+  trust_region_m: 20.0
+  min_trust_region_m: 0.5
   seed: 20220101
 evaluation:
   jammer_irs_min_distance_m: 2.0
@@ -68,6 +70,11 @@ assumptions:
   design.initial_trajectory: >-
     Algorithm 2 needs a feasible Q^(0), not given: fly straight towards the point above the GN at
     V_max, hover, then fly straight to qN so it arrives exactly at the last slot.
+  design.trust_region_m: >-
+    P3 freezes the channels' phases at the previous trajectory; they turn by 2 pi every ~0.4 m, so the
+    frozen model is only meaningful near it. Each P3 step moves every q[n] by at most 20 m (two thirds of
+    a slot's reach); a step the evaluator rejects halves it. Not in the paper.
+  design.min_trust_region_m: Algorithm 2 stops once rejected steps have shrunk the trust region below 0.5 m.
   design.seed: Seed of the design's jammer samples and randomisations (any fixed value).
   evaluation.jammer_irs_min_distance_m: >-
     The far-field model's reflected jamming grows like 1 / d_mr as the jammer nears the IRS; IRS-M lies
