@@ -17,6 +17,20 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_solve)
 
+    p = sub.add_parser("sweep", help="compute (or reuse) every point of a figure's sweep and write its summary CSV")
+    p.add_argument("params", help="parameter file with a sweep section")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE")
+    p.add_argument("--out", required=True, help="directory of the points (one sub-directory each)")
+    p.add_argument("--summary", required=True, help="summary CSV to write")
+    p.add_argument("--base", default=None, help="profile to put under the sweep file instead of its own 'extends' (e.g. params/smoke.yaml)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, else local processes")
+    p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd recordings")
+    p.add_argument("--min-distance-csv", default=None,
+                   help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
+    p.set_defaults(func=cmd_sweep)
+
 
 def write_run(out_dir, run, wall_s: float, rrd: bool = True) -> Path:
     """Write solution.npz, config.json, history.csv, timing.json, run.rrd (optional) and, last, metrics.json."""
@@ -54,4 +68,24 @@ def cmd_solve(args) -> int:
         f"{m['rate_static_worst_bps_hz']:.4f}, nominal {m['rate_nominal_bps_hz']:.4f}, MC mean {m['rate_mc_mean_bps_hz']:.4f} "
         f"bit/s/Hz; {m['ao_iterations']} iterations, {wall:.1f} s, status {m['status']} -> {args.out}"
     )
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    import pandas as pd
+
+    from . import atomic
+    from .params import load_params
+    from .sweeps import reevaluate_min_distance, run_sweep, write_summary
+
+    params = load_params(args.params, args.overrides, base=args.base)
+    t0 = time.perf_counter()
+    rows = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
+    write_summary(rows, args.summary)
+    if args.min_distance_csv:
+        extra = reevaluate_min_distance(params, args.out)
+        atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
+    failed = [r["point"] for r in rows if r.get("status") == "failed"]
+    print(f"{params.name}: {len(rows)} points ({len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), "
+          f"{time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0

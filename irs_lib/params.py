@@ -137,6 +137,52 @@ class EvaluationParams(_Strict):
     seed: int = Field(ge=0, le=2**32 - 1, description="seed of the evaluator's samples (independent of the design's)")
 
 
+def _unique_non_empty(name: str, values: list) -> list:
+    if len(values) == 0:
+        raise ValueError(f"sweep axis {name} is empty; give at least one value")
+    seen = set()
+    for v in values:
+        key = tuple(v) if isinstance(v, (list, tuple)) else v
+        if key in seen:
+            raise ValueError(f"sweep axis {name} has the duplicate value {v!r}")
+        seen.add(key)
+    return values
+
+
+class SweepParams(_Strict):
+    """The axes of a figure's sweep; every combination is one design run (a "point").
+
+    ``schemes`` entries are ``scheme`` or ``scheme@deployment`` with a deployment named in
+    ``deployments`` (e.g. ``proposed@irs_g``); ``no_irs`` takes none. Axes left null keep the base value.
+    """
+
+    deployments: dict[str, Vec3] = Field(default_factory=dict, description="named IRS positions, metres")
+    schemes: list[str] = Field(description="scheme or scheme@deployment")
+    jammer_radius_m: list[NonNegativeFloat] = Field(description="D_m values, metres")
+    jammer_power_dbm: list[FiniteFloat] | None = Field(default=None, description="p_m values, dBm")
+    irs_elements: list[tuple[Annotated[int, Field(ge=1, le=64)], Annotated[int, Field(ge=1, le=64)]]] | None = Field(
+        default=None, description="(Lx, Lz) per point")
+    min_irs_distance_m: list[NonNegativeFloat] | None = Field(
+        default=None, description="re-evaluation axis: admissible jammer-IRS distances, metres")
+
+    @model_validator(mode="after")
+    def _axes(self):
+        _unique_non_empty("sweep.schemes", self.schemes)
+        _unique_non_empty("sweep.jammer_radius_m", self.jammer_radius_m)
+        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m"):
+            if getattr(self, name) is not None:
+                _unique_non_empty(f"sweep.{name}", getattr(self, name))
+        for label in self.schemes:
+            scheme, _, dep = label.partition("@")
+            if scheme not in SCHEMES:
+                raise ValueError(f"sweep.schemes: {label!r} names the scheme {scheme!r}; allowed: {', '.join(SCHEMES)}")
+            if scheme == "no_irs" and dep:
+                raise ValueError(f"sweep.schemes: {label!r}: no_irs takes no IRS deployment")
+            if scheme != "no_irs" and dep and dep not in self.deployments:
+                raise ValueError(f"sweep.schemes: {label!r}: deployment {dep!r} is not in sweep.deployments ({', '.join(self.deployments) or 'none'})")
+        return self
+
+
 class Params(_Strict):
     """A whole parameter file."""
 
@@ -147,6 +193,7 @@ class Params(_Strict):
     design: DesignParams
     evaluation: EvaluationParams
     assumptions: dict[str, str] = Field(default_factory=dict, description="dotted field path -> reason for a value the paper leaves open")
+    sweep: SweepParams | None = Field(default=None, description="a figure's sweep (see irs_lib.sweeps)")
 
     @field_validator("assumptions")
     @classmethod
@@ -224,7 +271,7 @@ def _deep_merge(base: dict, child: dict) -> dict:
     return out
 
 
-def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+def _read_yaml(path: Path, seen: tuple[Path, ...] = (), base: Path | None = None) -> dict:
     path = Path(path)
     if path.resolve() in seen:
         raise ConfigError(f"{path}: 'extends' forms a cycle")
@@ -241,9 +288,9 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be a mapping, got {type(data).__name__}")
     parent = data.pop("extends", None)
-    if parent is not None:
-        base = _read_yaml(path.parent / str(parent), seen + (path.resolve(),))
-        data = _deep_merge(base, data)
+    parent_path = Path(base) if base is not None else (None if parent is None else path.parent / str(parent))
+    if parent_path is not None:
+        data = _deep_merge(_read_yaml(parent_path, seen + (path.resolve(),)), data)
     return data
 
 
@@ -296,9 +343,12 @@ def params_from_dict(data: dict) -> Params:
         raise ConfigError(format_validation_error(exc)) from None
 
 
-def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Params:
-    """Read, merge (``extends``), override and validate a parameter file."""
-    return params_from_dict(apply_overrides(_read_yaml(Path(path)), list(overrides)))
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), base: str | Path | None = None) -> Params:
+    """Read, merge (``extends``), override and validate a parameter file.
+
+    ``base`` replaces the file's own ``extends`` target (e.g. a figure's sweep on the smoke profile).
+    """
+    return params_from_dict(apply_overrides(_read_yaml(Path(path), base=None if base is None else Path(base)), list(overrides)))
 
 
 # ----------------------------------------------------------------------------------------------

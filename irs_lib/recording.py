@@ -69,6 +69,7 @@ def record_run(path: str | Path, run) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, 0o644)
     system, result, ev = run.system, run.result, run.evaluation
     rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}")
     try:
