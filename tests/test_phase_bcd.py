@@ -1,0 +1,141 @@
+"""Tests of the exact coordinate ascent for (P2.3) and its helpers."""
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+from scipy.optimize import minimize
+
+from irs_lib.phase_bcd import (aligned_unit_modulus, bcd_maximise_ratio, best_phase_of_ratio,
+                               generalised_eigen_start, phases_of, project_unit_modulus, ratio,
+                               signal_matrix, solve_p23_bcd, unit_modulus_vector)
+from irs_lib.phase_sdr import solve_p25_cvxpy
+
+
+def _rayleigh(rng, n_slots, n_elements, n_samples, jam_scale=0.7):
+    """i.i.d. CN(0, 1) signal vectors a (N, M) and a weighted jamming matrix B (N, M, M) of
+    n_samples jammer vectors with Dirichlet weights; noise 1 (SINR units)."""
+    m = n_elements + 1
+    a = (rng.standard_normal((n_slots, m)) + 1j * rng.standard_normal((n_slots, m))) / np.sqrt(2)
+    b = jam_scale * (rng.standard_normal((n_slots, n_samples, m))
+                     + 1j * rng.standard_normal((n_slots, n_samples, m))) / np.sqrt(2)
+    alpha = rng.dirichlet(np.ones(n_samples), size=n_slots)
+    B = np.einsum("nti,nt,ntj->nij", np.conj(b), alpha, b)
+    return a, B
+
+
+def _brute_force_max(a, B, points_per_phase):
+    """Global maximum of P2.3 for tiny L: the best point of a full phase grid, polished by BFGS."""
+    n_elements = a.size - 1
+    grid = np.linspace(0.0, 2 * np.pi, points_per_phase, endpoint=False)
+    theta = np.stack(np.meshgrid(*([grid] * n_elements), indexing="ij"), -1).reshape(-1, n_elements)
+    A = signal_matrix(a)
+    values = ratio(unit_modulus_vector(theta), A, B, 1.0)
+    best = int(np.argmax(values))
+    polished = minimize(lambda t: -ratio(unit_modulus_vector(t), A, B, 1.0), theta[best],
+                        method="BFGS", options={"gtol": 1e-12})
+    return values[best], max(values[best], -polished.fun)
+
+
+def test_exact_update_equals_dense_grid_maximum():
+    rng = np.random.default_rng(0)
+    theta = np.linspace(0.0, 2 * np.pi, 400_001)
+    for _ in range(60):
+        z1, z2 = rng.standard_normal(2) + 1j * rng.standard_normal(2)
+        z1 *= rng.uniform(0, 3)
+        c1 = abs(z1) + rng.uniform(0.0, 2.0)            # numerator >= 0
+        c2 = abs(z2) + 10.0 ** rng.uniform(-3, 1)       # denominator > 0
+        e, value = best_phase_of_ratio(c1, z1, c2, z2)
+        f = (c1 + np.real(z1 * np.exp(1j * theta))) / (c2 + np.real(z2 * np.exp(1j * theta)))
+        assert abs(abs(e) - 1.0) < 1e-12
+        direct = (c1 + np.real(z1 * e)) / (c2 + np.real(z2 * e))
+        assert value == pytest.approx(direct, rel=1e-12)
+        assert value >= f.max() * (1 - 1e-12)           # no grid point beats the closed form
+        assert value <= f.max() * (1 + 1e-6)            # and the grid gets within its resolution
+
+
+def test_exact_update_special_cases():
+    # no phase dependence in the denominator: maximise the numerator, c1 + |z1|
+    e, value = best_phase_of_ratio(1.0, 0.5 * np.exp(0.3j), 2.0, 0.0)
+    assert value == pytest.approx(1.5 / 2.0) and np.angle(e) == pytest.approx(-0.3)
+    # constant numerator: minimise the denominator, c2 - |z2|
+    e, value = best_phase_of_ratio(1.0, 0.0, 2.0, 1.5 * np.exp(-1.1j))
+    assert value == pytest.approx(1.0 / 0.5) and np.angle(e) == pytest.approx(1.1 + np.pi - 2 * np.pi)
+    # constant ratio: any phase, value unchanged
+    _, value = best_phase_of_ratio(1.0, 0.0, 2.0, 0.0)
+    assert value == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("n_elements", [1, 2])
+def test_bcd_matches_brute_force_on_tiny_rayleigh_instances(n_elements):
+    # L = 1 is one exact coordinate step; on L = 2 i.i.d. instances BCD found the global maximum
+    # in all seeds tried (on L = 3 i.i.d. instances it stopped at a local maximum in 2 of 120:
+    # L = 3 is tested on line-of-sight instances in test_phases.py)
+    rng = np.random.default_rng(10 + n_elements)
+    a, B = _rayleigh(rng, 6, n_elements, 3)
+    result = solve_p23_bcd(a, B, 1.0)
+    assert np.all(result.converged)
+    for n in range(len(a)):
+        grid_best, optimum = _brute_force_max(a[n], B[n], 128)
+        assert result.value[n] >= grid_best * (1 - 1e-9)
+        assert result.value[n] == pytest.approx(optimum, rel=1e-6)
+
+
+def test_bcd_is_monotone_and_keeps_unit_modulus():
+    rng = np.random.default_rng(2)
+    a, B = _rayleigh(rng, 5, 12, 6)
+    A = signal_matrix(a)
+    s = unit_modulus_vector(rng.uniform(0, 2 * np.pi, (5, 12)))
+    previous = ratio(s, A, B, 1.0)
+    for _ in range(15):
+        result = bcd_maximise_ratio(a, B, 1.0, s, tol=0.0, max_sweeps=1)
+        assert np.all(result.value >= previous * (1 - 1e-12))
+        assert np.allclose(np.abs(result.s), 1.0, atol=1e-14)
+        assert np.all(result.s[:, -1] == 1.0)
+        assert np.allclose(result.value, ratio(result.s, A, B, 1.0), rtol=1e-12)
+        previous, s = result.value, result.s
+    # one sweep from a random point improves every slot
+    first = bcd_maximise_ratio(a, B, 1.0, unit_modulus_vector(np.zeros((5, 12))), max_sweeps=1)
+    assert np.all(first.value > ratio(unit_modulus_vector(np.zeros((5, 12))), A, B, 1.0))
+
+
+def test_bcd_never_exceeds_the_sdr_bound():
+    rng = np.random.default_rng(3)
+    a, B = _rayleigh(rng, 4, 6, 8, jam_scale=1.5)
+    result = solve_p23_bcd(a, B, 1.0)
+    for n in range(len(a)):
+        bound = solve_p25_cvxpy(signal_matrix(a[n]), B[n], 1.0).value
+        # Clarabel (gap tolerance 1e-7) stops up to ~1e-6 below the true SDR optimum
+        assert result.value[n] <= bound * (1 + 2e-6)
+
+
+def test_starting_points():
+    rng = np.random.default_rng(4)
+    a, B = _rayleigh(rng, 3, 7, 4)
+    # aligned phases maximise |a@s|^2 = (sum |a_l|)^2
+    s = aligned_unit_modulus(a)
+    assert np.allclose(np.abs(np.sum(a * s, axis=1)), np.abs(a).sum(axis=1), rtol=1e-12)
+    # the generalised eigenvector (B + noise/M I)^{-1} conj(a) is the top eigenvector of the pencil
+    noise, m = 1.0, a.shape[1]
+    for n in range(len(a)):
+        C = B[n] + noise / m * np.eye(m)
+        top = eigh(signal_matrix(a[n]), C, eigvals_only=True)[-1]
+        x = np.linalg.solve(C, np.conj(a[n]))
+        quotient = np.real(np.conj(x) @ signal_matrix(a[n]) @ x) / np.real(np.conj(x) @ C @ x)
+        assert quotient == pytest.approx(top, rel=1e-10)
+        assert np.allclose(generalised_eigen_start(a[n:n + 1], B[n:n + 1], noise)[0],
+                           project_unit_modulus(x), atol=1e-12)
+    # the solver starts from the better candidate, so it is never below either start
+    result = solve_p23_bcd(a, B, noise)
+    for start in (aligned_unit_modulus(a), generalised_eigen_start(a, B, noise)):
+        assert np.all(result.value >= ratio(start, signal_matrix(a), B, noise))
+
+
+def test_phase_helpers_round_trip():
+    rng = np.random.default_rng(5)
+    theta = rng.uniform(0, 2 * np.pi, (4, 9))
+    s = unit_modulus_vector(theta)
+    assert s.shape == (4, 10) and np.all(s[:, -1] == 1)
+    assert np.allclose(np.exp(1j * phases_of(s)), np.exp(1j * theta), atol=1e-12)
+    rotated = s * np.exp(1j * rng.uniform(0, 2 * np.pi, (4, 1))) * 3.0
+    assert np.allclose(project_unit_modulus(rotated), s, atol=1e-12)
+    assert np.all((phases_of(rotated) >= 0) & (phases_of(rotated) < 2 * np.pi))
