@@ -204,10 +204,10 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
             statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
 
     if idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
-        idx = idx_sdr
-        B = weighted_jamming_matrix(b_n[idx], alpha[idx])
+        B = weighted_jamming_matrix(b_n[idx_sdr], alpha[idx_sdr])
         solve = _sdr_solver("sdr", sdr_solver)
-        bounds[idx] = _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0) for i, n in enumerate(idx)])
+        bounds[idx_sdr] = _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0)
+                                         for i, n in enumerate(idx_sdr)])
 
     objective, worst = _rates(a_n, b_n, s, alpha)
     return PhaseDesign(theta=phases_of(s), s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,

@@ -246,3 +246,15 @@ def test_invalid_inputs_raise():
         design_phases(a, b, -noise)
     with pytest.raises(ConfigError):
         design_phases(a, b, noise, sdr_slots=[5])
+
+
+def test_without_jamming_samples_every_method_aligns():
+    rng = np.random.default_rng(15)
+    a, _, noise = rayleigh_instance(rng, 3, 4, 1)
+    b = np.zeros((3, 0, 5), dtype=complex)
+    optimum = np.log2(1 + np.abs(a).sum(axis=1) ** 2 / noise)     # |a@s| <= sum |a_l|
+    for method in ("bcd", "maxmin", "sdr", "align"):
+        design = design_phases(a, b, noise, method=method, sdr_slots=[0])
+        assert np.allclose(design.objective_bps_hz, optimum, rtol=1e-9), method
+        assert np.allclose(design.worst_sample_bps_hz, optimum, rtol=1e-9), method
+        assert design.sdr_bound_bps_hz[0] == pytest.approx(optimum[0], rel=1e-6)
