@@ -148,7 +148,8 @@ def _bound_bps_hz(results) -> np.ndarray:
 def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
                   max_alpha_iterations: int = 50, n_randomisations: int = 100,
                   rng: np.random.Generator | None = None, sdr_solver: str = "CLARABEL",
-                  sdr_slots=None, bcd_tol: float = 1e-9, bcd_max_sweeps: int = 500) -> PhaseDesign:
+                  sdr_slots=None, bound_method: str = "sdr", bcd_tol: float = 1e-9,
+                  bcd_max_sweeps: int = 500) -> PhaseDesign:
     """Design the IRS phases of N slots, (P2) / Algorithm 1.
 
     a: (N, L+1), b: (N, T, L+1) complex (W^0.5, powers included); noise_w: (N,) W.
@@ -157,7 +158,9 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
     n_randomisations: Gaussian randomisations of the SDR recovery. rng: generator for "random" and
     the randomisations (default: numpy.random.default_rng(0)). sdr_solver: cvxpy solver of "sdr".
     sdr_slots: slot indices on which to also solve P2.5 with the final alpha (for "bcd", "maxmin",
-    "align", "random"), recorded in sdr_bound_bps_hz. bcd_tol, bcd_max_sweeps: stopping rule of the
+    "align", "random"), recorded in sdr_bound_bps_hz; bound_method: which P2.5 solver computes those
+    bounds, "sdr" (cvxpy with sdr_solver; Clarabel needs ~20 GB at L = 100) or "sdr_fast"
+    (`irs_lib.sdr_ipm`). bcd_tol, bcd_max_sweeps: stopping rule of the
     coordinate ascent. With L = 0 (no IRS) no solver is called.
 
     Alignment ("align", theta_l = angle(a_{L+1}) - angle(a_l)) maximises |a@s|^2 exactly and is
@@ -168,6 +171,8 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
     start_time = time.perf_counter()
     if method not in METHODS:
         raise ConfigError(f"unknown phase method {method!r}; choose one of {METHODS}")
+    if bound_method not in ("sdr", "sdr_fast"):
+        raise ConfigError(f"bound_method must be 'sdr' or 'sdr_fast', got {bound_method!r}")
     if not (mu1 > 0) or int(max_alpha_iterations) < 1:
         raise ConfigError("mu1 must be > 0 and max_alpha_iterations >= 1")
     a, b, noise_w = _check(a, b, noise_w)
@@ -205,7 +210,7 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
 
     if idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
         B = weighted_jamming_matrix(b_n[idx_sdr], alpha[idx_sdr])
-        solve = _sdr_solver("sdr", sdr_solver)
+        solve = _sdr_solver(bound_method, sdr_solver)
         bounds[idx_sdr] = _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0)
                                          for i, n in enumerate(idx_sdr)])
 

@@ -236,6 +236,18 @@ def test_sdr_fast_dispatch():
     assert np.all(fast.objective_bps_hz <= fast.sdr_bound_bps_hz + 1e-6)
 
 
+def test_bcd_reaches_the_sdr_bound_at_l100():
+    pytest.importorskip("irs_lib.sdr_ipm")
+    for irs in (IRS_G_M, IRS_M_M):
+        a, b, noise = los_instance(np.random.default_rng(16), 10, 10, irs=irs)
+        design = design_phases(a, b, noise, method="bcd", sdr_slots=range(len(a)),
+                               bound_method="sdr_fast")
+        sinr = 2.0 ** design.objective_bps_hz - 1
+        bound = 2.0 ** design.sdr_bound_bps_hz - 1
+        assert np.all(sinr <= bound * (1 + 1e-6))
+        assert np.all(10 * np.log10(bound / sinr) <= 0.01)
+
+
 def test_invalid_inputs_raise():
     a, b, noise = rayleigh_instance(np.random.default_rng(14), 2, 3, 2)
     with pytest.raises(ConfigError):
@@ -246,6 +258,8 @@ def test_invalid_inputs_raise():
         design_phases(a, b, -noise)
     with pytest.raises(ConfigError):
         design_phases(a, b, noise, sdr_slots=[5])
+    with pytest.raises(ConfigError):
+        design_phases(a, b, noise, bound_method="cvx")
 
 
 def test_without_jamming_samples_every_method_aligns():
