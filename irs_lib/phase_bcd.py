@@ -82,8 +82,8 @@ def best_phase_of_ratio(c1, z1, c2, z2):
     zeta = c2 z1 - c1 z2, kappa = Im(z1 conj(z2)) (the cross terms of n'd - nd' cancel to the
     constant -kappa). The derivative is positive exactly on the arc |theta + arg(j zeta)| < delta,
     delta = arccos(kappa / |zeta|), so the maximiser is its upper end theta = -arg(j zeta) + delta
-    and the minimiser its lower end. When zeta = 0, f is constant (kappa = 0 then) and e^{j pi/2}
-    is returned.
+    and the minimiser its lower end. When zeta = 0, f is constant (kappa = 0 then) and e = 1 is
+    returned.
 
     Returns (e, value): e = e^{j theta*} (unit modulus) and f(theta*).
     """
@@ -95,12 +95,16 @@ def best_phase_of_ratio(c1, z1, c2, z2):
     return e, (c1 + np.real(z1 * e)) / (c2 + np.real(z2 * e))
 
 
-def _argmax_unit_phase(zeta, kappa):
-    """e^{j theta*} with theta* = -arg(j zeta) + arccos(kappa / |zeta|) (see `best_phase_of_ratio`)."""
-    mag = np.abs(zeta) + 1e-300
-    cos_d = np.clip(kappa / mag, -1.0, 1.0)
+def _argmax_unit_phase(zeta, kappa, fallback=1.0 + 0.0j):
+    """e^{j theta*} with theta* = -arg(j zeta) + arccos(kappa / |zeta|) (see `best_phase_of_ratio`);
+    `fallback` where zeta = 0 (constant ratio, e.g. no signal)."""
+    mag = np.abs(zeta)
+    degenerate = mag <= 1e-300
+    safe = np.where(degenerate, 1.0, mag)
+    cos_d = np.clip(kappa / safe, -1.0, 1.0)
     # e^{-j arg(j zeta)} = -j conj(zeta) / |zeta|;  times e^{j delta} = cos_d + j sin_d
-    return (-1j / mag) * np.conj(zeta) * (cos_d + 1j * np.sqrt(1.0 - cos_d * cos_d))
+    e = (-1j / safe) * np.conj(zeta) * (cos_d + 1j * np.sqrt(1.0 - cos_d * cos_d))
+    return np.where(degenerate, fallback, e)
 
 
 @dataclass(frozen=True)
@@ -163,7 +167,7 @@ def bcd_maximise_ratio(a, B, noise, s0, tol: float = 1e-9, max_sweeps: int = 100
             z2 = g[:, l] - b_diag_t[l] * np.conj(s_l)       # conj(g'), half of z2
             c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[l]
             c2 = den - 2.0 * np.real(z2 * s_l)
-            e = _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)))
+            e = _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)), s_l)
             u = u_rest + a_l * e
             den = c2 + 2.0 * np.real(z2 * e)
             g += B[:, l, :] * np.conj(e - s_l)[:, None]

@@ -305,6 +305,8 @@ def maxmin_refine(a, b, s0, n_extra_starts: int = 4, betas=(4.0, 16.0, 64.0, 256
         starts = np.concatenate([starts, _harmful_sample_starts(a, b, s, n_extra_starts)], axis=1)
     for n in range(len(s)):
         best = _worst_sinr(a[n], b[n], s[n])
+        if not best > 0:           # no signal in this slot: nothing to improve
+            continue
         for start in starts[n]:
             theta = phases_of(start)
             for beta in betas:

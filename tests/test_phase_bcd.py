@@ -60,9 +60,9 @@ def test_exact_update_special_cases():
     # constant numerator: minimise the denominator, c2 - |z2|
     e, value = best_phase_of_ratio(1.0, 0.0, 2.0, 1.5 * np.exp(-1.1j))
     assert value == pytest.approx(1.0 / 0.5) and np.angle(e) == pytest.approx(1.1 + np.pi - 2 * np.pi)
-    # constant ratio: any phase, value unchanged
-    _, value = best_phase_of_ratio(1.0, 0.0, 2.0, 0.0)
-    assert value == pytest.approx(0.5)
+    # constant ratio: any phase, value unchanged, e stays on the unit circle
+    e, value = best_phase_of_ratio(1.0, 0.0, 2.0, 0.0)
+    assert value == pytest.approx(0.5) and abs(e) == 1.0
 
 
 @pytest.mark.parametrize("n_elements", [1, 2])

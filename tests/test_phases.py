@@ -272,3 +272,13 @@ def test_without_jamming_samples_every_method_aligns():
         assert np.allclose(design.objective_bps_hz, optimum, rtol=1e-9), method
         assert np.allclose(design.worst_sample_bps_hz, optimum, rtol=1e-9), method
         assert design.sdr_bound_bps_hz[0] == pytest.approx(optimum[0], rel=1e-6)
+
+
+def test_a_slot_without_signal_keeps_valid_phases():
+    # water-filling gives 0 W to hopeless slots, so a[n] = 0 does occur
+    a, b, noise = los_instance(np.random.default_rng(17), 2, 2, n_samples=5)
+    a[1] = 0.0
+    for method in ("bcd", "maxmin", "sdr", "align"):
+        design = design_phases(a, b, noise, method=method)
+        assert np.allclose(np.abs(design.s), 1.0) and np.all(np.isfinite(design.theta)), method
+        assert design.objective_bps_hz[1] == 0 and design.worst_sample_bps_hz[1] == 0, method
