@@ -80,8 +80,13 @@ def water_filling(gain_per_w, p_avg_w: float, p_max_w: float) -> np.ndarray:
     def excess(level: float) -> float:
         return float(np.sum(np.clip(level - inv, 0.0, cap)) - n_slots)
 
-    # excess(min(inv)) = -N < 0 and excess(max(inv) + cap) = K * cap - N > 0: a valid bracket.
-    lo, hi = float(inv.min()), float(inv.max() + cap)
+    # Bracket: at level min(inv) no slot has power, excess = -N < 0. At level inv_(j) + cap, with
+    # inv_(j) the (j+1)-th smallest floor and j + 1 = ceil(N / cap) <= K, the j + 1 best slots are
+    # all capped, so excess >= (j + 1) cap - N >= 0. (max(inv) + cap would also do, but a hopeless
+    # slot with a floor of 1e30 would then set brentq's tolerance.)
+    ordered = np.sort(inv)
+    j = min(int(np.ceil(n_slots / cap)) - 1, n_positive - 1)
+    lo, hi = float(ordered[0]), float(ordered[j] + cap)
     level = brentq(excess, lo, hi, xtol=1e-15 * max(1.0, abs(hi)), rtol=4 * np.finfo(float).eps,
                    maxiter=500)
     # Closed-form polish on the active set: sum over free slots of (level - inv) = N - cap * #capped.

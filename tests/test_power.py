@@ -133,6 +133,17 @@ def test_exact_for_large_raw_gains():
         assert kkt_residuals(p, gain, p_avg, 1.5 * p_avg).max() < 1e-9
 
 
+def test_hopeless_slots_do_not_spoil_the_level():
+    # a few slots with SNR 1e-30 (floors 1e30) next to ordinary ones
+    rng = np.random.default_rng(9)
+    gain = _gains(rng, 30)
+    gain[:3] = 1e-30
+    p = water_filling(gain, P_AVG_W, P_MAX_W)
+    assert np.all(p[:3] == 0)
+    assert p.mean() == pytest.approx(P_AVG_W, rel=1e-12)
+    assert kkt_residuals(p, gain, P_AVG_W, P_MAX_W).max() < 1e-9
+
+
 def test_bad_inputs_raise():
     with pytest.raises(ConfigError):
         water_filling(np.array([1.0, -1.0]), P_AVG_W, P_MAX_W)
