@@ -11,6 +11,11 @@ export XDG_CACHE_HOME := $(CURDIR)/.cache
 export XDG_CONFIG_HOME := $(CURDIR)/.cache/config
 export XDG_DATA_HOME := $(CURDIR)/.cache/data
 export RERUN_ANALYTICS := 0
+# one BLAS thread per process: oversubscribed OpenBLAS threads ran small products 40x slower here,
+# and parallelism comes from the sweep's worker processes
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
 
 .PHONY: reproduce test venv bench clean-venv
 
@@ -26,7 +31,7 @@ $(VENV)/.installed: environment.lock pyproject.toml
 venv: $(VENV)/.installed
 
 reproduce: venv
-	$(PY) -m irs_lib reproduce
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" dvc repro
 
 test: venv
 	$(PY) -m pytest

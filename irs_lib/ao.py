@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .evaluate import Evaluation, evaluate
-from .gains import channel_gain, link_vectors, signal_gain
+from .gains import channel_gain, factored_link_vectors, link_vectors, signal_gain
 from .jammer import design_samples
 from .params import Params, System
 from .power import water_filling
@@ -109,12 +109,12 @@ class Designer:
 
         d = self.params.design
         a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)                         # (N, L+1)
-        b = np.sqrt(s.jammer_power_w) * link_vectors(s, uav_m, self.samples_m)            # (N, T, L+1)
+        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w))    # (N, T, L+1), factored
         k = min(d.sdr_check_slots, s.n_slots)
         sdr_slots = list(np.linspace(0, s.n_slots - 1, k).round().astype(int)) if k else None
         pd = design_phases(a, b, np.full(s.n_slots, s.noise_w), method=self.p2_method, mu1=d.mu1,
                            max_alpha_iterations=d.max_alpha_iterations, n_randomisations=d.n_randomisations,
-                           rng=self.rng, sdr_slots=sdr_slots)
+                           rng=self.rng, sdr_slots=sdr_slots, bound_method="sdr_fast")
         return _finite("P2", np.asarray(pd.theta, dtype=float)), pd
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):

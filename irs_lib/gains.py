@@ -91,3 +91,15 @@ def aligned_phases(w: np.ndarray) -> np.ndarray:
     w = np.asarray(w)
     theta = np.angle(w[..., -1:]) - np.angle(w[..., :-1])
     return np.mod(theta, 2.0 * np.pi)
+
+
+def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0):
+    """The (N, M, L+1) link vectors of M transmitters shared by all slots, times ``scale``, in factored
+    form (:class:`irs_lib.jamming_samples.FactoredJamming`): equal to scale * link_vectors(system, uav_m, tx_m)
+    without forming the array."""
+    from .jamming_samples import FactoredJamming
+
+    uav = np.asarray(uav_m, dtype=float)
+    tx = np.asarray(tx_m, dtype=float)
+    h_mu = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)    # (N, M)
+    return FactoredJamming(irs_channel(tx, system), irs_channel(uav, system), h_mu, scale)

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from irs_lib.errors import ConfigError
+from irs_lib.jamming_samples import FactoredJamming
 from irs_lib.phase_bcd import (TWO_PI, aligned_unit_modulus, phases_of, signal_matrix,
                                solve_p23_bcd, unit_modulus_vector)
 from irs_lib.phase_sdr import solve_p23_sdr, solve_p25_cvxpy
@@ -72,8 +73,10 @@ class PhaseDesign:
     method: str
 
 
-def sample_powers(b: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Jamming power of every sample, |b[n, t] @ s[n]|^2: b (N, T, M), s (N, M) -> (N, T)."""
+def sample_powers(b, s: np.ndarray) -> np.ndarray:
+    """Jamming power of every sample, |b[n, t] @ s[n]|^2: b (N, T, M) or FactoredJamming, s (N, M) -> (N, T)."""
+    if isinstance(b, FactoredJamming):
+        return b.powers(s)
     return np.abs(np.matmul(b, s[:, :, None])[:, :, 0]) ** 2
 
 
@@ -89,10 +92,12 @@ def jamming_weights(b: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.where(total > 0, power / np.where(total > 0, total, 1.0), uniform)
 
 
-def weighted_jamming_matrix(b: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+def weighted_jamming_matrix(b, alpha: np.ndarray) -> np.ndarray:
     """B = sum_t alpha_t conj(b_t) b_t^T (so s^H B s = sum_t alpha_t |b_t@s|^2): (N, M, M)."""
-    weighted = np.conj(b) * alpha[:, :, None]
-    return np.matmul(np.swapaxes(weighted, 1, 2), b)
+    if isinstance(b, FactoredJamming):
+        return b.weighted_matrix(alpha)
+    weighted = np.ascontiguousarray(np.swapaxes(np.conj(b) * alpha[:, :, None], 1, 2))
+    return np.matmul(weighted, b)
 
 
 def _rates(a, b, s, alpha):
@@ -113,12 +118,14 @@ def worst_sample_rate_bps_hz(a, b, noise_w, s) -> np.ndarray:
 
 def _normalise(a, b, noise_w):
     root = np.sqrt(noise_w)
+    if isinstance(b, FactoredJamming):
+        return a / root[:, None], b.scaled(1.0 / root)
     return a / root[:, None], b / root[:, None, None]
 
 
 def _check(a, b, noise_w):
     a = np.asarray(a)
-    b = np.asarray(b)
+    b = b if isinstance(b, FactoredJamming) else np.asarray(b)
     noise_w = np.asarray(noise_w, dtype=float)
     if a.ndim != 2 or a.shape[1] < 1:
         raise ConfigError(f"a must be (N, L+1), got {a.shape}")
@@ -128,6 +135,10 @@ def _check(a, b, noise_w):
     noise_w = np.broadcast_to(noise_w, (n_slots,))
     if not np.all(np.isfinite(noise_w)) or np.any(noise_w <= 0):
         raise ConfigError("noise_w must be finite and > 0")
+    if isinstance(b, FactoredJamming):
+        if not (np.all(np.isfinite(a)) and b.is_finite()):
+            raise ConfigError("a and b must be finite")
+        return a.astype(complex), b, noise_w
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
         raise ConfigError("a and b must be finite")
     return a.astype(complex), b.astype(complex), noise_w
@@ -204,7 +215,7 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
         if sdr_results is not None:
             bounds = _bound_bps_hz(sdr_results)
         if method == "maxmin":
-            s, improved = maxmin_refine(a_n, b_n, s)
+            s, improved = maxmin_refine(a_n, b_n.dense() if isinstance(b_n, FactoredJamming) else b_n, s)
             alpha = jamming_weights(b_n, s)
             statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
 
