@@ -31,6 +31,13 @@ def register(sub) -> None:
                    help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
     p.set_defaults(func=cmd_sweep)
 
+    p = sub.add_parser("report", help="write the self-contained HTML report from the result files")
+    p.add_argument("--results", default="results")
+    p.add_argument("--figures", default="reports/figures")
+    p.add_argument("--params", default="params")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_report)
+
 
 def write_run(out_dir, run, wall_s: float, rrd: bool = True) -> Path:
     """Write solution.npz, config.json, history.csv, timing.json, run.rrd (optional) and, last, metrics.json."""
@@ -88,4 +95,12 @@ def cmd_sweep(args) -> int:
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
     print(f"{params.name}: {len(rows)} points ({len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), "
           f"{time.perf_counter() - t0:.1f} s -> {args.summary}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    path = write_report(args.results, args.figures, args.out, args.params)
+    print(f"report -> {path}")
     return 0
