@@ -39,7 +39,8 @@ class DesignResult:
     system, i.e. D_m = 0 for the non-robust scheme); history: one dict per iteration (0 = start);
     trajectories: the accepted (N+1, 3) trajectory after each iteration (index = iteration);
     candidate_trajectories: the trajectory each P3 step proposed (None where it failed);
-    events: failures recorded; status: "ok" or "degraded".
+    events: failures recorded; status: "ok" or "degraded"; sdr_gap_db: the final phases' largest gap to the
+    SDR bound on the checked slots (dB of SINR; NaN where none was computed).
     """
 
     solution: Solution
@@ -48,7 +49,7 @@ class DesignResult:
     trajectories: list[np.ndarray]
     candidate_trajectories: list[np.ndarray | None]
     events: list[str] = field(default_factory=list)
-    sdr_gap_db: list[float] = field(default_factory=list)
+    sdr_gap_db: float = float("nan")
 
     @property
     def status(self) -> str:
@@ -108,14 +109,32 @@ class Designer:
         from .phases import design_phases
 
         d = self.params.design
-        a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)                         # (N, L+1)
-        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w))    # (N, T, L+1), factored
-        k = min(d.sdr_check_slots, s.n_slots)
-        sdr_slots = list(np.linspace(0, s.n_slots - 1, k).round().astype(int)) if k else None
+        a, b = self._p2_data(uav_m, p_w)
         pd = design_phases(a, b, np.full(s.n_slots, s.noise_w), method=self.p2_method, mu1=d.mu1,
                            max_alpha_iterations=d.max_alpha_iterations, n_randomisations=d.n_randomisations,
-                           rng=self.rng, sdr_slots=sdr_slots, bound_method="sdr_fast")
+                           rng=self.rng)
         return _finite("P2", np.asarray(pd.theta, dtype=float)), pd
+
+    def _p2_data(self, uav_m: np.ndarray, p_w: np.ndarray):
+        """a (N, L+1) and the factored b (N, T, L+1) of P2 for trajectory uav_m and power p_w."""
+        s = self.system
+        a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)
+        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w))
+        return a, b
+
+    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, pd) -> float:
+        """Largest gap (dB of SINR) between a phase design and the SDR bound (P2.5, by sdr_fast) on
+        ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS."""
+        from .phases import sdr_bounds_bps_hz
+
+        k = min(self.params.design.sdr_check_slots, self.system.n_slots)
+        if pd is None or k == 0:
+            return float("nan")
+        slots = np.linspace(0, self.system.n_slots - 1, k).round().astype(int)
+        a, b = self._p2_data(uav_m, p2_power_w)
+        bound = sdr_bounds_bps_hz(a, b, np.full(self.system.n_slots, self.system.noise_w), pd.alpha, slots)
+        got = np.asarray(pd.objective_bps_hz)[slots]
+        return float(np.max(10 * np.log10((2 ** bound - 1) / np.maximum(2 ** got - 1, 1e-300))))
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):
         """P3: SCA on the frozen-phase model around q_m; returns the P3 result."""
@@ -133,27 +152,26 @@ class Designer:
         uav = q_m[1:]
         t0 = time.perf_counter()
         theta, pd = self.phases(uav, p_w)
+        _finite("P2", np.asarray(theta))
         t1 = time.perf_counter()
-        p_new = self.power(uav, theta)
+        p_new = _finite("P1", np.asarray(self.power(uav, theta)))
         t2 = time.perf_counter()
         return Solution(q_m=np.array(q_m, dtype=float), p_w=p_new, theta=np.ascontiguousarray(theta, dtype=float)), pd, t1 - t0, t2 - t1
 
     def evaluate(self, sol: Solution) -> Evaluation:
         self._fault("evaluate")
-        return evaluate(sol, self.system, self.params.evaluation)
+        ev = evaluate(sol, self.system, self.params.evaluation)
+        if not np.isfinite(getattr(ev, OBJECTIVE)):
+            raise StepFailed("evaluation: non-finite objective")
+        return ev
 
 
 def _phase_summary(pd) -> dict:
     if pd is None:
-        return {"p2_objective_bps_hz": float("nan"), "p2_worst_sample_bps_hz": float("nan"), "sdr_gap_db": float("nan"), "p2_alpha_iterations": 0}
-    bound = np.asarray(pd.sdr_bound_bps_hz, dtype=float)
-    got = np.asarray(pd.objective_bps_hz, dtype=float)
-    mask = np.isfinite(bound)
-    gap = float(np.max(10 * np.log10((2 ** bound[mask] - 1) / np.maximum(2 ** got[mask] - 1, 1e-300)))) if mask.any() else float("nan")
+        return {"p2_objective_bps_hz": float("nan"), "p2_worst_sample_bps_hz": float("nan"), "p2_alpha_iterations": 0}
     return {
-        "p2_objective_bps_hz": float(np.mean(got)),
+        "p2_objective_bps_hz": float(np.mean(pd.objective_bps_hz)),
         "p2_worst_sample_bps_hz": float(np.mean(pd.worst_sample_bps_hz)),
-        "sdr_gap_db": gap,
         "p2_alpha_iterations": int(np.max(pd.alpha_iterations)),
     }
 
@@ -173,7 +191,8 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
     try:
         sol, pd, t_p2, t_p1 = des.consistent(q0, p_start)
         # one more pass so that P2 sees the water-filled power (Algorithm 2 alternates P1 and P2)
-        sol, pd, t_p2b, t_p1b = des.consistent(q0, sol.p_w)
+        p2_power = sol.p_w
+        sol, pd, t_p2b, t_p1b = des.consistent(q0, p2_power)
         t_p2, t_p1 = t_p2 + t_p2b, t_p1 + t_p1b
     except Exception as exc:  # noqa: BLE001 - any failure at the start falls back to the closed forms
         events.append(f"iteration 0: {type(exc).__name__}: {exc}; start kept with p = p_avg and aligned phases")
@@ -181,7 +200,7 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
 
         base = baseline_solution(system)
         sol = Solution(q0, p_start, base.theta if des.fixed_theta is None else des.fixed_theta)
-        pd, t_p2, t_p1 = None, 0.0, 0.0
+        pd, t_p2, t_p1, p2_power = None, 0.0, 0.0, p_start
     t0 = time.perf_counter()
     ev = des.evaluate(sol)
     t_eval = time.perf_counter() - t0
@@ -191,7 +210,6 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
     history[0]["best_objective_bps_hz"] = best
     trajectories = [sol.q_m.copy()]
     candidates: list[np.ndarray | None] = [sol.q_m.copy()]
-    sdr_gaps = [history[0]["sdr_gap_db"]]
     optimise_q = des.fixed_trajectory is None
     iterator = range(1, d.max_ao_iterations + 1)
     if progress:
@@ -217,7 +235,8 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         accepted, ev_new, pd_new = False, None, None
         if q_new is not None:
             try:
-                cand, pd_new, t_p2, t_p1 = des.consistent(q_new, sol.p_w)
+                cand_p2_power = sol.p_w
+                cand, pd_new, t_p2, t_p1 = des.consistent(q_new, cand_p2_power)
                 t0 = time.perf_counter()
                 ev_new = des.evaluate(cand)
                 t_eval = time.perf_counter() - t0
@@ -228,7 +247,7 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         change = float("nan")
         if accepted:
             change = getattr(ev_new, OBJECTIVE) - best
-            best, sol, ev, pd = getattr(ev_new, OBJECTIVE), cand, ev_new, pd_new
+            best, sol, ev, pd, p2_power = getattr(ev_new, OBJECTIVE), cand, ev_new, pd_new, cand_p2_power
             note = note or "accepted"
         else:
             note = note or "rejected: objective did not increase"
@@ -239,7 +258,6 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         history[-1]["objective_change_bps_hz"] = change
         history[-1]["best_objective_bps_hz"] = best
         trajectories.append(sol.q_m.copy())
-        sdr_gaps.append(history[-1]["sdr_gap_db"])
         if accepted and abs(change) <= d.mu2:
             break
         if not optimise_q and accepted is False:
@@ -248,8 +266,13 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
             break
         if trust is None and not accepted:
             break
+    try:
+        final_gap = des.sdr_gap_db(sol.q_m[1:], p2_power, pd)
+    except Exception as exc:  # noqa: BLE001 - a failed certificate does not invalidate the design
+        events.append(f"SDR check: {type(exc).__name__}: {exc}")
+        final_gap = float("nan")
     return DesignResult(solution=sol, evaluation=ev, history=history, trajectories=trajectories,
-                        candidate_trajectories=candidates, events=events, sdr_gap_db=sdr_gaps)
+                        candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap)
 
 
 def _history_row(it, accepted, ev: Evaluation, surrogate, pd, trust, t_p1, t_p2, t_p3, t_eval, p3_status, note) -> dict:

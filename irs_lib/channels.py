@@ -32,11 +32,11 @@ def upa_steering(node_m, irs_m, lx: int, lz: int, spacing_m: float, wavelength_m
     """UPA steering vector u_x (x) u_z of eq. (8) towards a node; node_m (..., 3) -> (..., L) unit modulus."""
     rel = np.asarray(node_m, dtype=float) - np.asarray(irs_m, dtype=float)
     dist = distance_m(node_m, irs_m)
-    phi_x = rel[..., 0] / dist
-    phi_z = rel[..., 2] / dist
-    ix, iz = element_indices(lx, lz)
     k = 2.0 * np.pi * spacing_m / wavelength_m
-    return np.exp(-1j * k * (phi_x[..., None] * ix + phi_z[..., None] * iz))
+    u_x = np.exp(-1j * k * (rel[..., 0] / dist)[..., None] * np.arange(lx))      # (..., Lx)
+    u_z = np.exp(-1j * k * (rel[..., 2] / dist)[..., None] * np.arange(lz))      # (..., Lz)
+    # Kronecker product per node: element l = ix * Lz + iz
+    return (u_x[..., :, None] * u_z[..., None, :]).reshape(u_x.shape[:-1] + (lx * lz,))
 
 
 def irs_channel(node_m, system: System) -> np.ndarray:

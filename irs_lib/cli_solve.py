@@ -83,7 +83,7 @@ def cmd_sweep(args) -> int:
 
     from . import atomic
     from .params import load_params
-    from .sweeps import reevaluate_min_distance, run_sweep, write_summary
+    from .sweeps import last_run_counts, reevaluate_min_distance, run_sweep, write_summary
 
     params = load_params(args.params, args.overrides, base=args.base)
     t0 = time.perf_counter()
@@ -93,8 +93,8 @@ def cmd_sweep(args) -> int:
         extra = reevaluate_min_distance(params, args.out)
         atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
-    print(f"{params.name}: {len(rows)} points ({len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), "
-          f"{time.perf_counter() - t0:.1f} s -> {args.summary}")
+    print(f"{params.name}: {len(rows)} points ({last_run_counts['computed']} computed, {last_run_counts['reused']} reused; "
+          f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), {time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0
 
 

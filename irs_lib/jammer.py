@@ -138,6 +138,11 @@ class JammerRegion:
 
 
 def design_samples(system: System, n_samples: int, seed: int) -> np.ndarray:
-    """The T jammer positions of Algorithm 1: the centre and T - 1 uniform admissible positions, (T, 3)."""
+    """The T jammer positions of Algorithm 1: the centre and T - 1 uniform admissible positions, (T, 3).
+
+    With D_m = 0 every sample would be the centre, so the one position is returned, (1, 3).
+    """
     region = JammerRegion.from_system(system)
+    if region.radius_m == 0.0:
+        return region.center_m[None, :].copy()
     return region.sample_volume(n_samples, np.random.default_rng(seed), include_center=True)

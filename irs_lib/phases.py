@@ -220,15 +220,31 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
             statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
 
     if idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
-        B = weighted_jamming_matrix(b_n[idx_sdr], alpha[idx_sdr])
-        solve = _sdr_solver(bound_method, sdr_solver)
-        bounds[idx_sdr] = _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0)
-                                         for i, n in enumerate(idx_sdr)])
+        bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, bound_method, sdr_solver)
 
     objective, worst = _rates(a_n, b_n, s, alpha)
     return PhaseDesign(theta=phases_of(s), s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,
                        alpha_iterations=iterations, sdr_bound_bps_hz=bounds, status=statuses,
                        time_s=time.perf_counter() - start_time, alpha=alpha, method=method)
+
+
+def _normalised_sdr_bounds(a_n, b_n, alpha, idx, bound_method, sdr_solver) -> np.ndarray:
+    """log2(1 + P2.5 value) of the slots idx for noise-normalised data and weights alpha."""
+    B = weighted_jamming_matrix(b_n[idx], alpha[idx])
+    solve = _sdr_solver(bound_method, sdr_solver)
+    return _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0) for i, n in enumerate(idx)])
+
+
+def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast", sdr_solver: str = "CLARABEL") -> np.ndarray:
+    """The SDR bound log2(1 + P2.5 value) of P2.3 on the given slots, for weights alpha (N, T).
+
+    a, b, noise_w as in :func:`design_phases`; returns (len(slots),) bit/s/Hz. With the alpha of a
+    PhaseDesign it certifies how far that design's objective_bps_hz is from the relaxation.
+    """
+    a, b, noise_w = _check(a, b, noise_w)
+    a_n, b_n = _normalise(a, b, noise_w)
+    idx = np.asarray(list(slots), dtype=int).reshape(-1)
+    return _normalised_sdr_bounds(a_n, b_n, np.asarray(alpha, dtype=float), idx, bound_method, sdr_solver)
 
 
 def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_solver, bcd_tol,

@@ -32,7 +32,7 @@ class SchemeRun:
     def metrics(self) -> dict:
         """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings)."""
         h = self.result.history
-        gaps = [g for g in self.result.sdr_gap_db if g == g]
+        gap = self.result.sdr_gap_db
         return {
             "scheme": self.params.design.scheme,
             "p2_method": self.params.design.p2_method,
@@ -42,7 +42,7 @@ class SchemeRun:
             "ao_accepted_iterations": int(sum(r["accepted"] for r in h[1:])),
             "design_objective_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"]),
             "design_jammer_radius_m": self.design_system.jammer_radius_m,
-            "sdr_gap_db_max": max(gaps) if gaps else None,
+            "sdr_gap_db_max": gap if gap == gap else None,
             **self.evaluation.metrics(),
         }
 

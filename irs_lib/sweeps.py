@@ -29,6 +29,7 @@ SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radiu
                          "n_elements", "status"]
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
 # modules that change no number of a design run (presentation, orchestration): edits to them keep cached points
+last_run_counts = {"computed": 0, "reused": 0}   # of the latest run_sweep in this process (for its log line)
 _PRESENTATION = {"sweeps", "report", "claims", "plotting", "recording", "cli", "cli_solve", "bench", "bench_p2", "__main__"}
 
 
@@ -231,6 +232,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
     summary = []
     for p in points:
         summary.append({**p.row(), **rows[p.point_id]})
+    last_run_counts["computed"], last_run_counts["reused"] = len(todo), len(points) - len(todo)
     return summary
 
 

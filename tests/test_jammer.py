@@ -66,3 +66,5 @@ def test_zero_radius_is_the_centre():
     reg = _region(radius=0.0)
     pts = reg.sample_volume(5, np.random.default_rng(0))
     assert np.allclose(pts, reg.center_m)
+    _, s = system_for("paper.yaml", "scenario.jammer_radius_m=0")
+    assert np.array_equal(design_samples(s, 1000, 1), s.jammer_center_m[None, :])

@@ -1,0 +1,100 @@
+"""Algorithm 2: monotone evaluated objective, termination, feasibility, fault handling, physics."""
+
+import numpy as np
+import pytest
+
+from irs_lib.ao import Designer, run_design
+from irs_lib.check import constraint_violations
+from irs_lib.errors import SolverError
+from irs_lib.gains import channel_gain, link_vectors
+from irs_lib.schemes import run_scheme
+
+from .conftest import IRS_M, system_for
+
+
+def test_objective_never_decreases_and_the_result_is_feasible():
+    params, s = system_for("smoke.yaml")
+    res = run_design(params, s)
+    best = [r["best_objective_bps_hz"] for r in res.history]
+    assert all(b2 >= b1 for b1, b2 in zip(best, best[1:]))
+    assert res.history[-1]["best_objective_bps_hz"] == pytest.approx(res.evaluation.rate_per_slot_worst_bps_hz)
+    assert len(res.history) <= params.design.max_ao_iterations + 1
+    assert constraint_violations(res.solution, s) == []
+    assert res.status == "ok" and res.events == []
+    # every accepted row improved on the previous best, every rejected row did not
+    for prev, row in zip(res.history, res.history[1:]):
+        if row["accepted"]:
+            assert row["objective_bps_hz"] > prev["best_objective_bps_hz"]
+        else:
+            assert row["best_objective_bps_hz"] == prev["best_objective_bps_hz"]
+
+
+def test_reported_objective_is_the_evaluators_on_a_consistent_triple():
+    from irs_lib.evaluate import evaluate
+
+    params, s = system_for("smoke.yaml")
+    res = run_design(params, s)
+    again = evaluate(res.solution, s, params.evaluation)
+    assert again.rate_per_slot_worst_bps_hz == res.evaluation.rate_per_slot_worst_bps_hz
+
+
+@pytest.mark.parametrize("step", ["P1", "P2", "P3", "evaluate"])
+def test_a_failing_subproblem_keeps_the_last_iterate_and_is_recorded(step):
+    params, s = system_for("smoke.yaml")
+    calls = {"n": 0}
+
+    def faults(name):
+        if name == step:
+            calls["n"] += 1
+            # let the start succeed, then fail once at the first iteration
+            if calls["n"] == (3 if step in ("P1", "P2") else 2):
+                raise SolverError(step, "infeasible", "injected")
+
+    des = Designer(params, s, faults=faults)
+    res = run_design(params, s, designer=des)
+    assert res.status == "degraded"
+    assert any(step in e or "infeasible" in e for e in res.events)
+    assert constraint_violations(res.solution, s) == []
+    best = [r["best_objective_bps_hz"] for r in res.history]
+    assert all(b2 >= b1 for b1, b2 in zip(best, best[1:]))
+
+
+def test_non_finite_output_is_treated_as_a_failure(monkeypatch):
+    params, s = system_for("smoke.yaml")
+    des = Designer(params, s)
+    real = des.power
+    state = {"n": 0}
+
+    def nan_power(uav, theta):
+        state["n"] += 1
+        p = real(uav, theta)
+        return p * np.nan if state["n"] == 3 else p
+
+    monkeypatch.setattr(des, "power", nan_power)
+    res = run_design(params, s, designer=des)
+    assert res.status == "degraded" and np.all(np.isfinite(res.solution.p_w))
+
+
+def test_weak_jammer_sends_the_uav_towards_the_gn():
+    params, s = system_for("smoke.yaml", "radio.jammer_power_dbm=-100", "design.initial_trajectory=straight_line",
+                           "scenario.jammer_radius_m=0")
+    res = run_design(params, s)
+    d0 = np.linalg.norm(res.trajectories[0][1:, :2] - s.gn_m[:2], axis=1).mean()
+    d1 = np.linalg.norm(res.solution.q_m[1:, :2] - s.gn_m[:2], axis=1).mean()
+    assert d1 < d0 - 5.0
+
+
+def test_irs_near_a_known_jammer_suppresses_the_jamming():
+    params, s = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=0",
+                           "scenario.irs.lx=10", "scenario.irs.lz=10")
+    run = run_scheme(params)
+    sol = run.result.solution
+    w = link_vectors(s, sol.uav_m, s.jammer_center_m)                      # (N, L+1) jammer link vectors
+    designed = channel_gain(s, sol.uav_m, sol.theta, s.jammer_center_m[None, :])[:, 0]
+    direct_only = np.abs(w[:, -1]) ** 2
+    gain_db = 10 * np.log10(designed / direct_only)
+    # the deepest possible cancellation: every reflected path against the direct one
+    ratio = np.abs(w[:, :-1]).sum(axis=1) / np.abs(w[:, -1])
+    deepest_db = 20 * np.log10(np.abs(1 - ratio))
+    assert np.all(ratio < 1)
+    assert np.median(gain_db) < 0.5 * np.median(deepest_db) < -3.0

@@ -1,0 +1,56 @@
+"""Claims are decided by the numbers: change a result and the verdict changes."""
+
+import numpy as np
+import pandas as pd
+
+from irs_lib.claims import G, M, METRIC, W, fig3_claims, fig4_claims, trajectory_stats
+
+
+def _fig3(g0, m0, w0, g20, m20, w20, pms=(-40.0, 0.0, 40.0)):
+    rows = []
+    for lbl, r, vals in ((G, 0.0, g0), (M, 0.0, m0), (W, 0.0, w0), (G, 20.0, g20), (M, 20.0, m20), (W, 20.0, w20)):
+        for pm, v in zip(pms, vals):
+            rows.append({"label": lbl, "jammer_radius_m": r, "jammer_power_dbm": pm, METRIC: v, "status": "ok"})
+    return pd.DataFrame(rows)
+
+
+def _verdicts(claims):
+    return {c.claim_id: c.verdict for c in claims}
+
+
+def test_fig3_verdicts_follow_the_numbers():
+    df = _fig3([5, 3, 2], [4, 3.5, 3], [3, 1, 0.5], [4, 2, 1], [2, 0.5, 0.2], [2.5, 0.8, 0.4])
+    v = _verdicts(fig3_claims(df))
+    assert v == {"3a": "holds", "3b": "holds", "3c": "holds", "3d": "holds", "3e": "holds"}
+    # IRS-M now better than IRS-G at the low end: the crossover claim no longer holds fully
+    df2 = df.copy()
+    df2.loc[(df2.label == M) & (df2.jammer_radius_m == 0) & (df2.jammer_power_dbm == -40), METRIC] = 6
+    assert _verdicts(fig3_claims(df2))["3b"] == "partly"
+    # a failed point is not counted
+    df3 = df.copy()
+    df3.loc[(df3.label == M) & (df3.jammer_radius_m == 20), "status"] = "failed"
+    assert _verdicts(fig3_claims(df3))["3d"] == "no data"
+
+
+def test_fig4_saturation_and_growth():
+    L = [4, 16, 36, 64, 100]
+    rows = []
+    series = {(G, 0.0): [1, 1.5, 2, 2.5, 3], (M, 0.0): [1, 2.5, 2.9, 3.0, 3.02], (W, 0.0): [0.9],
+              (G, 20.0): [1, 1.4, 1.8, 2.1, 2.4], (M, 20.0): [0.8, 0.7, 0.6, 0.5, 0.4], (W, 20.0): [0.9]}
+    for (lbl, r), vals in series.items():
+        for n, v in zip(L if len(vals) > 1 else [0], vals):
+            rows.append({"label": lbl, "jammer_radius_m": r, "n_elements": n, METRIC: v, "status": "ok"})
+    v = _verdicts(fig4_claims(pd.DataFrame(rows)))
+    assert v == {"4a": "holds", "4b": "holds", "4c": "holds", "4d": "holds"}
+    rows2 = [dict(r) for r in rows]
+    for r in rows2:
+        if r["label"] == M and r["jammer_radius_m"] == 0.0:
+            r[METRIC] = {4: 1, 16: 1.2, 36: 1.6, 64: 2.2, 100: 3.2}[r["n_elements"]]     # accelerating, not saturating
+    assert _verdicts(fig4_claims(pd.DataFrame(rows2)))["4a"] == "partly"
+
+
+def test_trajectory_stats():
+    q = np.array([[0, 0, 100], [100, 0, 100], [200, 100, 100], [200, 100, 100], [400, 200, 100.0]])
+    st = trajectory_stats(q, np.array([200.0, 100.0, 0.0]), np.array([250.0, 50.0, 0.0]))
+    assert np.isclose(st["path_length_m"], 100 + np.hypot(100, 100) + 0 + np.hypot(200, 100))
+    assert st["hover_share"] == 0.5

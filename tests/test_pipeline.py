@@ -1,0 +1,138 @@
+"""The DVC pipeline end to end on the smoke profile, in a copy of the repository.
+
+Runs every stage (sweeps, notebooks, report), then checks: every output exists; a second
+`dvc repro` runs nothing; changing one sweep value reruns only that figure's stages (and only its
+new point); the report is a working web page (headless Chromium: every figure loaded).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from .conftest import ROOT
+
+pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
+FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness"]
+
+
+def _env(repo: Path) -> dict:
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
+    env["PYTHONPATH"] = str(repo)
+    env.update(DVC_NO_ANALYTICS="1", MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               XDG_CACHE_HOME=str(repo / ".cache"), XDG_CONFIG_HOME=str(repo / ".cache" / "config"),
+               MPLCONFIGDIR=str(repo / ".cache" / "mpl"), GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@localhost",
+               GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@localhost")
+    return env
+
+
+def _run(cmd, repo, timeout=900):
+    r = subprocess.run(cmd, cwd=repo, env=_env(repo), capture_output=True, text=True, timeout=timeout, shell=isinstance(cmd, str))
+    assert r.returncode == 0, f"{cmd} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    return r.stdout + r.stderr
+
+
+def _stages_run(log: str) -> set[str]:
+    return set(re.findall(r"Running stage '([^']+)'", log))
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory):
+    dst = tmp_path_factory.mktemp("pipeline") / "repo"
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split("\0")
+    for f in filter(None, files):
+        src = ROOT / f
+        if src.is_file():
+            (dst / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / f)
+    (dst / "params" / "pipeline.yaml").write_text("profile: smoke\n")
+    _run("git init -q && git add -A && git commit -qm smoke", dst)
+    log = _run(["dvc", "repro"], dst)
+    return dst, log
+
+
+def test_every_output_exists(repo):
+    dst, log = repo
+    assert {"sweep_fig2", "sweep_fig3", "sweep_fig4", "sweep_robustness", "report"} <= _stages_run(log)
+    for name in ("fig2", "fig3", "fig4", "robustness"):
+        assert (dst / "results" / f"{name}.csv").is_file()
+    for fig in FIGS:
+        for ext in ("png", "pdf"):
+            assert (dst / "reports" / "figures" / f"{fig}.{ext}").stat().st_size > 1000
+        assert (dst / "reports" / "notebooks" / f"{fig}.ipynb").is_file()
+    assert (dst / "reports" / "report.html").stat().st_size > 10000
+    # every fig2 run carries its recording
+    assert len(list((dst / "results" / "fig2").glob("*/run.rrd"))) == 6
+
+
+def test_second_repro_runs_nothing(repo):
+    dst, _ = repo
+    log = _run(["dvc", "repro"], dst)
+    assert _stages_run(log) == set(), log
+    assert "up to date" in _run(["dvc", "status"], dst).lower()
+
+
+def test_changing_one_sweep_value_reruns_only_its_figure(repo):
+    dst, _ = repo
+    f = dst / "params" / "fig3.yaml"
+    text = f.read_text()
+    assert "40.0]" in text
+    f.write_text(text.replace("40.0]", "35.0]"))
+    log = _run(["dvc", "repro"], dst)
+    assert _stages_run(log) == {"sweep_fig3", "fig3_rate_vs_pm", "report"}, log
+    # six new points (3 schemes x 2 radii at the new p_m), the others reused
+    m = re.search(r"fig3: (\d+) points .*?(\d+) computed, (\d+) reused", log)
+    assert m and int(m.group(2)) == 6 and int(m.group(3)) == int(m.group(1)) - 6, log
+
+
+def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        pytest.skip("chromium is not installed (.ci/run installs it)")
+    dst, _ = repo
+    html = (dst / "reports" / "report.html").read_text()
+    probe = ("<script>window.addEventListener('load',function(){var im=document.images,bad=0;"
+             "for(var i=0;i<im.length;i++){if(!im[i].complete||im[i].naturalWidth===0)bad++;}"
+             "document.title='IMAGES '+im.length+' BROKEN '+bad;});</script>")
+    page = tmp_path / "probe.html"
+    page.write_text(html.replace("</body>", probe + "</body>"))
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}"]
+    dom = subprocess.run([chromium, *flags, "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
+                         capture_output=True, text=True, timeout=120).stdout
+    m = re.search(r"IMAGES (\d+) BROKEN (\d+)", dom)
+    assert m, dom[:500]
+    assert int(m.group(1)) == len(FIGS) and int(m.group(2)) == 0
+    shot = tmp_path / "shot.png"
+    subprocess.run([chromium, *flags, "--window-size=1200,3000", f"--screenshot={shot}", (dst / "reports" / "report.html").as_uri()],
+                   capture_output=True, timeout=120)
+    from matplotlib.image import imread
+
+    img = imread(shot)
+    assert img.shape[0] > 1000 and img[..., :3].std() > 0.05     # not a blank page
+
+
+def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
+    from irs_lib.report import build_report
+
+    dst, _ = repo
+    res = tmp_path / "results"
+    shutil.copytree(dst / "results", res)
+    before = build_report(res, dst / "reports" / "figures", dst / "params", dst / "DEVIATIONS.md")
+    import pandas as pd
+
+    df = pd.read_csv(res / "fig3.csv")
+    # make IRS-M beat IRS-G everywhere at D_m = 20: claim 3e must now fail
+    sel = (df["label"] == "proposed@irs_m") & (df["jammer_radius_m"] == 20)
+    df.loc[sel, "rate_per_slot_worst_bps_hz"] = 99.0
+    df.to_csv(res / "fig3.csv", index=False)
+    after = build_report(res, dst / "reports" / "figures", dst / "params", dst / "DEVIATIONS.md")
+    row = re.search(r"<td>3e</td>.*?</tr>", after, re.S).group(0)
+    assert "does not hold" in row
+    assert before != after

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+
+from irs_lib.check import constraint_violations
+from irs_lib.evaluate import evaluate
+from irs_lib.schemes import run_scheme
+from irs_lib.trajectory_init import straight_line
+
+from .conftest import system_for
+
+
+@pytest.mark.parametrize("scheme, extra", [
+    ("proposed", []), ("no_irs", ["scenario.irs=null"]), ("non_robust", []), ("straight_line", []), ("random_phases", []),
+])
+def test_every_scheme_runs_and_is_feasible(scheme, extra):
+    params, s = system_for("smoke.yaml", f"design.scheme={scheme}", *extra)
+    run = run_scheme(params)
+    sol = run.result.solution
+    assert constraint_violations(sol, s) == []
+    m = run.metrics()
+    assert m["scheme"] == scheme and m["status"] == "ok"
+    assert sol.theta.shape == (s.n_slots, s.n_elements)
+    if scheme == "straight_line":
+        assert np.allclose(sol.q_m, straight_line(s))
+    if scheme == "non_robust":
+        assert run.design_system.jammer_radius_m == 0.0 and m["design_jammer_radius_m"] == 0.0
+        # the reported rates are the evaluator's on the TRUE uncertainty
+        assert m["rate_per_slot_worst_bps_hz"] == evaluate(sol, s, params.evaluation).rate_per_slot_worst_bps_hz
+    if scheme == "random_phases":
+        fixed = np.random.default_rng([params.design.seed, 3]).uniform(0.0, 2.0 * np.pi, size=sol.theta.shape)
+        assert np.array_equal(sol.theta, fixed)                 # the phases are never optimised
+        assert np.isnan(run.result.history[0]["p2_objective_bps_hz"])
+
+
+def test_robust_design_beats_the_non_robust_one_on_the_worst_case():
+    params, _ = system_for("smoke.yaml")
+    robust = run_scheme(params).metrics()
+    naive = run_scheme(params.model_copy(update={"design": params.design.model_copy(update={"scheme": "non_robust"})})).metrics()
+    assert robust["rate_per_slot_worst_bps_hz"] >= naive["rate_per_slot_worst_bps_hz"] - 1e-9
+
+
+def test_same_parameters_same_numbers():
+    params, _ = system_for("smoke.yaml")
+    a, b = run_scheme(params), run_scheme(params)
+    assert a.metrics() == b.metrics()
+    for k in ("q_m", "p_w", "theta"):
+        assert np.array_equal(getattr(a.result.solution, k), getattr(b.result.solution, k))

@@ -1,0 +1,114 @@
+"""Sweeps: the points of each figure, per-point reuse, failures recorded, local and Dask runs agree."""
+
+import json
+
+import pytest
+
+from irs_lib.errors import ConfigError
+from irs_lib.params import load_params
+from irs_lib.sweeps import point_key, code_fingerprint, run_sweep, sweep_points
+
+from .conftest import PARAMS
+
+
+def test_figure_sweeps_have_the_expected_points():
+    counts = {}
+    for fig in ("fig2", "fig3", "fig4", "robustness"):
+        pts = sweep_points(load_params(PARAMS / f"{fig}.yaml"))
+        ids = [p.point_id for p in pts]
+        assert len(ids) == len(set(ids))
+        counts[fig] = len(pts)
+    p3 = load_params(PARAMS / "fig3.yaml").sweep
+    assert counts["fig2"] == 3 * 2
+    assert counts["fig3"] == 3 * 2 * len(p3.jammer_power_dbm)
+    # w/o IRS does not depend on L: one point per radius, not one per array size
+    n_el = len(load_params(PARAMS / "fig4.yaml").sweep.irs_elements)
+    assert counts["fig4"] == 2 * 2 * n_el + 2
+
+
+def test_points_carry_their_axis_values():
+    pts = sweep_points(load_params(PARAMS / "fig4.yaml"))
+    g = [p for p in pts if p.label == "proposed@irs_g" and p.params["scenario"]["jammer_radius_m"] == 20.0]
+    assert [p.row()["n_elements"] for p in g] == [4, 16, 36, 64, 100]
+    assert all(p.params["scenario"]["irs"]["position_m"] == [201.0, 100.0, 5.0] for p in g)
+    nirs = [p for p in pts if p.scheme == "no_irs"]
+    assert all(p.params["scenario"]["irs"] is None for p in nirs)
+    assert "sweep" not in pts[0].params
+
+
+@pytest.mark.parametrize("override, word", [
+    ("sweep.jammer_power_dbm=[]", "empty"),
+    ("sweep.jammer_radius_m=[0, 20, 0]", "duplicate"),
+    ("sweep.schemes=[proposed@nowhere]", "deployment"),
+    ("sweep.schemes=[magic]", "scheme"),
+])
+def test_bad_sweeps_are_rejected(override, word):
+    with pytest.raises(ConfigError, match=word):
+        load_params(PARAMS / "fig3.yaml", [override])
+
+
+def _tiny(tmp_path, pm_values):
+    yaml_text = (PARAMS / "fig2.yaml").read_text().replace("extends: paper.yaml", f"extends: {PARAMS / 'smoke.yaml'}")
+    yaml_text += f"  jammer_power_dbm: {pm_values}\n"
+    f = tmp_path / "tiny.yaml"
+    f.write_text(yaml_text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs]", "schemes: [proposed@irs_g, no_irs]")
+                 .replace("jammer_radius_m: [0.0, 20.0]", "jammer_radius_m: [20.0]"))
+    return load_params(f, ["design.max_ao_iterations=2"])
+
+
+def test_reuse_recomputes_only_new_points(tmp_path):
+    out = tmp_path / "pts"
+    rows = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=2, rrd=False, progress=False)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    stamps = {d.name: (d / "solution.npz").stat().st_mtime_ns for d in out.iterdir()}
+    rows2 = run_sweep(_tiny(tmp_path, "[30.0, 10.0]"), out, workers=2, rrd=False, progress=False)
+    assert len(rows2) == 4
+    for d in out.iterdir():
+        if d.name in stamps:
+            assert (d / "solution.npz").stat().st_mtime_ns == stamps[d.name]      # reused, not rewritten
+    assert {r["point"] for r in rows2} == {d.name for d in out.iterdir()}
+    # removing a value removes its directory
+    run_sweep(_tiny(tmp_path, "[10.0]"), out, workers=2, rrd=False, progress=False)
+    assert len(list(out.iterdir())) == 2
+
+
+def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, monkeypatch):
+    import irs_lib.schemes as schemes
+
+    real = schemes.run_scheme
+
+    def flaky(params, **kw):
+        if params.design.scheme == "no_irs":
+            raise RuntimeError("injected failure")
+        return real(params, **kw)
+
+    monkeypatch.setattr(schemes, "run_scheme", flaky)
+    params = _tiny(tmp_path, "[30.0]")
+    out = tmp_path / "pts"
+    rows = []
+    for p in sweep_points(params):   # in-process, so the patch applies
+        from irs_lib.sweeps import run_point
+
+        rows.append(run_point(p.params, str(out / p.point_id), point_key(p, code_fingerprint()), False))
+    status = {r.get("status") for r in rows}
+    assert status == {"ok", "failed"}
+    failed = next(r for r in rows if r["status"] == "failed")
+    assert "injected failure" in failed["failure"]
+    assert any((d / "failure.json").is_file() for d in out.iterdir())
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_identical_results(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    params = _tiny(tmp_path, "[30.0]")
+    local = run_sweep(params, tmp_path / "local", workers=2, rrd=False, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        remote = run_sweep(params, tmp_path / "dask", scheduler=cluster.scheduler_address, rrd=False, progress=False)
+    assert local == remote
+    for r in local:
+        a = (tmp_path / "local" / r["point"] / "solution.npz").read_bytes()
+        b = (tmp_path / "dask" / r["point"] / "solution.npz").read_bytes()
+        assert a == b
+        ma = json.loads((tmp_path / "local" / r["point"] / "metrics.json").read_text())
+        mb = json.loads((tmp_path / "dask" / r["point"] / "metrics.json").read_text())
+        assert ma == mb
