@@ -83,3 +83,15 @@ def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
 
 def write_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
     return write_bytes(path, npz_bytes(arrays))
+
+
+def remove_stale_temporaries(folder: str | Path) -> int:
+    """Delete temporary files a killed writer left in folder (``.NAME.*.tmp``); returns how many."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return 0
+    n = 0
+    for f in folder.glob(".*.tmp"):
+        f.unlink(missing_ok=True)
+        n += 1
+    return n

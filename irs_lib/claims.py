@@ -96,7 +96,7 @@ def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
         out.append(Claim("2b", "Fig. 2(a)", "D_m = 0: IRS-M flies almost along the straight line q0 -> qN.",
                          f"path length {m0.path_length_m:.0f} m = {ratio:.2f} x the straight {m0.straight_length_m:.0f} m",
                          _verdict([ratio <= STRAIGHT_RATIO])))
-    if None not in (g0, m0, w0):
+    if all(x is not None for x in (g0, m0, w0)):
         d = {lbl: r.mean_jammer_distance_m for lbl, r in ((G, g0), (M, m0), (W, w0))}
         out.append(Claim("2c", "Fig. 2(a)", "D_m = 0: w/o IRS keeps farthest from the jammer.",
                          "mean distance to the jammer: " + ", ".join(f"{k}: {v:.0f} m" for k, v in d.items()),
@@ -104,14 +104,14 @@ def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
         out.append(Claim("2d", "Fig. 2(a)", "D_m = 0: both IRS schemes shorten the flying path compared with w/o IRS.",
                          f"path length IRS-G {g0.path_length_m:.0f} m, IRS-M {m0.path_length_m:.0f} m, w/o IRS {w0.path_length_m:.0f} m",
                          _verdict([g0.path_length_m < w0.path_length_m, m0.path_length_m < w0.path_length_m])))
-    if None not in (m0, w0, m20, w20):
+    if all(x is not None for x in (m0, w0, m20, w20)):
         def gap(a, b):
             return float(np.mean(np.linalg.norm(a.q[:, :2] - b.q[:, :2], axis=1)))
         g_0, g_20 = gap(m0, w0), gap(m20, w20)
         out.append(Claim("2e", "Fig. 2(b)", "D_m = 20: IRS-M's trajectory becomes similar to w/o IRS's.",
                          f"mean distance between the IRS-M and w/o IRS paths: {g_0:.1f} m at D_m = 0, {g_20:.1f} m at D_m = 20",
                          _verdict([g_20 < g_0])))
-    if None not in (g20, w20):
+    if all(x is not None for x in (g20, w20)):
         out.append(Claim("2f", "Fig. 2(b)", "D_m = 20: deploying the IRS near the GN is still helpful.",
                          f"per-slot worst rate IRS-G {g20[METRIC]:.3f} vs w/o IRS {w20[METRIC]:.3f} bit/s/Hz",
                          _verdict([g20[METRIC] > w20[METRIC]])))

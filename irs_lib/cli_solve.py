@@ -47,6 +47,8 @@ def write_run(out_dir, run, wall_s: float, rrd: bool = True) -> Path:
     from .solution import METRICS_FILE, save_solution
 
     out = Path(out_dir)
+    atomic.remove_stale_temporaries(out)
+    (out / METRICS_FILE).unlink(missing_ok=True)        # the directory is complete only once metrics.json is back
     save_solution(out, run.result.solution, run.params, run.system)
     hist = pd.DataFrame(run.result.history)
     atomic.write_text(out / "history.csv", hist.drop(columns=[c for c in hist.columns if c.startswith("time_")]).to_csv(index=False, float_format="%.12g"))
