@@ -202,6 +202,9 @@ def robustness_panels(summary: pd.DataFrame, min_distance: pd.DataFrame | None):
             ax.plot(grp["min_irs_distance_m"], grp["rate_static_worst_bps_hz"], color=st["color"], marker=st["marker"],
                     linestyle=":", alpha=0.7, label=f"{st['name']}: static worst")
         ax.set_xscale("log")
+        ticks = sorted(min_distance["min_irs_distance_m"].unique())
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.minorticks_off()
     ax.set_xlabel("minimum admissible jammer-IRS distance (m)")
     ax.set_ylabel("evaluated worst-case rate (bit/s/Hz)")
     ax.set_title("How the worst case moves with the admissible region")
