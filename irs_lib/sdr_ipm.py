@@ -56,25 +56,35 @@ solver that puts the vectorised PSD cone into its KKT system.
 
 Step lengths: the largest alpha with X + alpha dX >= 0 is 1/max(0, -lambda_min(L^{-1} dX L^{-H}))
 (X = L L^H). For n > _EXACT_MAX_N lambda_min is estimated by Rayleigh-Ritz on a block Krylov
-space (block 4, 4 levels: 20 vectors, O(n^2) each), which never underestimates lambda_min, so the
-step can only be too long; every new iterate is then checked by a Cholesky factorisation (which
-the next iteration needs anyway) and the step is shrunk where it fails. step_rule="eig" computes
-lambda_min by a full eigenvalue decomposition instead (slower, used to cross-check).
+space (block of 4 vectors; 2 levels for the predictor, whose step only sets the centring
+parameter, and 3 levels for the corrector, started from the predictor's Ritz vector), which costs
+O(n^2) a vector and never underestimates lambda_min, so the step can only be too long: every new
+iterate is checked by a Cholesky factorisation (which the next iteration needs anyway) and the
+step is shrunk by _SHRINK where it fails. step_rule="eig" computes lambda_min by a full
+eigenvalue decomposition instead (slower; used to cross-check). Once the dual residual is at
+rounding level (1e-14) it is dropped from the Newton system, which saves two products.
 
 Scaling and start
 -----------------
-Before the solve, A, B and sigma are divided by d = tr(B) + sigma and A further by a lower bound
-ell of the value (the better of the feasible points V = I and V = s s^H, s phase-aligned with a),
-so the scaled value t_s = value / ell >= 1 and tr B_s + sigma_s = 1. The scaled x is at most
-1/sigma_s: about 1 when the jammer cannot be nulled (line of sight) and up to 1/sigma_s when a
-high-rank V nulls it (i.i.d. channels with T < n). The start X = xi I, x = xi (xi = _START_X),
-Z = zeta I, z = zeta (zeta = _START_Z), t = u = 0 lies above both regimes. Results are mapped back:
-value = ell t_s, k = x_s / d, V = X_s / x_s rescaled to unit diagonal.
+Before the solve, A, B and sigma are divided by d = tr(B) + sigma (tr B_s + sigma_s = 1), and A
+further by sqrt(ell ub), the geometric middle of a lower bound ell (the better of the feasible
+points V = I and V = s s^H with s phase-aligned with a: exact in line of sight) and an upper bound
+ub (the trace relaxation tr V = n: close when a high-rank V nulls the jammer), so the scaled value
+is near 1 in both regimes. The scaled x is at most 1/sigma_s: about 1 when the jammer cannot be
+nulled (line of sight), up to 1/sigma_s when it can (i.i.d. channels with T < n); the start is
+X = xi I, x = xi with xi = sqrt(1/sigma_s), Z = zeta I, z = zeta (zeta = _START_Z), t = u = 0.
+Results are mapped back: value = t_s sqrt(ell ub), k = x_s / d, V = X_s / x_s rescaled to unit
+diagonal; the reported gap is |t - p| / max(ell, |p|) (p the ratio of the returned V), i.e.
+|primal - dual| / max(1, |primal|) of the problem with A divided by ell (value >= 1 there).
 
-Termination (per slot, scaled problem): relative gap (t - p)/max(1, |p|) with
+Termination (per slot, scaled problem): relative gap (t - p)/max(ell_s, |p|) (ell_s the scaled
+lower bound) with
 p = tr(A X)/(tr(B X) + sigma x), relative diagonal residual max_i |X_ii - x|/x, |r_p0| and the
-relative dual residuals all <= tol. The reported value is a certified upper bound (dual point
-checked by Cholesky) and the reported gap compares it with the exact ratio of the returned V.
+relative dual residuals all <= tol; or a stall in the end game (see _solve_scaled). The reported
+value is a certified upper bound (dual point checked by Cholesky), the reported gap compares it
+with the exact ratio of the returned V, and the status is "optimal" when that gap is <= 10 tol.
+Cost at n = 101: about 13 iterations (line of sight) to 20-25 (i.i.d. channels whose jammer a
+high-rank V can null), each a dozen n x n products and factorisations.
 """
 
 from __future__ import annotations
@@ -89,15 +99,14 @@ from irs_lib.sdr_result import SdrResult
 
 __all__ = ["P25Certificate", "solve_p25_ipm", "solve_p25_ipm_batch", "solve_p25_ipm_certified"]
 
-_START_X = 100.0  # xi: X0 = xi I, x0 = xi (scaled problem)
-_START_Z = 1.0  # zeta: Z0 = zeta I, z0 = zeta
+_START_Z = 1.0  # zeta: Z0 = zeta I, z0 = zeta (scaled problem)
 _EXACT_MAX_N = 32  # up to this n the step lengths use a full eigenvalue decomposition
 _KRYLOV_BLOCK = 4
 _KRYLOV_LEVELS_PREDICTOR = 2  # the predictor's step only sets the centring parameter
-_KRYLOV_LEVELS = 4
+_KRYLOV_LEVELS = 3
 _KRYLOV_SEED = 20240601  # fixed start block of the Krylov spaces (deterministic results)
 _SHRINK = 0.8  # step shrink factor when a new iterate fails the Cholesky test
-_STALL_STEP = 1e-8  # steps below this (primal and dual) count as a stall
+_STALL_ITERATIONS = 5  # iterations without a 10 % drop of the merit before a slot stops
 
 
 @dataclass(frozen=True)
@@ -127,6 +136,14 @@ def _ct(M: np.ndarray) -> np.ndarray:
 def _herm(M: np.ndarray) -> np.ndarray:
     """Hermitian part (M + M^H)/2 of a stack of square matrices (..., n, n)."""
     return 0.5 * (M + _ct(M))
+
+
+def _plus_diag(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """M + diag(v) for a stack M (N, n, n) and v (N, n), as a new array, in O(n^2)."""
+    out = np.array(M, dtype=complex)
+    idx = np.arange(M.shape[-1])
+    out[:, idx, idx] += v
+    return out
 
 
 def _real_diag(M: np.ndarray) -> np.ndarray:
@@ -253,6 +270,18 @@ def _advance_psd(P: np.ndarray, L: np.ndarray, D: np.ndarray, alpha: np.ndarray,
     return Pn, Ln, alpha
 
 
+def _upper_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Upper bound on the P2.5 value: relax diag(V) = 1 to tr(V) = n (the trace relaxation).
+
+    tr(A V)/(tr(B V) + sigma) = tr(A V)/tr(C V) with C = B + (sigma/n) I when tr V = n, whose
+    maximum over V >= 0 is lambda_max(C^{-1} A) <= tr(C^{-1} A) (equal for rank-one A).
+    A, B: (N, n, n); sigma: (N,). Returns (N,) (linear SINR).
+    """
+    n = A.shape[-1]
+    C = _plus_diag(B, np.broadcast_to((sigma / n)[:, None], (A.shape[0], n)))
+    return np.real(np.trace(np.linalg.solve(C, A), axis1=1, axis2=2))
+
+
 def _lower_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     """Lower bound on the P2.5 value from two feasible points: V = I and V = s s^H.
 
@@ -274,7 +303,7 @@ def _lower_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
 class _Linearisation:
     """Data of the HKM Newton system at one iterate, for a stack of N slots (shapes in brackets).
 
-    X (N,n,n), x (N,), W = Z^{-1} (N,n,n), XBW = X B W (N,n,n), M Schur matrix (N,n+1,n+1)
+    X (N,n,n), x (N,), W = Z^{-1} (N,n,n), BW = B W, XBW = X B W (N,n,n), M Schur matrix (N,n+1,n+1)
     (ill-conditioned near the optimum: solved by LU each time, never inverted), w = x/z (N,),
     B (N,n,n), sig (N,), r_p (N,n+1), R_D (N,n,n), r_z (N,).
     """
@@ -282,6 +311,7 @@ class _Linearisation:
     X: np.ndarray
     x: np.ndarray
     W: np.ndarray
+    BW: np.ndarray
     XBW: np.ndarray
     M: np.ndarray
     w: np.ndarray
@@ -295,14 +325,15 @@ class _Linearisation:
 def _linearise(X, x, Z_inv, z, B, sig, r_p, R_D, r_z) -> _Linearisation:
     """Schur complement M of the HKM system (module docstring) at (X, x, Z, z); shapes above."""
     N, n, _ = X.shape
-    XBW = (X @ B) @ Z_inv
+    BW = B @ Z_inv
+    XBW = X @ BW
     w = x / z
     M = np.empty((N, n + 1, n + 1))
     M[:, 0, 0] = _real_trace_prod(B, XBW) + sig**2 * w
     M[:, 0, 1:] = _real_diag(XBW) - (sig * w)[:, None]
     M[:, 1:, 0] = M[:, 0, 1:]
     M[:, 1:, 1:] = np.real(X * np.swapaxes(Z_inv, 1, 2)) + w[:, None, None]
-    return _Linearisation(X, x, Z_inv, XBW, M, w, B, sig, r_p, R_D, r_z)
+    return _Linearisation(X, x, Z_inv, BW, XBW, M, w, B, sig, r_p, R_D, r_z)
 
 
 def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
@@ -310,7 +341,6 @@ def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
 
     Returns (dX, dx, dt, du, dZ, dz) with shapes (N,n,n), (N,), (N,), (N,n), (N,n,n), (N,).
     """
-    n = GW.shape[1]
     h = np.concatenate(
         [(_real_trace_prod(lin.B, GW) + lin.sig * g)[:, None], _real_diag(GW) - g[:, None]], axis=1
     ) - lin.r_p
@@ -319,75 +349,98 @@ def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
     sum_du = du.sum(axis=1)
     dX = _herm(GW - dt[:, None, None] * lin.XBW - (lin.X * du[:, None, :]) @ lin.W)
     dx = g - lin.w * (lin.sig * dt - sum_du)
-    dZ = dt[:, None, None] * lin.B + du[:, :, None] * np.eye(n) + lin.R_D
+    dZ = _plus_diag(dt[:, None, None] * lin.B + lin.R_D, du)
     dz = lin.sig * dt - sum_du + lin.r_z
     return dX, dx, dt, du, dZ, dz
 
 
-def _solve_scaled(A, B, sig, tol, max_iter, exact_steps):
+def _start_point(sig: np.ndarray):
+    """Start scales (xi, zeta), each (N,), for the scaled noise sig (N,): X0 = xi I, Z0 = zeta I.
+
+    The scaled x* lies in (0, 1/sig]: xi = sqrt(1/sig) is the geometric middle of that range.
+    """
+    return np.sqrt(1.0 / sig), np.full(sig.shape, _START_Z)
+
+
+def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
     """Mehrotra predictor-corrector HKM method on the scaled P2.5 / D2.5 for a stack of slots.
 
-    A, B: (N, n, n) scaled data; sig: (N,) scaled noise; stopping rule and start in the module
-    docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and status
-    (N,) ("optimal", "max_iter", or "stalled": three iterations with both steps below
-    _STALL_STEP, e.g. when no shrunk step passes the Cholesky test), gap (N,), iterations (N,).
+    A, B: (N, n, n) scaled data; sig: (N,) scaled noise; floor: (N,) a positive lower bound on
+    the scaled value (the gap is relative to max(floor, |primal|)); stopping rule and start in the
+    module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and status
+    (N,) ("optimal", "max_iter", or "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 %
+    drop of it in _STALL_ITERATIONS iterations, as rounding ends the progress of ill-conditioned
+    slots near the optimum), gap (N,), iterations (N,).
     """
     N, n, _ = A.shape
     eye = np.eye(n)
     exact = exact_steps or n <= _EXACT_MAX_N
-    X = np.broadcast_to(_START_X * eye, (N, n, n)).astype(complex)
-    Lx = np.broadcast_to(np.sqrt(_START_X) * eye, (N, n, n)).astype(complex)
-    Z = np.broadcast_to(_START_Z * eye, (N, n, n)).astype(complex)
-    Lz = np.broadcast_to(np.sqrt(_START_Z) * eye, (N, n, n)).astype(complex)
-    x = np.full(N, _START_X)
-    z = np.full(N, _START_Z)
+    xi, zeta = _start_point(sig)
+    X = xi[:, None, None] * eye + 0j
+    Lx = np.sqrt(xi)[:, None, None] * eye + 0j
+    Z = zeta[:, None, None] * eye + 0j
+    Lz = np.sqrt(zeta)[:, None, None] * eye + 0j
+    x, z = xi.copy(), zeta.copy()
     t = np.zeros(N)
     u = np.zeros((N, n))
     status = np.array(["max_iter"] * N, dtype=object)
     gap = np.full(N, np.nan)
     iters = np.zeros(N, dtype=int)
     stalls = np.zeros(N, dtype=int)
+    best_merit = np.full(N, np.inf)
     nc = n + 1  # barrier parameter count: n (matrix block) + 1 (scalar block)
     active = np.arange(N)
     for it in range(max_iter + 1):
         if active.size == 0:
             break
-        a = active
+        a = slice(None) if active.size == N else active  # a view while every slot is active
         Xa, xa, Za, za, ta, ua = X[a], x[a], Z[a], z[a], t[a], u[a]
-        Aa, Ba, sa = A[a], B[a], sig[a]
+        Aa, Ba, sa, fl = A[a], B[a], sig[a], floor[a]
         trBX = _real_trace_prod(Ba, Xa)
         r0 = 1.0 - trBX - sa * xa
         ri = xa[:, None] - _real_diag(Xa)
-        R_D = ta[:, None, None] * Ba + ua[:, :, None] * eye - Aa - Za
+        R_D = _plus_diag(ta[:, None, None] * Ba - Aa - Za, ua)
         r_z = sa * ta - ua.sum(axis=1) - za
         pobj = _real_trace_prod(Aa, Xa) / (trBX + sa * xa)
-        rel_gap = (ta - pobj) / np.maximum(1.0, np.abs(pobj))
+        rel_gap = (ta - pobj) / np.maximum(fl, np.abs(pobj))
         pinf = np.maximum(np.abs(r0), np.max(np.abs(ri), axis=1) / xa)
         dinf = np.maximum(
             np.linalg.norm(R_D, axis=(1, 2)) / np.maximum(1.0, np.linalg.norm(Za, axis=(1, 2))),
             np.abs(r_z) / np.maximum(1.0, za),
         )
-        gap[a] = rel_gap
-        iters[a] = it
+        gap[active] = rel_gap
+        iters[active] = it
+        rel_gap_a = rel_gap
         done = (np.abs(rel_gap) <= tol) & (pinf <= tol) & (dinf <= tol)
-        status[a[done]] = "optimal"
-        keep = ~done
-        a = a[keep]
-        if it == max_iter or a.size == 0:
+        status[active[done]] = "optimal"
+        if done.any():
+            keep = ~done
+            active = active[keep]
+            if active.size == 0:
+                break
+            a = active
+            Xa, xa, Za, za, ta, ua = Xa[keep], xa[keep], Za[keep], za[keep], ta[keep], ua[keep]
+            Ba, sa, R_D, r_z = Ba[keep], sa[keep], R_D[keep], r_z[keep]
+            rel_gap_a = rel_gap[keep]
+            r0, ri, dinf, pinf = r0[keep], ri[keep], dinf[keep], pinf[keep]
+        if it == max_iter:
             break
-        Xa, xa, Za, za, ta, ua = Xa[keep], xa[keep], Za[keep], za[keep], ta[keep], ua[keep]
-        Ba, sa, R_D, r_z = Ba[keep], sa[keep], R_D[keep], r_z[keep]
-        r_p = np.concatenate([r0[keep, None], ri[keep]], axis=1)
+        r_p = np.concatenate([r0[:, None], ri], axis=1)
         Lx_inv, Lz_inv = _tri_inv(Lx[a]), _tri_inv(Lz[a])
         W = _herm(_ct(Lz_inv) @ Lz_inv)  # Z^{-1}
+        # once the dual residual is at rounding level (after a full dual step) it is left out of
+        # the Newton system, which saves two products (it must stay far below lambda_min(Z) for
+        # the final certificate)
+        if np.all(dinf <= 1e-14):
+            R_D = RDW = XRDW = np.zeros_like(Xa)
+        else:
+            RDW = R_D @ W
+            XRDW = Xa @ RDW
         lin = _linearise(Xa, xa, W, za, Ba, sa, r_p, R_D, r_z)
         mu = (_inner(Xa, Za) + xa * za) / nc
-        # X R_D W is skipped once the dual is feasible to rounding (after a full dual step)
-        dual_feasible = np.all(dinf[keep] <= 1e-14)
-        XRDW = np.zeros_like(Xa) if dual_feasible else (Xa @ R_D) @ W
 
         # predictor (affine scaling): R_C = -X Z, r_c = -x z
-        dXa, dxa, _, _, dZa, dza = _direction(lin, -Xa - XRDW, -xa - xa * r_z / za)
+        dXa, dxa, dta, dua, dZa, dza = _direction(lin, -Xa - XRDW, -xa - xa * r_z / za)
         lam_x, vec_x = _min_eig_scaled(Lx_inv, dXa, None, _KRYLOV_LEVELS_PREDICTOR, exact, True)
         lam_z, vec_z = _min_eig_scaled(Lz_inv, dZa, None, _KRYLOV_LEVELS_PREDICTOR, exact, True)
         ap = np.minimum(1.0, np.minimum(_step_from_eig(lam_x), _max_step_pos(xa, dxa)))
@@ -401,7 +454,8 @@ def _solve_scaled(A, B, sig, tol, max_iter, exact_steps):
 
         # corrector: R_C = gamma mu I - X Z - dXa dZa, r_c = gamma mu - x z - dxa dza
         gm = gamma * mu
-        GW = gm[:, None, None] * W - Xa - XRDW - dXa @ (dZa @ W)
+        dZaW = dta[:, None, None] * lin.BW + dua[:, :, None] * W + RDW  # dZa W without a product
+        GW = gm[:, None, None] * W - Xa - XRDW - dXa @ dZaW
         g = (gm - xa * za - dxa * dza - xa * r_z) / za
         dX, dx, dt, du, dZ, dz = _direction(lin, GW, g)
         lam_x, _ = _min_eig_scaled(Lx_inv, dX, vec_x, _KRYLOV_LEVELS, exact, False)
@@ -415,10 +469,16 @@ def _solve_scaled(A, B, sig, tol, max_iter, exact_steps):
         z[a] = za + ad * dz
         t[a] = ta + ad * dt
         u[a] = ua + ad[:, None] * du
-        stalls[a] = np.where(np.maximum(ap, ad) < _STALL_STEP, stalls[a] + 1, 0)
-        stalled = stalls[a] >= 3
-        status[a[stalled]] = "stalled"
-        active = a[~stalled]
+        # stall in the end game (merit max(|gap|, pinf, dinf) below sqrt(tol), where rounding
+        # limits ill-conditioned slots): no drop below 0.9 x the best for _STALL_ITERATIONS
+        merit = np.maximum(np.abs(rel_gap_a), np.maximum(pinf, dinf))
+        improved = merit < 0.9 * best_merit[active]
+        best_merit[active] = np.where(improved, merit, best_merit[active])
+        end_game = best_merit[active] <= np.sqrt(tol)
+        stalls[active] = np.where(improved | ~end_game, 0, stalls[active] + 1)
+        stalled = stalls[active] >= _STALL_ITERATIONS
+        status[active[stalled]] = "stalled"
+        active = active[~stalled]
     return dict(X=X, x=x, t=t, u=u, status=status, gap=gap, iterations=iters)
 
 
@@ -456,17 +516,29 @@ def _as_stack(A, B, noise):
 def _certificate(t: float, u: np.ndarray, A: np.ndarray, B: np.ndarray, sig: float):
     """Make (t, u) a dual-feasible point of (D2.5) for one slot: A, B (n, n), u (n,).
 
-    Returns (t, u, repaired). When Z = t B + diag(u) - A fails the Cholesky test or
-    sigma t < sum(u), u is shifted by -lambda_min(Z) (Z >= 0 then) and t raised to sum(u)/sigma
-    (raising t only adds t B >= 0 to Z).
+    Returns (t, u, repaired). When Z = t B + diag(u) - A fails the Cholesky test (rounding near
+    the optimum, where Z is singular) or sigma t < sum(u), two repairs are tried and the smaller t
+    kept: raising t alone (Z gains (dt) B, which covers the offending eigenvector v when
+    v^H B v > 0), and shifting every u_i by -lambda_min(Z) with t raised to sum(u)/sigma.
     """
     Z = t * B + np.diag(u) - A
     if _is_pd(Z) and sig * t - u.sum() >= 0.0:
         return t, u, False
-    lam = np.linalg.eigvalsh(_herm(Z))[0]
-    shift = max(0.0, -lam) * (1.0 + 1e-9) + 1e-15 * max(1.0, np.abs(lam))
-    u = u + shift
-    return max(t, u.sum() / sig), u, True
+    lam, vec = np.linalg.eigh(_herm(Z))
+    deficit = max(0.0, -lam[0]) * (1.0 + 1e-6) + 1e-15 * max(1.0, abs(lam[-1]))
+    candidates = []
+    jam = float(np.real(np.vdot(vec[:, 0], B @ vec[:, 0])))
+    if jam > 0.0:
+        t_up = max(t + deficit / jam, u.sum() / sig)
+        for _ in range(20):
+            if _is_pd(t_up * B + np.diag(u) - A):
+                candidates.append((t_up, u))
+                break
+            t_up += 2.0 * (t_up - t) + 1e-300
+    u_shift = u + deficit
+    candidates.append((max(t, u_shift.sum() / sig), u_shift))
+    t_best, u_best = min(candidates, key=lambda c: c[0])
+    return t_best, u_best, True
 
 
 def solve_p25_ipm_certified(
@@ -488,11 +560,10 @@ def solve_p25_ipm_certified(
     -------
     (results, certificates), one of each per slot. result.value is the certified dual bound t
     (linear SINR, scale-free); V (n, n) = X / x rescaled to diag(V) = 1 exactly (PSD); k = x in
-    the caller's units (1/power); duality_gap = |p_s - t_s| / max(1, |p_s|) of the scaled problem
-    (value / ell, with p = tr(A V)/(tr(B V) + sigma) the exact ratio of the returned V; since
-    p_s >= ~1 it is the relative gap); status "optimal" when that gap is <= 10 tol, else the
-    iteration's exit reason ("max_iter", "stalled") or "inaccurate"; solve_time_s is the wall
-    time divided by N.
+    the caller's units (1/power); duality_gap = |t - p| / max(ell, |p|) with p = tr(A V) /
+    (tr(B V) + sigma) the exact ratio of the returned V and ell a lower bound on the value (so it
+    is the relative gap); status "optimal" when that gap is <= 10 tol, else the iteration's exit
+    reason ("max_iter", "stalled") or "inaccurate"; solve_time_s is the wall time divided by N.
     """
     if step_rule not in ("ritz", "eig"):
         raise ValueError(f"step_rule must be 'ritz' or 'eig', got {step_rule!r}")
@@ -502,28 +573,29 @@ def solve_p25_ipm_certified(
     d = np.real(np.trace(B, axis1=1, axis2=2)) + noise  # scale of B and sigma
     ell = _lower_bound(A, B, noise)
     ell = np.where(ell > 0.0, ell, 1.0)  # A = 0: any scale works
-    As = A / (d * ell)[:, None, None]
+    a_scale = np.sqrt(ell * np.maximum(_upper_bound(A, B, noise), ell))  # value / a_scale ~ 1
+    As = A / (d * a_scale)[:, None, None]
     Bs = B / d[:, None, None]
     sig = noise / d
-    sol = _solve_scaled(As, Bs, sig, tol, max_iter, step_rule == "eig")
+    sol = _solve_scaled(As, Bs, sig, ell / a_scale, tol, max_iter, step_rule == "eig")
     out = []
     for i in range(N):
         X = sol["X"][i]
-        scale = 1.0 / np.sqrt(np.real(np.diag(X)))
-        V = _herm(X * scale[:, None] * scale[None, :])
+        root = 1.0 / np.sqrt(np.real(np.diag(X)))
+        V = _herm(X * root[:, None] * root[None, :])
         primal = _real_trace_prod(A[i][None], V[None])[0] / (
             _real_trace_prod(B[i][None], V[None])[0] + noise[i]
         )
         t_s, u_s, repaired = _certificate(sol["t"][i], sol["u"][i], As[i], Bs[i], sig[i])
-        t_val = t_s * ell[i]
-        gap = abs(t_s - primal / ell[i]) / max(1.0, abs(primal / ell[i]))
+        t_val = t_s * a_scale[i]
+        gap = abs(t_val - primal) / max(ell[i], abs(primal))
         if gap <= 10 * tol:
             stat = "optimal"
         elif sol["status"][i] == "optimal":
             stat = "inaccurate"
         else:
             stat = str(sol["status"][i])
-        cert = P25Certificate(float(t_val), u_s * d[i] * ell[i], float(primal), repaired)
+        cert = P25Certificate(float(t_val), u_s * d[i] * a_scale[i], float(primal), repaired)
         out.append((t_val, V, float(sol["x"][i] / d[i]), stat, gap, int(sol["iterations"][i]), cert))
     per_slot_s = (time.perf_counter() - start) / N
     results = [

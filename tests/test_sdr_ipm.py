@@ -263,3 +263,76 @@ def test_rejects_bad_input():
         solve_p25_ipm(A, np.eye(4), 1.0)
     with pytest.raises(ValueError):
         solve_p25_ipm(A, np.full((3, 3), np.nan), 1.0)
+
+
+def test_regimes_all_certified_optimal():
+    """Noise from negligible to dominant, weak jamming, signal-free elements, many jammer
+    samples, n = 17..65 (both step rules' ranges): every slot ends certified optimal."""
+    rng = np.random.default_rng(13)
+    cases = []
+    for L in (16, 36, 64):
+        cases.append(los_instance(L, rng, T=100))
+        A, B, noise = los_instance(L, rng)
+        cases.append((A, B, noise * 1e3))
+        cases.append(rayleigh_instance(L, rng, noise=1e-4))
+        A, B, noise = rayleigh_instance(L, rng)
+        cases.append((A, B * 1e-6, noise))
+        A, B, noise = rayleigh_instance(L, rng)
+        dead = rng.random(L + 1) < 0.3
+        A = A.copy()
+        A[dead, :] = 0.0
+        A[:, dead] = 0.0
+        cases.append((A, B, noise))
+    for A, B, noise in cases:
+        (res,), (cert,) = solve_p25_ipm_certified(A, B, noise)
+        assert res.status == "optimal"
+        assert res.duality_gap <= 10 * TOL
+        assert cert.primal_value <= res.value * (1 + 1e-12)
+
+
+def test_line_of_sight_geometry():
+    """The cascaded vector follows the stated model: entry l is conj(h_gi_l) h_iu_l with
+    |h| = sqrt(rho)/distance and UPA steering phases; the last entry is the direct link."""
+    from irs_lib import bench_p2 as bp
+
+    uav = np.array([120.0, 60.0, 100.0])
+    v = bp.cascaded_vector(bp.GN_POS_M, uav, 2, 3)
+    d_gi = np.linalg.norm(bp.GN_POS_M - bp.IRS_POS_M)
+    d_iu = np.linalg.norm(uav - bp.IRS_POS_M)
+    d_gu = np.linalg.norm(uav - bp.GN_POS_M)
+    np.testing.assert_allclose(np.abs(v[:-1]), bp.RHO / (d_gi * d_iu), rtol=1e-12)
+    assert abs(v[-1]) == pytest.approx(np.sqrt(bp.RHO) / d_gu, rel=1e-12)
+    # element (ix, iz) = (1, 2) is l = 1 * 3 + 2; its phase relative to element 0
+    phase = lambda p, d: 2 * np.pi * bp.SPACING_M * ((p[0] - bp.IRS_POS_M[0]) + 2 * (p[2] - bp.IRS_POS_M[2])) / d / bp.LAMBDA_M
+    expected = phase(bp.GN_POS_M, d_gi) - phase(uav, d_iu)
+    got = np.angle(v[5] / v[0])
+    assert np.angle(np.exp(1j * (got - expected))) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_benchmark_smoke():
+    """irs_lib.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
+    from irs_lib.bench_p2 import run, summary_table
+
+    df = run(Ls=(4,), n_slots=1, repeats=1)
+    assert {"clarabel", "scs", "ipm", "ipm_batch"} <= set(df.solver)
+    assert (df[df.solver.str.startswith("ipm")].statuses == "optimal").all()
+    assert (df[df.solver != "bcd"].max_rel_diff_vs_ipm < 1e-5).all()
+    table = summary_table(df)
+    assert (table["speedup_ipm"] > 0).all()
+
+
+def test_certificate_repair_by_raising_t_is_tight():
+    """Near the optimum Z is singular: a dual point with t slightly too small is repaired by
+    raising t, not by the uniform shift of u (which would cost n * deficit / noise)."""
+    rng = np.random.default_rng(14)
+    A, B, noise = los_instance(16, rng)
+    (res,), (cert,) = solve_p25_ipm_certified(A, B, noise)
+    t_bad = cert.t * (1 - 1e-6)
+    Z_bad = t_bad * B + np.diag(cert.u) - A
+    assert np.linalg.eigvalsh(Z_bad)[0] < 0
+    t, u, repaired = _certificate(t_bad, cert.u, A, B, noise)
+    assert repaired
+    np.testing.assert_array_equal(u, cert.u)  # the t-repair was chosen
+    assert np.linalg.eigvalsh(t * B + np.diag(u) - A)[0] >= 0.0
+    assert noise * t - u.sum() >= 0.0
+    assert t_bad < t <= cert.t * (1 + 1e-6)
