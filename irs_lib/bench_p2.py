@@ -134,7 +134,8 @@ def blas_threads(n_threads: int):
     libraries do not expose it); restores the previous counts. Used for single-core timings."""
     libs = []
     for pkg in ("numpy", "scipy"):
-        folder = os.path.join(os.path.dirname(importlib.import_module(pkg).__file__), "..", pkg + ".libs")
+        root = os.path.dirname(importlib.import_module(pkg).__file__)
+        folder = os.path.join(root, "..", pkg + ".libs")
         for path in glob.glob(os.path.join(folder, "libscipy_openblas*.so*")):
             lib = ctypes.CDLL(path)
             for suffix in ("64_", ""):
@@ -166,7 +167,11 @@ class CvxpyP25:
         self.sigma = cp.Parameter(nonneg=True)
         X = cp.Variable((n, n), hermitian=True)
         k = cp.Variable(nonneg=True)
-        cons = [cp.real(cp.diag(X)) == k, cp.real(cp.trace(self.B @ X)) + self.sigma * k == 1, X >> 0]
+        cons = [
+            cp.real(cp.diag(X)) == k,
+            cp.real(cp.trace(self.B @ X)) + self.sigma * k == 1,
+            X >> 0,
+        ]
         self.problem = cp.Problem(cp.Maximize(cp.real(cp.trace(self.A @ X))), cons)
         assert self.problem.is_dpp()
         self.problem.get_problem_data(solver)  # compile once, outside the timings
@@ -277,7 +282,9 @@ def run(
                     res, t_bcd = _min_time(lambda: bcd(a, B / noise[:, None, None], 1.0), repeats)
                     values["bcd"] = np.asarray(res.value, dtype=float)
                     seconds["bcd"] = t_bcd / n_slots
-                    statuses["bcd"] = sorted({"converged" if c else "not converged" for c in res.converged})
+                    statuses["bcd"] = sorted(
+                        {"converged" if c else "not converged" for c in res.converged}
+                    )
                     bcd_db = 10 * np.log10(values["ipm"] / values["bcd"])
                 for name in values:
                     rows.append(
@@ -294,8 +301,8 @@ def run(
                                 np.max(np.abs(values[name] - values["ipm"]) / values["ipm"])
                             ),
                             max_ipm_gap=ipm_gap if name.startswith("ipm") else float("nan"),
-                            bcd_gap_db_mean=float(np.mean(bcd_db)) if name == "bcd" else float("nan"),
-                            bcd_gap_db_max=float(np.max(bcd_db)) if name == "bcd" else float("nan"),
+                            bcd_gap_db_mean=float(np.mean(bcd_db)) if name == "bcd" else np.nan,
+                            bcd_gap_db_max=float(np.max(bcd_db)) if name == "bcd" else np.nan,
                             statuses=",".join(statuses[name]),
                         )
                     )
@@ -339,7 +346,9 @@ def main():
 
     start = time.perf_counter()
     df = run()
-    with pd.option_context("display.width", 200, "display.max_columns", 30, "display.float_format", "{:.3g}".format):
+    fmt = "{:.3g}".format
+    with pd.option_context("display.width", 200, "display.max_columns", 30,
+                           "display.float_format", fmt):
         print(df.to_string(index=False))
         print()
         print(summary_table(df).to_string())

@@ -1,4 +1,4 @@
-"""Structured primal-dual interior-point solver for the Charnes-Cooper SDR (P2.5), method "sdr_fast".
+"""Structured primal-dual interior-point method for the Charnes-Cooper SDR (P2.5): "sdr_fast".
 
 Problem (one slot, n = L + 1)
 -----------------------------
@@ -77,14 +77,17 @@ Results are mapped back: value = t_s sqrt(ell ub), k = x_s / d, V = X_s / x_s re
 diagonal; the reported gap is |t - p| / max(ell, |p|) (p the ratio of the returned V), i.e.
 |primal - dual| / max(1, |primal|) of the problem with A divided by ell (value >= 1 there).
 
-Termination (per slot, scaled problem): relative gap (t - p)/max(ell_s, |p|) (ell_s the scaled
-lower bound) with
-p = tr(A X)/(tr(B X) + sigma x), relative diagonal residual max_i |X_ii - x|/x, |r_p0| and the
-relative dual residuals all <= tol; or a stall in the end game (see _solve_scaled). The reported
-value is a certified upper bound (dual point checked by Cholesky), the reported gap compares it
-with the exact ratio of the returned V, and the status is "optimal" when that gap is <= 10 tol.
-Cost at n = 101: about 13 iterations (line of sight) to 20-25 (i.i.d. channels whose jammer a
-high-rank V can null), each a dozen n x n products and factorisations.
+Termination (per slot, scaled problem): relative gap (t - p)/max(ell_s, |p|) with
+p = tr(A X)/(tr(B X) + sigma x) and ell_s the scaled lower bound, relative diagonal residual
+max_i |X_ii - x|/x, |r_p0| and the relative dual residuals all <= tol; or a stall in the end game
+(see _solve_scaled). The reported value is a certified upper bound (dual point checked by
+Cholesky), the reported gap compares it with the exact ratio of the returned V, and the status is
+"optimal" when that gap is <= 10 tol.
+
+Cost at n = 101: 13-15 iterations in line of sight, 20-25 for i.i.d. channels whose jammer a
+high-rank V can null, each a dozen n x n products and factorisations. Known hard regime: i.i.d.
+channels with T < n and noise 1e-4 of the signal (1/sigma_s ~ 1e6, the jammer nulled exactly):
+40-70 iterations, and a few slots stop "stalled" at a relative gap near 1e-8 (status says so).
 """
 
 from __future__ import annotations
@@ -367,8 +370,8 @@ def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
 
     A, B: (N, n, n) scaled data; sig: (N,) scaled noise; floor: (N,) a positive lower bound on
     the scaled value (the gap is relative to max(floor, |primal|)); stopping rule and start in the
-    module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and status
-    (N,) ("optimal", "max_iter", or "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 %
+    module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and
+    status (N,) ("optimal", "max_iter", or "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 %
     drop of it in _STALL_ITERATIONS iterations, as rounding ends the progress of ill-conditioned
     slots near the optimum), gap (N,), iterations (N,).
     """
@@ -501,7 +504,9 @@ def _as_stack(A, B, noise):
     if B.ndim == 2:
         B = B[None]
     if A.ndim != 3 or A.shape[1] != A.shape[2] or A.shape != B.shape:
-        raise ValueError(f"A and B must be (n, n) or (N, n, n) of equal shape, got {A.shape}, {B.shape}")
+        raise ValueError(
+            f"A and B must be (n, n) or (N, n, n) of equal shape, got {A.shape}, {B.shape}"
+        )
     if noise.size == 1 and A.shape[0] > 1:
         noise = np.full(A.shape[0], noise[0])
     if noise.shape != (A.shape[0],):
@@ -596,7 +601,8 @@ def solve_p25_ipm_certified(
         else:
             stat = str(sol["status"][i])
         cert = P25Certificate(float(t_val), u_s * d[i] * a_scale[i], float(primal), repaired)
-        out.append((t_val, V, float(sol["x"][i] / d[i]), stat, gap, int(sol["iterations"][i]), cert))
+        k = float(sol["x"][i] / d[i])
+        out.append((t_val, V, k, stat, gap, int(sol["iterations"][i]), cert))
     per_slot_s = (time.perf_counter() - start) / N
     results = [
         SdrResult(float(v), V, k, s, float(g), it, per_slot_s) for v, V, k, s, g, it, _ in out

@@ -53,7 +53,7 @@ def cvxpy_p25(A, B, noise, solver, **opts):
 
 
 def cvxpy_d25(A, B, noise, solver, **opts):
-    """The dual D2.5 (min t s.t. t B + diag(u) - A >= 0, noise t >= sum u) in cvxpy, same scaling."""
+    """The dual D2.5 (min t s.t. t B + diag(u) - A >= 0, noise t >= sum u), same scaling."""
     n = A.shape[0]
     d = np.real(np.trace(B)) + noise
     t = cp.Variable()
@@ -229,7 +229,8 @@ def test_ritz_and_eigen_step_rules_agree():
 
 def test_batch_equals_single_and_is_deterministic():
     rng = np.random.default_rng(9)
-    cases = [rayleigh_instance(36, rng) for _ in range(2)] + [los_instance(36, rng) for _ in range(2)]
+    cases = [rayleigh_instance(36, rng) for _ in range(2)]
+    cases += [los_instance(36, rng) for _ in range(2)]
     A = np.stack([c[0] for c in cases])
     B = np.stack([c[1] for c in cases])
     noise = np.array([c[2] for c in cases])
@@ -303,8 +304,13 @@ def test_line_of_sight_geometry():
     np.testing.assert_allclose(np.abs(v[:-1]), bp.RHO / (d_gi * d_iu), rtol=1e-12)
     assert abs(v[-1]) == pytest.approx(np.sqrt(bp.RHO) / d_gu, rel=1e-12)
     # element (ix, iz) = (1, 2) is l = 1 * 3 + 2; its phase relative to element 0
-    phase = lambda p, d: 2 * np.pi * bp.SPACING_M * ((p[0] - bp.IRS_POS_M[0]) + 2 * (p[2] - bp.IRS_POS_M[2])) / d / bp.LAMBDA_M
-    expected = phase(bp.GN_POS_M, d_gi) - phase(uav, d_iu)
+
+    def steering_phase(p, dist):  # 2 pi d (ix phi_x + iz phi_z) / lambda for (ix, iz) = (1, 2)
+        rel = p - bp.IRS_POS_M
+        return 2 * np.pi * bp.SPACING_M * (rel[0] + 2 * rel[2]) / dist / bp.LAMBDA_M
+
+    # conj(h_gi) h_iu: the GN steering phase enters conjugated, the UAV one as is (both -phase)
+    expected = steering_phase(bp.GN_POS_M, d_gi) - steering_phase(uav, d_iu)
     got = np.angle(v[5] / v[0])
     assert np.angle(np.exp(1j * (got - expected))) == pytest.approx(0.0, abs=1e-9)
 
