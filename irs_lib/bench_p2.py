@@ -340,12 +340,24 @@ def summary_table(df):
     return out
 
 
+def matmul_probe_us(n: int = 101, threads: int = 1, repeats: int = 50) -> float:
+    """Least time (microseconds) of one n x n complex matrix product on `threads` BLAS threads: a
+    yardstick printed next to the timings, which vary with the load of a shared machine."""
+    rng = np.random.default_rng(0)
+    M = rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))
+    with blas_threads(threads):
+        _, best = _min_time(lambda: M @ M, repeats)
+    return best * 1e6
+
+
 def main():
     """Run the benchmark with its defaults and print the summary table (about 2-4 minutes)."""
     import pandas as pd
 
     start = time.perf_counter()
+    probe_before = matmul_probe_us()
     df = run()
+    probe_after = matmul_probe_us()
     fmt = "{:.3g}".format
     with pd.option_context("display.width", 200, "display.max_columns", 30,
                            "display.float_format", fmt):
@@ -353,7 +365,9 @@ def main():
         print()
         print(summary_table(df).to_string())
     hook = "irs_lib.phase_bcd.solve_p23_bcd" if bcd_hook() is not None else "missing (bcd_hook)"
-    print(f"\nBCD: {hook}. Single BLAS thread. Total {time.perf_counter() - start:.0f} s.")
+    print(f"\nBCD: {hook}. Single BLAS thread; a 101 x 101 complex product took "
+          f"{probe_before:.0f} us before and {probe_after:.0f} us after the run. "
+          f"Total {time.perf_counter() - start:.0f} s.")
 
 
 if __name__ == "__main__":

@@ -440,7 +440,8 @@ def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
             RDW = R_D @ W
             XRDW = Xa @ RDW
         lin = _linearise(Xa, xa, W, za, Ba, sa, r_p, R_D, r_z)
-        mu = (_inner(Xa, Za) + xa * za) / nc
+        inner_xz = _inner(Xa, Za)
+        mu = (inner_xz + xa * za) / nc
 
         # predictor (affine scaling): R_C = -X Z, r_c = -x z
         dXa, dxa, dta, dua, dZa, dza = _direction(lin, -Xa - XRDW, -xa - xa * r_z / za)
@@ -448,8 +449,9 @@ def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
         lam_z, vec_z = _min_eig_scaled(Lz_inv, dZa, None, _KRYLOV_LEVELS_PREDICTOR, exact, True)
         ap = np.minimum(1.0, np.minimum(_step_from_eig(lam_x), _max_step_pos(xa, dxa)))
         ad = np.minimum(1.0, np.minimum(_step_from_eig(lam_z), _max_step_pos(za, dza)))
+        # <X + ap dXa, Z + ad dZa> expanded: no temporaries
         mu_aff = (
-            _inner(Xa + ap[:, None, None] * dXa, Za + ad[:, None, None] * dZa)
+            inner_xz + ad * _inner(Xa, dZa) + ap * _inner(dXa, Za) + ap * ad * _inner(dXa, dZa)
             + (xa + ap * dxa) * (za + ad * dza)
         ) / nc
         gamma = np.clip(mu_aff / mu, 0.0, 1.0) ** np.maximum(1.0, 3.0 * np.minimum(ap, ad) ** 2)
