@@ -187,7 +187,6 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         q0 = initial_trajectory(system, d.initial_trajectory)
     # start: p = p_avg, then P2 and P1 at Q^(0) (Algorithm 2, lines 3-6)
     p_start = np.full(system.n_slots, system.p_avg_w)
-    t_start = time.perf_counter()
     try:
         sol, pd, t_p2, t_p1 = des.consistent(q0, p_start)
         # one more pass so that P2 sees the water-filled power (Algorithm 2 alternates P1 and P2)
