@@ -5,6 +5,9 @@ solver and prints seconds per slot for cvxpy+Clarabel, cvxpy+SCS and the structu
 method of :mod:`irs_lib.sdr_ipm`, the relative value difference of each to the best reference, and
 the speed-up of the IPM over the fastest general solver. When :mod:`irs_lib.phase_bcd` provides a
 batched coordinate ascent, its time per slot and its SINR gap in dB to the SDR bound are added.
+All timings run on one BLAS thread (and one Clarabel thread), which is also what these small
+dense kernels run fastest on when the machine is shared; main() prints the time of one
+101 x 101 complex matrix product before and after as a yardstick of the machine's state.
 
 Instances (self-contained, independent of the project's channel modules):
 
@@ -28,6 +31,7 @@ import glob
 import importlib
 import os
 import time
+import warnings
 from contextlib import contextmanager
 
 import cvxpy as cp
@@ -181,7 +185,9 @@ class CvxpyP25:
         self.A.value, self.B.value, self.sigma.value = A / d, B / d, noise / d
         start = time.perf_counter()
         try:
-            self.problem.solve(solver=self.solver, **self.options)
+            with warnings.catch_warnings():  # "may be inaccurate": the status is reported
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=self.solver, **self.options)
             status = self.problem.status
         except cp.SolverError as err:
             status = f"error: {err}"
