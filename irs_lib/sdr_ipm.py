@@ -69,10 +69,13 @@ Scaling and start
 Before the solve, A, B and sigma are divided by d = tr(B) + sigma (tr B_s + sigma_s = 1), and A
 further by sqrt(ell ub), the geometric middle of a lower bound ell (the better of the feasible
 points V = I and V = s s^H with s phase-aligned with a: exact in line of sight) and an upper bound
-ub (the trace relaxation tr V = n: close when a high-rank V nulls the jammer), so the scaled value
-is near 1 in both regimes. The scaled x is at most 1/sigma_s: about 1 when the jammer cannot be
-nulled (line of sight), up to 1/sigma_s when it can (i.i.d. channels with T < n); the start is
-X = xi I, x = xi with xi = sqrt(1/sigma_s), Z = zeta I, z = zeta (zeta = _START_Z), t = u = 0.
+ub (the smaller of the trace relaxation tr V = n, close when a high-rank V nulls the jammer, and
+sum_ij |A_ij| / (jamming floor + sigma), close in line of sight, where the jamming floor
+tr B - sum_{i != j} |B_ij| <= tr(B V) is positive because the direct jammer path dominates), so
+the scaled value is near 1 in both regimes. The scaled x* = 1/(tr(B_s V*) + sigma_s) lies between
+about 1 and x_max = 1/(floor_s + sigma_s): x_max ~ 1 in line of sight, 1/sigma_s when the jammer
+can be nulled (i.i.d. channels with T < n). The start is X = xi I, x = xi with xi = sqrt(x_max),
+Z = zeta I, z = zeta (zeta = _START_Z), t = u = 0.
 Results are mapped back: value = t_s sqrt(ell ub), k = x_s / d, V = X_s / x_s rescaled to unit
 diagonal; the reported gap is |t - p| / max(ell, |p|) (p the ratio of the returned V), i.e.
 |primal - dual| / max(1, |primal|) of the problem with A divided by ell (value >= 1 there).
@@ -84,7 +87,7 @@ max_i |X_ii - x|/x, |r_p0| and the relative dual residuals all <= tol; or a stal
 Cholesky), the reported gap compares it with the exact ratio of the returned V, and the status is
 "optimal" when that gap is <= 10 tol.
 
-Cost at n = 101: 13-15 iterations in line of sight, 20-25 for i.i.d. channels whose jammer a
+Cost at n = 101: 11-12 iterations in line of sight, 20-25 for i.i.d. channels whose jammer a
 high-rank V can null, each a dozen n x n products and factorisations. Known hard regime: i.i.d.
 channels with T < n and noise 1e-4 of the signal (1/sigma_s ~ 1e6, the jammer nulled exactly):
 40-70 iterations, and a few slots stop "stalled" at a relative gap near 1e-8 (status says so).
@@ -273,16 +276,33 @@ def _advance_psd(P: np.ndarray, L: np.ndarray, D: np.ndarray, alpha: np.ndarray,
     return Pn, Ln, alpha
 
 
-def _upper_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Upper bound on the P2.5 value: relax diag(V) = 1 to tr(V) = n (the trace relaxation).
+def _jamming_floor(B: np.ndarray) -> np.ndarray:
+    """Lower bound on tr(B V) over V >= 0 with diag(V) = 1: max(0, tr B - sum_{i != j} |B_ij|).
 
-    tr(A V)/(tr(B V) + sigma) = tr(A V)/tr(C V) with C = B + (sigma/n) I when tr V = n, whose
-    maximum over V >= 0 is lambda_max(C^{-1} A) <= tr(C^{-1} A) (equal for rank-one A).
-    A, B: (N, n, n); sigma: (N,). Returns (N,) (linear SINR).
+    |V_ij| <= sqrt(V_ii V_jj) = 1 bounds the off-diagonal part. Positive when one entry (the
+    direct jammer-UAV path in line of sight) dominates: the jammer then cannot be nulled.
+    B: (N, n, n) -> (N,) (power units of B).
+    """
+    absB = np.abs(B)
+    diag = np.real(np.diagonal(B, axis1=1, axis2=2))
+    off = absB.sum(axis=(1, 2)) - np.abs(diag).sum(axis=1)
+    return np.maximum(0.0, diag.sum(axis=1) - off)
+
+
+def _upper_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Upper bound on the P2.5 value: the smaller of two relaxations.
+
+    Trace relaxation (diag(V) = 1 -> tr(V) = n): tr(A V)/(tr(B V) + sigma) = tr(A V)/tr(C V) with
+    C = B + (sigma/n) I, whose maximum over V >= 0 is lambda_max(C^{-1} A) <= tr(C^{-1} A) (equal
+    for rank-one A): close when a high-rank V nulls the jammer. Entry bound: tr(A V) <=
+    sum_ij |A_ij| (= (sum |a_i|)^2 for A = conj(a) a^T) over the jamming floor plus sigma: close
+    in line of sight. A, B: (N, n, n); sigma: (N,). Returns (N,) (linear SINR).
     """
     n = A.shape[-1]
     C = _plus_diag(B, np.broadcast_to((sigma / n)[:, None], (A.shape[0], n)))
-    return np.real(np.trace(np.linalg.solve(C, A), axis1=1, axis2=2))
+    trace_bound = np.real(np.trace(np.linalg.solve(C, A), axis1=1, axis2=2))
+    entry_bound = np.abs(A).sum(axis=(1, 2)) / (_jamming_floor(B) + sigma)
+    return np.minimum(trace_bound, entry_bound)
 
 
 def _lower_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -357,20 +377,12 @@ def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
     return dX, dx, dt, du, dZ, dz
 
 
-def _start_point(sig: np.ndarray):
-    """Start scales (xi, zeta), each (N,), for the scaled noise sig (N,): X0 = xi I, Z0 = zeta I.
-
-    The scaled x* lies in (0, 1/sig]: xi = sqrt(1/sig) is the geometric middle of that range.
-    """
-    return np.sqrt(1.0 / sig), np.full(sig.shape, _START_Z)
-
-
-def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
+def _solve_scaled(A, B, sig, floor, xi, tol, max_iter, exact_steps):
     """Mehrotra predictor-corrector HKM method on the scaled P2.5 / D2.5 for a stack of slots.
 
     A, B: (N, n, n) scaled data; sig: (N,) scaled noise; floor: (N,) a positive lower bound on
-    the scaled value (the gap is relative to max(floor, |primal|)); stopping rule and start in the
-    module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and
+    the scaled value (the gap is relative to max(floor, |primal|)); xi: (N,) start scale of X and
+    x (X0 = xi I); stopping rule and start in the module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and
     status (N,) ("optimal", "max_iter", or "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 %
     drop of it in _STALL_ITERATIONS iterations, as rounding ends the progress of ill-conditioned
     slots near the optimum), gap (N,), iterations (N,).
@@ -378,7 +390,7 @@ def _solve_scaled(A, B, sig, floor, tol, max_iter, exact_steps):
     N, n, _ = A.shape
     eye = np.eye(n)
     exact = exact_steps or n <= _EXACT_MAX_N
-    xi, zeta = _start_point(sig)
+    zeta = np.full(N, _START_Z)
     X = xi[:, None, None] * eye + 0j
     Lx = np.sqrt(xi)[:, None, None] * eye + 0j
     Z = zeta[:, None, None] * eye + 0j
@@ -584,7 +596,9 @@ def solve_p25_ipm_certified(
     As = A / (d * a_scale)[:, None, None]
     Bs = B / d[:, None, None]
     sig = noise / d
-    sol = _solve_scaled(As, Bs, sig, ell / a_scale, tol, max_iter, step_rule == "eig")
+    # the scaled x* = 1/(tr(B_s V*) + sig) lies in [~1, x_max]: start at the geometric middle
+    x_max = 1.0 / (_jamming_floor(Bs) + sig)
+    sol = _solve_scaled(As, Bs, sig, ell / a_scale, np.sqrt(x_max), tol, max_iter, step_rule == "eig")
     out = []
     for i in range(N):
         X = sol["X"][i]

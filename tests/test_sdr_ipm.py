@@ -11,6 +11,9 @@ import pytest
 from irs_lib.bench_p2 import blas_threads, los_instance, rayleigh_instance
 from irs_lib.sdr_ipm import (
     _certificate,
+    _jamming_floor,
+    _lower_bound,
+    _upper_bound,
     solve_p25_ipm,
     solve_p25_ipm_batch,
     solve_p25_ipm_certified,
@@ -142,6 +145,10 @@ def test_primal_and_dual_certificates(case, solved):
     # value equals the primal objective within the reported gap, and the gap is small
     assert -1e-13 * res.value <= res.value - primal <= (res.duality_gap + 1e-12) * res.value
     assert res.duality_gap <= 10 * TOL
+    # the scaling bounds of the solver bracket the value
+    args = (A[None], B[None], np.array([noise]))
+    assert _lower_bound(*args)[0] <= primal * (1 + 1e-12)
+    assert res.value <= _upper_bound(*args)[0] * (1 + 1e-12)
     # Charnes-Cooper scale: k = 1 / (tr(B V) + noise) at the optimum
     assert res.k * (np.real(np.trace(B @ V)) + noise) == pytest.approx(1.0, rel=1e-6)
 
@@ -342,3 +349,18 @@ def test_certificate_repair_by_raising_t_is_tight():
     assert np.linalg.eigvalsh(t * B + np.diag(u) - A)[0] >= 0.0
     assert noise * t - u.sum() >= 0.0
     assert t_bad < t <= cert.t * (1 + 1e-6)
+
+
+def test_jamming_floor_bounds_every_unit_diagonal_v():
+    """tr B - sum_{i != j} |B_ij| <= tr(B V) for V >= 0, diag(V) = 1; positive in line of sight."""
+    rng = np.random.default_rng(15)
+    A, B, noise = los_instance(16, rng)
+    floor = _jamming_floor(B[None])[0]
+    assert floor > 0.5 * np.real(B[-1, -1])  # the direct jammer path dominates
+    n = B.shape[0]
+    for _ in range(200):
+        G = rng.standard_normal((n, 3)) + 1j * rng.standard_normal((n, 3))
+        G /= np.linalg.norm(G, axis=1, keepdims=True)  # rows of unit norm: V = G G^H
+        assert np.real(np.trace(B @ G @ G.conj().T)) >= floor * (1 - 1e-12)
+    _, B_ray, _ = rayleigh_instance(16, rng, T=20)
+    assert _jamming_floor(B_ray[None])[0] == 0.0
