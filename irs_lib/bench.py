@@ -26,16 +26,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .bench_p2 import least_time
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _best_of(fn, repeats=3):
-    best, out = float("inf"), None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
@@ -54,7 +47,7 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
         uav = initial_trajectory(s, "via_gn")[1:]
         a, b = des._p2_data(uav, np.full(s.n_slots, s.p_avg_w))
         noise = np.full(s.n_slots, s.noise_w)
-        pd_, t = _best_of(lambda: design_phases(a, b, noise, method="bcd", mu1=p.design.mu1), 2)
+        pd_, t = least_time(lambda: design_phases(a, b, noise, method="bcd", mu1=p.design.mu1), 2)
         slots = np.linspace(0, s.n_slots - 1, 5).round().astype(int)
         t0 = time.perf_counter()
         bound = sdr_bounds_bps_hz(a, b, noise, pd_.alpha, slots)
@@ -75,8 +68,8 @@ def bench_p1(sizes=(100, 2000), seed=0) -> pd.DataFrame:
     for n in sizes:
         rng = np.random.default_rng([seed, n])
         gain = 10 ** rng.uniform(6, 9, n)                 # SINR per watt, 60-90 dB
-        pw, t_wf = _best_of(lambda: water_filling(gain, 1.0, 1.5))
-        pc, t_cv = _best_of(lambda: power_cvxpy(gain, 1.0, 1.5), 2)
+        pw, t_wf = least_time(lambda: water_filling(gain, 1.0, 1.5))
+        pc, t_cv = least_time(lambda: power_cvxpy(gain, 1.0, 1.5), 2)
         rows.append({"N": n, "water-filling ms": 1e3 * t_wf, "cvxpy+Clarabel ms": 1e3 * t_cv, "speed-up": t_cv / t_wf,
                      "rate difference (bit/s/Hz)": abs(average_rate_bps_hz(pw, gain) - average_rate_bps_hz(pc, gain))})
     return pd.DataFrame(rows)
@@ -100,7 +93,7 @@ def bench_p3(sizes=(50, 100, 200)) -> pd.DataFrame:
         t0 = time.perf_counter()
         solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1)
         first = time.perf_counter() - t0
-        _, again = _best_of(lambda: solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1), 3)
+        _, again = least_time(lambda: solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1), 3)
         rows.append({"N": n, "first solve incl. build (s)": first, "re-solve (s)": again, "re-solve per slot (ms)": 1e3 * again / n})
     return pd.DataFrame(rows)
 

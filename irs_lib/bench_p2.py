@@ -9,17 +9,12 @@ All timings run on one BLAS thread (and one Clarabel thread), which is also what
 dense kernels run fastest on when the machine is shared; main() prints the time of one
 101 x 101 complex matrix product before and after as a yardstick of the machine's state.
 
-Instances (self-contained, independent of the project's channel modules):
+Instances (:mod:`irs_lib.instances`, the project's own channel model):
 
-* line of sight (``los_instance``): the IRS-G geometry of the paper. IRS uniform planar array at
-  (201, 100, 5) m with Lx = Lz = sqrt(L) elements, GN at (200, 100, 0), UAV at height 100 m at a
-  random point of the straight path (0, 0, 100) -> (400, 200, 100), T = 20 jammer positions uniform
-  in a ball of radius 20 m around (250, 50, 0). Links: amplitude sqrt(rho)/distance, rho = 1e-3,
-  phase -2 pi distance / lambda, lambda = 0.4 m; IRS links times the UPA steering vector
-  exp(-1j 2 pi d (ix phi_x + iz phi_z) / lambda), d = lambda/2, phi_x = (x - x_r)/dist,
-  phi_z = (z - z_r)/dist. Cascaded coefficient of element l: conj(h_node_irs_l) h_irs_uav_l; the
-  direct node-UAV link is the last entry. Signal power 1 W, jammer power 1 W, noise 1e-14 W.
-  B = p_m sum_t alpha_t conj(b_t) b_t^T with random weights alpha (sum 1): rank-one dominated.
+* line of sight (``los_instance``): the paper's IRS-G geometry with Lx = Lz = sqrt(L) elements, the
+  UAV at a random point of the straight path q0 -> qN, T = 20 jammer positions uniform in the 20 m
+  ball around the nominal centre, signal and jammer power 1 W, the paper's noise power; B with random
+  weights alpha (sum 1): rank-one dominated.
 * i.i.d. Rayleigh (``rayleigh_instance``): a, b_t ~ CN(0, I), T = 20..50 samples with random
   weights; with T < n the jammer can be nulled by a high-rank V and the relaxation is not tight.
 """
@@ -37,52 +32,10 @@ from contextlib import contextmanager
 import cvxpy as cp
 import numpy as np
 
-LAMBDA_M = 0.4  # carrier wavelength (m)
-SPACING_M = LAMBDA_M / 2  # IRS element spacing (m)
-RHO = 1e-3  # path gain at 1 m (linear)
-IRS_POS_M = np.array([201.0, 100.0, 5.0])
-GN_POS_M = np.array([200.0, 100.0, 0.0])
-JAMMER_CENTRE_M = np.array([250.0, 50.0, 0.0])
-JAMMER_RADIUS_M = 20.0
-Q_START_M = np.array([0.0, 0.0, 100.0])
-Q_END_M = np.array([400.0, 200.0, 100.0])
+from irs_lib.instances import jammer_ball_samples, los_p2_instance, paper_system, rayleigh_p2_instance
+
 SIGNAL_POWER_W = 1.0
 JAMMER_POWER_W = 1.0
-NOISE_POWER_W = 1e-14
-
-
-def _upa_link(node_m: np.ndarray, Lx: int, Lz: int) -> np.ndarray:
-    """Line-of-sight channel between a node (3,) m and the IRS elements: (Lx*Lz,) complex.
-
-    sqrt(rho)/dist * exp(-1j 2 pi dist/lambda) * (u_x kron u_z), element l = ix * Lz + iz.
-    """
-    diff = node_m - IRS_POS_M
-    dist = float(np.linalg.norm(diff))
-    phi_x, phi_z = diff[0] / dist, diff[2] / dist
-    ix = np.arange(Lx)[:, None]
-    iz = np.arange(Lz)[None, :]
-    steer = np.exp(-1j * 2 * np.pi * SPACING_M * (ix * phi_x + iz * phi_z) / LAMBDA_M).ravel()
-    return np.sqrt(RHO) / dist * np.exp(-1j * 2 * np.pi * dist / LAMBDA_M) * steer
-
-
-def _direct_link(p_m: np.ndarray, q_m: np.ndarray) -> complex:
-    """Line-of-sight scalar channel between two points (3,) m."""
-    dist = float(np.linalg.norm(p_m - q_m))
-    return np.sqrt(RHO) / dist * np.exp(-1j * 2 * np.pi * dist / LAMBDA_M)
-
-
-def cascaded_vector(node_m: np.ndarray, uav_m: np.ndarray, Lx: int, Lz: int) -> np.ndarray:
-    """(L+1,) complex: conj(h_node_irs_l) h_irs_uav_l for l < L, then the direct link node-UAV."""
-    refl = np.conj(_upa_link(node_m, Lx, Lz)) * _upa_link(uav_m, Lx, Lz)
-    return np.append(refl, _direct_link(node_m, uav_m))
-
-
-def _ball_samples(rng: np.random.Generator, T: int) -> np.ndarray:
-    """T points (T, 3) m uniform in the ball of radius JAMMER_RADIUS_M around the jammer centre."""
-    direction = rng.standard_normal((T, 3))
-    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    radius = JAMMER_RADIUS_M * rng.random(T) ** (1.0 / 3.0)
-    return JAMMER_CENTRE_M + radius[:, None] * direction
 
 
 def _weighted_gram(b: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -91,7 +44,8 @@ def _weighted_gram(b: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
 
 def los_instance(L: int, rng: np.random.Generator, T: int = 20):
-    """Line-of-sight P2.5 data of one slot (geometry in the module docstring).
+    """Line-of-sight P2.5 data of one slot: the paper's IRS-G geometry (irs_lib.instances), the UAV at a
+    random point of the straight path q0 -> qN, T jammer positions uniform in the 20 m ball.
 
     L must be a perfect square (Lx = Lz = sqrt(L)). Returns (A, B, noise): A = p conj(a) a^T and
     B (n, n) complex in W, n = L + 1, noise in W.
@@ -99,14 +53,12 @@ def los_instance(L: int, rng: np.random.Generator, T: int = 20):
     side = int(round(np.sqrt(L)))
     if side * side != L:
         raise ValueError(f"L = {L} is not a perfect square")
-    uav = Q_START_M + rng.random() * (Q_END_M - Q_START_M)
-    a = cascaded_vector(GN_POS_M, uav, side, side)
-    b = np.stack([cascaded_vector(j, uav, side, side) for j in _ball_samples(rng, T)])
+    system = paper_system(side, side)
+    uav = system.q_start_m + rng.random() * (system.q_end_m - system.q_start_m)
+    a, b, noise = los_p2_instance(system, uav[None, :], jammer_ball_samples(system, (1, T), rng), SIGNAL_POWER_W, JAMMER_POWER_W)
     weights = rng.random(T)
     weights /= weights.sum()
-    A = SIGNAL_POWER_W * np.outer(np.conj(a), a)
-    B = JAMMER_POWER_W * _weighted_gram(b, weights)
-    return A, B, NOISE_POWER_W
+    return np.outer(np.conj(a[0]), a[0]), _weighted_gram(b[0], weights), float(noise[0])
 
 
 def rayleigh_instance(L: int, rng: np.random.Generator, T: int | None = None, noise: float = 0.1):
@@ -116,14 +68,12 @@ def rayleigh_instance(L: int, rng: np.random.Generator, T: int | None = None, no
 
     Returns (A, B, noise) with A, B (n, n) complex, n = L + 1.
     """
-    n = L + 1
     if T is None:
         T = int(rng.integers(20, 51))
-    a = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / np.sqrt(2)
-    b = (rng.standard_normal((T, n)) + 1j * rng.standard_normal((T, n))) / np.sqrt(2)
+    a, b, _ = rayleigh_p2_instance(rng, 1, L, T)
     weights = rng.random(T)
     weights /= weights.sum()
-    return np.outer(np.conj(a), a), _weighted_gram(b, weights), noise
+    return np.outer(np.conj(a[0]), a[0]), _weighted_gram(b[0], weights), noise
 
 
 def signal_vector(A: np.ndarray) -> np.ndarray:
@@ -209,7 +159,7 @@ def bcd_hook():
 FAMILIES = {"los": los_instance, "rayleigh": rayleigh_instance}
 
 
-def _min_time(fn, repeats):
+def least_time(fn, repeats=3):
     """(result of the last call, least wall time of `repeats` calls, seconds)."""
     best, out = float("inf"), None
     for _ in range(repeats):
@@ -274,8 +224,8 @@ def run(
                     seconds[name] = sum(o[2] for o in out) / n_slots
                     statuses[name] = sorted({o[1] for o in out})
                     ref = np.where([o[1] == cp.OPTIMAL for o in out], values[name], ref)
-                single, t_single = _min_time(lambda: [solve_p25_ipm(*c) for c in cases], repeats)
-                batch, t_batch = _min_time(lambda: solve_p25_ipm_batch(A, B, noise), repeats)
+                single, t_single = least_time(lambda: [solve_p25_ipm(*c) for c in cases], repeats)
+                batch, t_batch = least_time(lambda: solve_p25_ipm_batch(A, B, noise), repeats)
                 values["ipm"] = np.array([r.value for r in single])
                 values["ipm_batch"] = np.array([r.value for r in batch])
                 seconds["ipm"], seconds["ipm_batch"] = t_single / n_slots, t_batch / n_slots
@@ -285,7 +235,7 @@ def run(
                 bcd_db = None
                 if bcd is not None:
                     a = np.stack([signal_vector(Ai / ni) for Ai, ni in zip(A, noise)])
-                    res, t_bcd = _min_time(lambda: bcd(a, B / noise[:, None, None], 1.0), repeats)
+                    res, t_bcd = least_time(lambda: bcd(a, B / noise[:, None, None], 1.0), repeats)
                     values["bcd"] = np.asarray(res.value, dtype=float)
                     seconds["bcd"] = t_bcd / n_slots
                     statuses["bcd"] = sorted(
@@ -352,7 +302,7 @@ def matmul_probe_us(n: int = 101, threads: int = 1, repeats: int = 50) -> float:
     rng = np.random.default_rng(0)
     M = rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))
     with blas_threads(threads):
-        _, best = _min_time(lambda: M @ M, repeats)
+        _, best = least_time(lambda: M @ M, repeats)
     return best * 1e6
 
 

@@ -4,62 +4,29 @@ import numpy as np
 import pytest
 
 import irs_lib.phases as phases
+from irs_lib.instances import jammer_ball_samples, los_p2_instance, paper_system, rayleigh_p2_instance
 from irs_lib.errors import ConfigError
 from irs_lib.phase_bcd import ratio, signal_matrix, solve_p23_bcd, unit_modulus_vector
 from irs_lib.phase_sdr import recover_unit_modulus, solve_p25_cvxpy
 from irs_lib.phases import (design_phases, jamming_weights, sample_powers,
                             weighted_jamming_matrix, worst_sample_rate_bps_hz)
 
-WAVELENGTH_M = 0.4
-RHO = 1e-3                      # channel power gain at 1 m
-NOISE_W = 10 ** (-109 / 10) * 1e-3   # -169 dBm/Hz over 1 MHz
-GN_M = np.array([200.0, 100.0, 0.0])
-JAMMER_CENTRE_M = np.array([250.0, 50.0, 0.0])
 IRS_G_M = np.array([201.0, 100.0, 5.0])
 IRS_M_M = np.array([251.0, 50.0, 5.0])
 UAV_XY_M = np.array([[200.0, 100.0], [150.0, 60.0], [300.0, 150.0], [250.0, 50.0], [100.0, 180.0]])
 
 
-def _los(tx, rx):
-    d = np.linalg.norm(rx - tx, axis=-1)
-    return np.sqrt(RHO) / d * np.exp(-2j * np.pi * d / WAVELENGTH_M)
-
-
-def _steering(node, irs, lx, lz):
-    rel = node - irs
-    dist = np.linalg.norm(rel, axis=-1)
-    ix, iz = np.meshgrid(np.arange(lx), np.arange(lz), indexing="ij")
-    spacing = WAVELENGTH_M / 2
-    phase = (rel[..., 0] / dist)[..., None] * ix.ravel() + (rel[..., 2] / dist)[..., None] * iz.ravel()
-    return np.exp(-1j * 2 * np.pi * spacing * phase / WAVELENGTH_M)
-
-
-def _link(tx, uav, irs, lx, lz):
-    """[conj(h_tx_irs) * h_irs_uav, h_tx_uav]: (..., L+1)."""
-    h_tx_irs = _los(tx, irs)[..., None] * _steering(tx, irs, lx, lz)
-    h_irs_uav = _los(irs, uav)[..., None] * _steering(uav, irs, lx, lz)
-    return np.concatenate([np.conj(h_tx_irs) * h_irs_uav, _los(tx, uav)[..., None]], axis=-1)
-
-
 def los_instance(rng, lx=4, lz=4, n_samples=20, irs=IRS_G_M, p_w=1.0, p_jam_w=1.0):
-    """Paper-like geometry: UPA lx x lz IRS, GN, UAV at 100 m over the UAV_XY_M points, jammer
-    samples uniform in the ball of radius 20 m around the nominal centre. Returns a, b, noise_w."""
+    """Paper geometry: UPA lx x lz IRS, GN, UAV at 100 m over the UAV_XY_M points, jammer samples
+    uniform in the ball of radius 20 m around the nominal centre. Returns a, b, noise_w."""
+    system = paper_system(lx, lz, irs)
     uav = np.column_stack([UAV_XY_M, np.full(len(UAV_XY_M), 100.0)])
-    direction = rng.standard_normal((len(uav), n_samples, 3))
-    direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
-    radius = 20.0 * rng.uniform(0, 1, (len(uav), n_samples, 1)) ** (1 / 3)
-    jammers = JAMMER_CENTRE_M + radius * direction
-    a = np.sqrt(p_w) * _link(GN_M, uav, irs, lx, lz)
-    b = np.sqrt(p_jam_w) * _link(jammers, uav[:, None, :], irs, lx, lz)
-    return a, b, np.full(len(uav), NOISE_W)
+    jammers = jammer_ball_samples(system, (len(uav), n_samples), rng)
+    return los_p2_instance(system, uav, jammers, p_w, p_jam_w)
 
 
 def rayleigh_instance(rng, n_slots, n_elements, n_samples, jam_scale=1.0):
-    m = n_elements + 1
-    shape_a, shape_b = (n_slots, m), (n_slots, n_samples, m)
-    a = 1e-6 * (rng.standard_normal(shape_a) + 1j * rng.standard_normal(shape_a))
-    b = jam_scale * 1e-6 * (rng.standard_normal(shape_b) + 1j * rng.standard_normal(shape_b))
-    return a, b, np.full(n_slots, 1e-12)
+    return rayleigh_p2_instance(rng, n_slots, n_elements, n_samples, amplitude=np.sqrt(2) * 1e-6, jam_scale=jam_scale, noise_w=1e-12)
 
 
 def _brute_force_max(a, B, points_per_phase):

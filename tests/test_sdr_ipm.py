@@ -298,30 +298,6 @@ def test_regimes_all_certified_optimal():
         assert cert.primal_value <= res.value * (1 + 1e-12)
 
 
-def test_line_of_sight_geometry():
-    """The cascaded vector follows the stated model: entry l is conj(h_gi_l) h_iu_l with
-    |h| = sqrt(rho)/distance and UPA steering phases; the last entry is the direct link."""
-    from irs_lib import bench_p2 as bp
-
-    uav = np.array([120.0, 60.0, 100.0])
-    v = bp.cascaded_vector(bp.GN_POS_M, uav, 2, 3)
-    d_gi = np.linalg.norm(bp.GN_POS_M - bp.IRS_POS_M)
-    d_iu = np.linalg.norm(uav - bp.IRS_POS_M)
-    d_gu = np.linalg.norm(uav - bp.GN_POS_M)
-    np.testing.assert_allclose(np.abs(v[:-1]), bp.RHO / (d_gi * d_iu), rtol=1e-12)
-    assert abs(v[-1]) == pytest.approx(np.sqrt(bp.RHO) / d_gu, rel=1e-12)
-    # element (ix, iz) = (1, 2) is l = 1 * 3 + 2; its phase relative to element 0
-
-    def steering_phase(p, dist):  # 2 pi d (ix phi_x + iz phi_z) / lambda for (ix, iz) = (1, 2)
-        rel = p - bp.IRS_POS_M
-        return 2 * np.pi * bp.SPACING_M * (rel[0] + 2 * rel[2]) / dist / bp.LAMBDA_M
-
-    # conj(h_gi) h_iu: the GN steering phase enters conjugated, the UAV one as is (both -phase)
-    expected = steering_phase(bp.GN_POS_M, d_gi) - steering_phase(uav, d_iu)
-    got = np.angle(v[5] / v[0])
-    assert np.angle(np.exp(1j * (got - expected))) == pytest.approx(0.0, abs=1e-9)
-
-
 def test_benchmark_smoke():
     """irs_lib.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
     from irs_lib.bench_p2 import run, summary_table
