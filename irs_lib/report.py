@@ -152,7 +152,7 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
     parts = [
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>IRS-assisted UAV under jamming: reproduction report</title>",
         "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}table{border-collapse:collapse;"
-        "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee}"
+        "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee;text-align:left}"
         "img{max-width:100%;border:1px solid #ddd}figure{margin:1.5em 0}.missing{color:#b00}</style></head><body>",
         "<h1>Robust trajectory and communication design in IRS-assisted UAV communication under jamming: reproduction report</h1>",
         "<p>Every number on this page was computed by the pipeline from the result files: rates are the evaluator's, "
