@@ -30,7 +30,8 @@ SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radiu
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
 # modules that change no number of a design run (presentation, orchestration): edits to them keep cached points
 last_run_counts = {"computed": 0, "reused": 0}   # of the latest run_sweep in this process (for its log line)
-_PRESENTATION = {"sweeps", "report", "claims", "plotting", "recording", "cli", "cli_solve", "bench", "bench_p2", "__main__"}
+_PRESENTATION = {"sweeps", "report", "claims", "plotting", "recording", "cli", "cli_solve", "bench", "bench_p2", "instances",
+                 "__main__"}
 
 
 @dataclass(frozen=True)
