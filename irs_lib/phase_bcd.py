@@ -25,14 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from irs_lib.gains import aligned_phases, unit_modulus_vector  # noqa: F401 (re-exported)
+
 TWO_PI = 2.0 * np.pi
-
-
-def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
-    """s = [e^{j theta}, 1]: theta (..., L) radians -> (..., L+1) complex128."""
-    theta = np.asarray(theta, dtype=float)
-    ones = np.ones(theta.shape[:-1] + (1,), dtype=complex)
-    return np.concatenate([np.exp(1j * theta), ones], axis=-1)
 
 
 def phases_of(s: np.ndarray) -> np.ndarray:
@@ -56,10 +51,9 @@ def project_unit_modulus(x: np.ndarray) -> np.ndarray:
 
 
 def aligned_unit_modulus(a: np.ndarray) -> np.ndarray:
-    """Signal-aligned s: theta_l = angle(a_{L+1}) - angle(a_l) co-phases every reflected path with the
-    direct path, which maximises |a @ s|^2 exactly. a (..., M) -> s (..., M)."""
-    a = np.asarray(a, dtype=complex)
-    return unit_modulus_vector(np.angle(a[..., -1:]) - np.angle(a[..., :-1]))
+    """Signal-aligned s (:func:`irs_lib.gains.aligned_phases`): every reflected path co-phased with the
+    direct one, which maximises |a @ s|^2 exactly. a (..., M) -> s (..., M)."""
+    return unit_modulus_vector(aligned_phases(np.asarray(a, dtype=complex)))
 
 
 def quadratic_form(s: np.ndarray, Q: np.ndarray) -> np.ndarray:
