@@ -68,6 +68,16 @@ def save_figure(fig, figures_dir: str | Path, name: str) -> list[Path]:
     return out
 
 
+def label_axis(ax, xlabel: str | None, ylabel: str, title: str, legend_size: int = 7, grid_axis: str = "both", **legend) -> None:
+    """The labels, title, grid and legend every panel carries."""
+    if xlabel is not None:
+        ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, axis=grid_axis)
+    ax.legend(fontsize=legend_size, **legend)
+
+
 def draw_scene(ax, system, label_irs: dict[str, np.ndarray] | None = None) -> None:
     """GN, jammer centre with its uncertainty disc, start/end and IRS positions on an (x, y) axis."""
     from matplotlib.patches import Circle
@@ -119,12 +129,8 @@ def trajectory_panels(summary: pd.DataFrame, results_dir: str | Path, radii=None
                             arrowprops={"arrowstyle": "-", "color": st["color"], "lw": 0.5})
         if system is not None:
             draw_scene(ax, system, deployments)
-        ax.set_title(f"({'ab'[list(radii).index(radius)]}) D_m = {radius:g} m")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
         ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        label_axis(ax, "x (m)", "y (m)", f"({'ab'[list(radii).index(radius)]}) D_m = {radius:g} m", loc="upper left")
     fig.tight_layout()
     return fig
 
@@ -148,13 +154,9 @@ def rate_panels(summary: pd.DataFrame, x: str, metric: str, xlabel: str, radii=N
         failed = summary[(summary["jammer_radius_m"] == radius) & (summary["status"] == "failed")]
         for _, r in failed.iterrows():
             ax.axvline(r[x], color="red", alpha=0.3, linestyle="--")
-        ax.set_title(f"D_m = {radius:g} m")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(RATE_LABELS.get(metric, metric))
         if logx:
             ax.set_xscale("log")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        label_axis(ax, xlabel, RATE_LABELS.get(metric, metric), f"D_m = {radius:g} m", legend_size=8)
     fig.tight_layout()
     return fig
 
@@ -174,11 +176,8 @@ def convergence_panel(summary: pd.DataFrame, results_dir: str | Path):
                 linestyle="-" if r["jammer_radius_m"] == 0 else "--", label=f"{st['name']}, D_m = {r['jammer_radius_m']:g} m")
         rej = h[~h["accepted"].astype(bool)]
         ax.plot(rej["iteration"], rej["objective_bps_hz"], color=st["color"], marker="x", linestyle="none", alpha=0.6)
-    ax.set_xlabel("Algorithm 2 iteration")
-    ax.set_ylabel("evaluated per-slot worst-case rate (bit/s/Hz)")
-    ax.set_title("Convergence (line: accepted iterate; x: rejected candidate)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    label_axis(ax, "Algorithm 2 iteration", "evaluated per-slot worst-case rate (bit/s/Hz)",
+               "Convergence (line: accepted iterate; x: rejected candidate)")
     fig.tight_layout()
     return fig
 
@@ -196,10 +195,9 @@ def robustness_panels(summary: pd.DataFrame, min_distance: pd.DataFrame | None):
     for k, m in enumerate(metrics):
         ax.bar(xs + (k - (len(metrics) - 1) / 2) * width, rows[m], width, label=SHORT_RATE[m])
     ax.set_xticks(xs, [style(lbl)["name"] for lbl in rows["label"]], rotation=30, ha="right", fontsize=8)
-    ax.set_ylabel("evaluated rate (bit/s/Hz)")
-    ax.set_title(f"Four evaluated rates, D_m = {rows['jammer_radius_m'].iloc[0]:g} m" if len(rows) else "no results")
-    ax.grid(alpha=0.3, axis="y")
-    ax.legend(fontsize=8)
+    label_axis(ax, None, "evaluated rate (bit/s/Hz)",
+               f"Four evaluated rates, D_m = {rows['jammer_radius_m'].iloc[0]:g} m" if len(rows) else "no results",
+               legend_size=8, grid_axis="y")
     ax = axes[1]
     if min_distance is not None and len(min_distance):
         for label, grp in min_distance.groupby("label", sort=False):
@@ -215,10 +213,7 @@ def robustness_panels(summary: pd.DataFrame, min_distance: pd.DataFrame | None):
         ticks = sorted(min_distance["min_irs_distance_m"].unique())
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
         ax.minorticks_off()
-    ax.set_xlabel("minimum admissible jammer-IRS distance (m)")
-    ax.set_ylabel("evaluated worst-case rate (bit/s/Hz)")
-    ax.set_title("How the worst case moves with the admissible region")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    label_axis(ax, "minimum admissible jammer-IRS distance (m)", "evaluated worst-case rate (bit/s/Hz)",
+               "How the worst case moves with the admissible region")
     fig.tight_layout()
     return fig
