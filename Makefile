@@ -37,7 +37,7 @@ test: venv
 	$(PY) -m pytest
 
 bench: venv
-	$(PY) -m irs_lib.bench
+	$(PY) -m benchmarks.bench
 
 clean-venv:
 	rm -rf $(VENV)

@@ -78,7 +78,7 @@ stages:
       -p results_dir results/fig2 -p summary_csv results/fig2.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig2_trajectories.ipynb
-      - irs_lib/plotting.py
+      - irs_lib/pipeline/plotting.py
       - results/fig2.csv
       - results/fig2
     outs:
@@ -94,7 +94,7 @@ stages:
       -p summary_csv results/fig3.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig3_rate_vs_pm.ipynb
-      - irs_lib/plotting.py
+      - irs_lib/pipeline/plotting.py
       - results/fig3.csv
     outs:
       - reports/notebooks/fig3_rate_vs_pm.ipynb:
@@ -109,7 +109,7 @@ stages:
       -p summary_csv results/fig4.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig4_rate_vs_L.ipynb
-      - irs_lib/plotting.py
+      - irs_lib/pipeline/plotting.py
       - results/fig4.csv
     outs:
       - reports/notebooks/fig4_rate_vs_L.ipynb:
@@ -124,7 +124,7 @@ stages:
       -p results_dir results/fig2 -p summary_csv results/fig2.csv -p figures_dir reports/figures
     deps:
       - notebooks/convergence.ipynb
-      - irs_lib/plotting.py
+      - irs_lib/pipeline/plotting.py
       - results/fig2.csv
       - results/fig2
     outs:
@@ -140,7 +140,7 @@ stages:
       -p summary_csv results/robustness.csv -p min_distance_csv results/robustness_min_distance.csv -p figures_dir reports/figures
     deps:
       - notebooks/robustness.ipynb
-      - irs_lib/plotting.py
+      - irs_lib/pipeline/plotting.py
       - results/robustness.csv
       - results/robustness_min_distance.csv
     outs:

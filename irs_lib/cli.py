@@ -1,21 +1,43 @@
 """Command line: ``python -m irs_lib <command> ...``.
 
 Commands
-- ``baseline PARAMS --out DIR [--set k=v ...]``: write the reference solution and its metrics.
-- ``evaluate DIR``: recompute the metrics of a solution directory and print them as JSON.
-- ``check DIR``: check every constraint; exit status 1 naming each violation.
-Errors in parameters or files print one line per problem (no traceback) and exit with status 2.
+- ``baseline PARAMS --out DIR``: write the reference solution and its metrics;
+- ``solve PARAMS --out DIR``: run the design (Algorithm 2 or a benchmark scheme), write a run directory;
+- ``evaluate DIR``: recompute the metrics of a solution directory and print them as JSON;
+- ``check DIR``: check every constraint; exit status 1 naming each violation;
+- ``sweep PARAMS --out DIR --summary CSV``: compute (or reuse) every point of a figure's sweep;
+- ``report --out HTML``: the self-contained report from the result files.
+Parameters take ``--set key.path=value`` overrides. Every error a user can cause (bad parameters,
+missing or damaged files, an empty admissible region) prints one line and exits with status 2,
+without a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
+import time
 
-from .atomic import to_json_text
-from .errors import IrsLibError
+import pandas as pd
+from threadpoolctl import threadpool_limits
+
+from irs_lib.config.loading import load_params
+from irs_lib.config.resolve import resolve
+from irs_lib.core.errors import IrsLibError
+from irs_lib.design.baseline import baseline_solution
+from irs_lib.design.schemes import run_scheme
+from irs_lib.evaluation.check import constraint_violations
+from irs_lib.evaluation.evaluate import evaluate
+from irs_lib.io import atomic
+from irs_lib.io.run import write_run
+from irs_lib.io.solution import load_solution, save_solution
+from irs_lib.pipeline.report import write_report
+from irs_lib.pipeline.sweeps import (
+    last_run_counts,
+    reevaluate_min_distance,
+    run_sweep,
+    write_summary,
+)
 
 
 def _add_params_args(p: argparse.ArgumentParser) -> None:
@@ -25,33 +47,22 @@ def _add_params_args(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_baseline(args) -> int:
-    from .baseline import baseline_solution
-    from .evaluate import evaluate
-    from .params import load_params, resolve
-    from .solution import save_solution
-
     params = load_params(args.params, args.overrides)
     system = resolve(params)
     sol = baseline_solution(system)
     metrics = {"scheme": "baseline", "status": "ok", **evaluate(sol, system, params.evaluation).metrics()}
     save_solution(args.out, sol, params, system, metrics)
-    print(to_json_text(metrics), end="")
+    print(atomic.to_json_text(metrics), end="")
     return 0
 
 
 def cmd_evaluate(args) -> int:
-    from .evaluate import evaluate
-    from .solution import load_solution
-
     sol, params, system = load_solution(args.dir)
-    print(to_json_text(evaluate(sol, system, params.evaluation).metrics()), end="")
+    print(atomic.to_json_text(evaluate(sol, system, params.evaluation).metrics()), end="")
     return 0
 
 
 def cmd_check(args) -> int:
-    from .check import constraint_violations
-    from .solution import load_solution
-
     sol, _, system = load_solution(args.dir)
     violations = constraint_violations(sol, system)
     for v in violations:
@@ -61,37 +72,90 @@ def cmd_check(args) -> int:
     return 1 if violations else 0
 
 
+def cmd_solve(args) -> int:
+    params = load_params(args.params, args.overrides)     # validated before any work or output
+    t0 = time.perf_counter()
+    run = run_scheme(params, progress=not args.quiet)
+    wall = time.perf_counter() - t0
+    write_run(args.out, run, wall, rrd=not args.no_rrd)
+    m = run.metrics()
+    print(
+        f"{params.name} {m['scheme']}: per-slot worst {m['rate_per_slot_worst_bps_hz']:.4f}, static worst "
+        f"{m['rate_static_worst_bps_hz']:.4f}, nominal {m['rate_nominal_bps_hz']:.4f}, MC mean {m['rate_mc_mean_bps_hz']:.4f} "
+        f"bit/s/Hz; {m['ao_iterations']} iterations, {wall:.1f} s, status {m['status']} -> {args.out}"
+    )
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    params = load_params(args.params, args.overrides, base=args.base)
+    t0 = time.perf_counter()
+    rows = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
+    write_summary(rows, args.summary)
+    if args.min_distance_csv:
+        extra = reevaluate_min_distance(params, args.out)
+        atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
+    failed = [r["point"] for r in rows if r.get("status") == "failed"]
+    print(f"{params.name}: {len(rows)} points ({last_run_counts['computed']} computed, {last_run_counts['reused']} reused; "
+          f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), {time.perf_counter() - t0:.1f} s -> {args.summary}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    path = write_report(args.results, args.figures, args.out, args.params)
+    print(f"report -> {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m irs_lib", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
+
     p = sub.add_parser("baseline", help="write the reference solution (straight line, p_avg, aligned phases)")
     _add_params_args(p)
     p.add_argument("--out", required=True, help="solution directory to write")
     p.set_defaults(func=cmd_baseline)
+
     p = sub.add_parser("evaluate", help="recompute and print a solution's metrics (JSON)")
     p.add_argument("dir")
     p.set_defaults(func=cmd_evaluate)
+
     p = sub.add_parser("check", help="check every constraint of a solution")
     p.add_argument("dir")
     p.set_defaults(func=cmd_check)
-    from . import cli_solve  # registers solve / reproduce when present
 
-    cli_solve.register(sub)
+    p = sub.add_parser("solve", help="run the design (Algorithm 2 or a benchmark scheme) and write a solution directory")
+    _add_params_args(p)
+    p.add_argument("--out", required=True, help="solution directory to write")
+    p.add_argument("--no-rrd", action="store_true", help="do not write the rerun recording run.rrd")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("sweep", help="compute (or reuse) every point of a figure's sweep and write its summary CSV")
+    _add_params_args(p)
+    p.add_argument("--out", required=True, help="directory of the points (one sub-directory each)")
+    p.add_argument("--summary", required=True, help="summary CSV to write")
+    p.add_argument("--base", default=None, help="profile to put under the sweep file instead of its own 'extends' (e.g. params/smoke.yaml)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, else local processes")
+    p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd recordings")
+    p.add_argument("--min-distance-csv", default=None,
+                   help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="write the self-contained HTML report from the result files")
+    p.add_argument("--results", default="results")
+    p.add_argument("--figures", default="reports/figures")
+    p.add_argument("--params", default="params")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_report)
     return parser
 
 
-def _single_threaded_blas() -> None:
-    """One BLAS thread: results do not depend on the machine's core count, and sweeps parallelise by process."""
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover
-        pass
-
-
 def main(argv: list[str] | None = None) -> int:
-    _single_threaded_blas()
+    """Run one command; errors a user can cause become one line on stderr and exit status 2."""
+    threadpool_limits(1)     # one BLAS thread: results do not depend on the core count; sweeps parallelise by process
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -99,6 +163,6 @@ def main(argv: list[str] | None = None) -> int:
     except IrsLibError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from irs_lib.params import load_params, resolve
+from irs_lib.config.loading import load_params
+from irs_lib.config.resolve import resolve
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = ROOT / "params"

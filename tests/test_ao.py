@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from tests.conftest import IRS_M, system_for
 
-from irs_lib.ao import Designer, run_design
-from irs_lib.check import constraint_violations
-from irs_lib.errors import SolverError
-from irs_lib.gains import channel_gain, link_vectors
-from irs_lib.schemes import run_scheme
-
-from .conftest import IRS_M, system_for
+from irs_lib.core.errors import SolverError
+from irs_lib.design.ao import Designer, run_design
+from irs_lib.design.schemes import run_scheme
+from irs_lib.evaluation.check import constraint_violations
+from irs_lib.model.gains import channel_gain, link_vectors
 
 
 def test_objective_never_decreases_and_the_result_is_feasible():
@@ -30,7 +29,7 @@ def test_objective_never_decreases_and_the_result_is_feasible():
 
 
 def test_reported_objective_is_the_evaluators_on_a_consistent_triple():
-    from irs_lib.evaluate import evaluate
+    from irs_lib.evaluation.evaluate import evaluate
 
     params, s = system_for("smoke.yaml")
     res = run_design(params, s)

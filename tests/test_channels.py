@@ -1,7 +1,11 @@
 import numpy as np
-import pytest
 
-from irs_lib.channels import element_indices, irs_channel, los_channel, upa_steering
+from irs_lib.model.channels import (
+    element_indices,
+    irs_channel,
+    los_channel,
+    upa_steering,
+)
 
 
 def test_los_amplitude_is_sqrt_rho_over_distance(paper, rng):

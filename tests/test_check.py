@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from tests.conftest import system_for
 
-from irs_lib.baseline import baseline_solution
-from irs_lib.check import constraint_violations
-from irs_lib.solution import Solution
-
-from .conftest import system_for
+from irs_lib.design.baseline import baseline_solution
+from irs_lib.evaluation.check import constraint_violations
+from irs_lib.model.solution import Solution
 
 
 @pytest.fixture

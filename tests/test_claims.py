@@ -3,7 +3,15 @@
 import numpy as np
 import pandas as pd
 
-from irs_lib.claims import G, M, METRIC, W, fig3_claims, fig4_claims, trajectory_stats
+from irs_lib.pipeline.claims import (
+    METRIC,
+    G,
+    M,
+    W,
+    fig3_claims,
+    fig4_claims,
+    trajectory_stats,
+)
 
 
 def _fig3(g0, m0, w0, g20, m20, w20, pms=(-40.0, 0.0, 40.0)):

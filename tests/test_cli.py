@@ -3,10 +3,9 @@ import subprocess
 import sys
 
 import numpy as np
+from tests.conftest import PARAMS
 
-from irs_lib.atomic import write_npz
-
-from .conftest import PARAMS
+from irs_lib.io.atomic import write_npz
 
 
 def _run(*args, cwd=None):

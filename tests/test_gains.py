@@ -2,8 +2,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from irs_lib.channels import irs_channel, los_channel
-from irs_lib.gains import aligned_phases, channel_gain, link_vectors, received_amplitude, signal_gain, unit_modulus_vector
+from irs_lib.model.channels import irs_channel, los_channel
+from irs_lib.model.gains import (
+    aligned_phases,
+    channel_gain,
+    link_vectors,
+    received_amplitude,
+    signal_gain,
+    unit_modulus_vector,
+)
 
 
 def _uav(rng, n):

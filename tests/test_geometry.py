@@ -1,6 +1,11 @@
 import numpy as np
 
-from irs_lib.geometry import distance_m, hemisphere_closest_distance_m, hemisphere_farthest_distance_m, step_lengths_m
+from irs_lib.core.geometry import (
+    distance_m,
+    hemisphere_closest_distance_m,
+    hemisphere_farthest_distance_m,
+    step_lengths_m,
+)
 
 
 def _hemisphere_points(rng, c, r, n):

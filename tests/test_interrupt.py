@@ -10,8 +10,7 @@ import time
 
 import numpy as np
 import pytest
-
-from .conftest import PARAMS
+from tests.conftest import PARAMS
 
 pytestmark = pytest.mark.slow
 FILES = ("solution.npz", "config.json", "metrics.json", "history.csv")

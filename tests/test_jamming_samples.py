@@ -1,10 +1,13 @@
 import numpy as np
+from tests.conftest import IRS_M, system_for
 
-from irs_lib.gains import factored_link_vectors, link_vectors
-from irs_lib.jammer import design_samples
-from irs_lib.phases import design_phases, sample_powers, weighted_jamming_matrix
-
-from .conftest import IRS_M, system_for
+from irs_lib.model.gains import factored_link_vectors, link_vectors
+from irs_lib.model.jammer import design_samples
+from irs_lib.solvers.phases.algorithm1 import (
+    design_phases,
+    sample_powers,
+    weighted_jamming_matrix,
+)
 
 
 def _data(rng, n=6, t=30):

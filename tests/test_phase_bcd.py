@@ -5,10 +5,19 @@ import pytest
 from scipy.linalg import eigh
 from scipy.optimize import minimize
 
-from irs_lib.phase_bcd import (aligned_unit_modulus, bcd_maximise_ratio, best_phase_of_ratio,
-                               generalised_eigen_start, phases_of, project_unit_modulus, ratio,
-                               signal_matrix, solve_p23_bcd, unit_modulus_vector)
-from irs_lib.phase_sdr import solve_p25_cvxpy
+from irs_lib.solvers.phases.bcd import (
+    aligned_unit_modulus,
+    bcd_maximise_ratio,
+    best_phase_of_ratio,
+    generalised_eigen_start,
+    phases_of,
+    project_unit_modulus,
+    ratio,
+    signal_matrix,
+    solve_p23_bcd,
+    unit_modulus_vector,
+)
+from irs_lib.solvers.phases.sdr import solve_p25_cvxpy
 
 
 def _rayleigh(rng, n_slots, n_elements, n_samples, jam_scale=0.7):

@@ -4,11 +4,21 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from irs_lib.errors import SolverError
-from irs_lib.phase_bcd import (aligned_unit_modulus, ratio, signal_matrix, solve_p23_bcd,
-                               unit_modulus_vector)
-from irs_lib.phase_sdr import (_p25_problem, feasible_lower_bound, recover_unit_modulus,
-                               solve_p23_sdr, solve_p25_cvxpy)
+from irs_lib.core.errors import SolverError
+from irs_lib.solvers.phases.bcd import (
+    aligned_unit_modulus,
+    ratio,
+    signal_matrix,
+    solve_p23_bcd,
+    unit_modulus_vector,
+)
+from irs_lib.solvers.phases.sdr import (
+    _p25_problem,
+    feasible_lower_bound,
+    recover_unit_modulus,
+    solve_p23_sdr,
+    solve_p25_cvxpy,
+)
 
 
 def _instance(rng, n_elements, n_samples, jam_scale=0.7, power_w=1.0):

@@ -3,13 +3,28 @@
 import numpy as np
 import pytest
 
-import irs_lib.phases as phases
-from irs_lib.instances import jammer_ball_samples, los_p2_instance, paper_system, rayleigh_p2_instance
-from irs_lib.errors import ConfigError
-from irs_lib.phase_bcd import ratio, signal_matrix, solve_p23_bcd, unit_modulus_vector
-from irs_lib.phase_sdr import recover_unit_modulus, solve_p25_cvxpy
-from irs_lib.phases import (design_phases, jamming_weights, sample_powers,
-                            weighted_jamming_matrix, worst_sample_rate_bps_hz)
+import irs_lib.solvers.phases.algorithm1 as phases
+from irs_lib.core.errors import ConfigError
+from irs_lib.solvers.phases.algorithm1 import (
+    design_phases,
+    jamming_weights,
+    sample_powers,
+    weighted_jamming_matrix,
+    worst_sample_rate_bps_hz,
+)
+from irs_lib.solvers.phases.bcd import (
+    ratio,
+    signal_matrix,
+    solve_p23_bcd,
+    unit_modulus_vector,
+)
+from irs_lib.solvers.phases.sdr import recover_unit_modulus, solve_p25_cvxpy
+from tests.helpers.instances import (
+    jammer_ball_samples,
+    los_p2_instance,
+    paper_system,
+    rayleigh_p2_instance,
+)
 
 IRS_G_M = np.array([201.0, 100.0, 5.0])
 IRS_M_M = np.array([251.0, 50.0, 5.0])
@@ -195,7 +210,7 @@ def test_sdr_method_matches_bcd_and_records_bounds():
 
 
 def test_sdr_fast_dispatch():
-    pytest.importorskip("irs_lib.sdr_ipm")
+    pytest.importorskip("irs_lib.solvers.phases.ipm")
     a, b, noise = los_instance(np.random.default_rng(13), 2, 2, n_samples=8, irs=IRS_M_M)
     fast = design_phases(a, b, noise, method="sdr_fast", rng=np.random.default_rng(0))
     bcd = design_phases(a, b, noise, method="bcd")
@@ -204,7 +219,7 @@ def test_sdr_fast_dispatch():
 
 
 def test_bcd_reaches_the_sdr_bound_at_l100():
-    pytest.importorskip("irs_lib.sdr_ipm")
+    pytest.importorskip("irs_lib.solvers.phases.ipm")
     for irs in (IRS_G_M, IRS_M_M):
         a, b, noise = los_instance(np.random.default_rng(16), 10, 10, irs=irs)
         design = design_phases(a, b, noise, method="bcd", sdr_slots=range(len(a)),

@@ -13,8 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from .conftest import ROOT
+from tests.conftest import ROOT
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness"]
@@ -119,7 +118,7 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
 
 
 def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
-    from irs_lib.report import build_report
+    from irs_lib.pipeline.report import build_report
 
     dst, _ = repo
     res = tmp_path / "results"

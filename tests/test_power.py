@@ -3,9 +3,13 @@
 import numpy as np
 import pytest
 
-from irs_lib.errors import ConfigError
-from irs_lib.power import (average_rate_bps_hz, kkt_residuals, power_cvxpy,
-                           water_filling)
+from irs_lib.core.errors import ConfigError
+from irs_lib.solvers.power import (
+    average_rate_bps_hz,
+    kkt_residuals,
+    power_cvxpy,
+    water_filling,
+)
 
 P_AVG_W = 1.0
 P_MAX_W = 1.5
@@ -156,7 +160,7 @@ def test_bad_inputs_raise():
 
 
 def test_solver_failure_raises_solver_error():
-    from irs_lib.errors import SolverError
+    from irs_lib.core.errors import SolverError
     with pytest.raises(SolverError) as info:
         power_cvxpy(np.array([1.0, 2.0]), P_AVG_W, P_MAX_W, solver="OSQP")   # no exponential cone
     assert info.value.subproblem == "P1"

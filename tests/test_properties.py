@@ -3,17 +3,16 @@
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from tests.conftest import system_for
 
-from irs_lib.baseline import baseline_solution
-from irs_lib.evaluate import evaluate, jamming_gain_upper_bound
-from irs_lib.gains import channel_gain, signal_gain
-from irs_lib.jammer import JammerRegion
-from irs_lib.rate import slot_rates_bps_hz
-
-from .conftest import system_for
+from irs_lib.design.baseline import baseline_solution
+from irs_lib.evaluation.evaluate import evaluate, jamming_gain_upper_bound
+from irs_lib.model.gains import channel_gain, signal_gain
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.rate import slot_rates_bps_hz
 
 coord = st.floats(-300, 300, allow_nan=False)
-SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SETTINGS
@@ -23,6 +22,8 @@ def test_evaluator_is_finite_ordered_and_bounded(gx, gy, jx, jy, ix, iy, iz, rad
     irs = [ix, iy, iz]
     if np.linalg.norm(np.array(irs) - [jx, jy, 0.0]) < 1.0:
         irs[2] += 1.0                                           # keep the centre admissible
+    if np.linalg.norm(np.array(irs) - [gx, gy, 0.0]) < 1.0:
+        irs[2] += 1.0                                           # the schema needs a wavelength between GN and IRS
     params, s = system_for(
         "smoke.yaml", f"scenario.gn_m=[{gx},{gy},0]", f"scenario.jammer_center_m=[{jx},{jy},0]",
         f"scenario.jammer_radius_m={radius}", f"scenario.irs.position_m={irs}", f"scenario.irs.lx={lx}",

@@ -1,6 +1,6 @@
 import numpy as np
 
-from irs_lib.rate import average_rate_bps_hz, slot_rates_bps_hz
+from irs_lib.model.rate import average_rate_bps_hz, slot_rates_bps_hz
 
 
 def test_rate_monotonicity_and_noise_limit(rng):

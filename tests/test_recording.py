@@ -5,11 +5,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from irs_lib.io.run import write_run
+from tests.conftest import system_for
 
-from irs_lib.cli_solve import write_run
-from irs_lib.schemes import run_scheme
-
-from .conftest import system_for
+from irs_lib.design.schemes import run_scheme
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,11 @@
 import numpy as np
 import pytest
+from tests.conftest import system_for
 
-from irs_lib.check import constraint_violations
-from irs_lib.evaluate import evaluate
-from irs_lib.schemes import run_scheme
-from irs_lib.trajectory_init import straight_line
-
-from .conftest import system_for
+from irs_lib.design.initial_trajectory import straight_line
+from irs_lib.design.schemes import run_scheme
+from irs_lib.evaluation.check import constraint_violations
+from irs_lib.evaluation.evaluate import evaluate
 
 
 @pytest.mark.parametrize("scheme, extra", [

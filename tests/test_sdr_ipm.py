@@ -1,4 +1,4 @@
-"""Tests of the structured interior-point solver of P2.5 (irs_lib.sdr_ipm).
+"""Tests of the structured interior-point solver of P2.5 (irs_lib.solvers.phases.ipm).
 
 References are written here independently: P2.5 and its dual D2.5 in cvxpy (Clarabel, SCS), brute
 force over the phases for n = 2, the closed form for B = 0, and random unit-modulus points.
@@ -8,8 +8,8 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from irs_lib.bench_p2 import blas_threads, los_instance, rayleigh_instance
-from irs_lib.sdr_ipm import (
+from benchmarks.bench_p2 import blas_threads, los_instance, rayleigh_instance
+from irs_lib.solvers.phases.ipm import (
     _certificate,
     _jamming_floor,
     _lower_bound,
@@ -300,7 +300,7 @@ def test_regimes_all_certified_optimal():
 
 def test_benchmark_smoke():
     """irs_lib.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
-    from irs_lib.bench_p2 import run, summary_table
+    from benchmarks.bench_p2 import run, summary_table
 
     df = run(Ls=(4,), n_slots=1, repeats=1)
     assert {"clarabel", "scs", "ipm", "ipm_batch"} <= set(df.solver)

@@ -2,13 +2,13 @@ import json
 
 import numpy as np
 import pytest
+from tests.conftest import system_for
 
-from irs_lib.baseline import baseline_solution
-from irs_lib.errors import SolutionError
-from irs_lib.evaluate import evaluate
-from irs_lib.solution import Solution, load_solution, save_solution
-
-from .conftest import system_for
+from irs_lib.core.errors import SolutionError
+from irs_lib.design.baseline import baseline_solution
+from irs_lib.evaluation.evaluate import evaluate
+from irs_lib.io.solution import load_solution, save_solution
+from irs_lib.model.solution import Solution
 
 
 def test_round_trip_gives_the_same_numbers(tmp_path):

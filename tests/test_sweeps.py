@@ -3,12 +3,11 @@
 import json
 
 import pytest
+from tests.conftest import PARAMS
 
-from irs_lib.errors import ConfigError
-from irs_lib.params import load_params
-from irs_lib.sweeps import point_key, code_fingerprint, run_sweep, sweep_points
-
-from .conftest import PARAMS
+from irs_lib.config.loading import load_params
+from irs_lib.core.errors import ConfigError
+from irs_lib.pipeline.sweeps import code_fingerprint, point_key, run_sweep, sweep_points
 
 
 def test_figure_sweeps_have_the_expected_points():
@@ -73,23 +72,21 @@ def test_reuse_recomputes_only_new_points(tmp_path):
 
 
 def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, monkeypatch):
-    import irs_lib.schemes as schemes
+    import irs_lib.pipeline.sweeps as sweeps
 
-    real = schemes.run_scheme
+    real = sweeps.run_scheme
 
     def flaky(params, **kw):
         if params.design.scheme == "no_irs":
             raise RuntimeError("injected failure")
         return real(params, **kw)
 
-    monkeypatch.setattr(schemes, "run_scheme", flaky)
+    monkeypatch.setattr(sweeps, "run_scheme", flaky)
     params = _tiny(tmp_path, "[30.0]")
     out = tmp_path / "pts"
     rows = []
     for p in sweep_points(params):   # in-process, so the patch applies
-        from irs_lib.sweeps import run_point
-
-        rows.append(run_point(p.params, str(out / p.point_id), point_key(p, code_fingerprint()), False))
+        rows.append(sweeps.run_point(p.params, str(out / p.point_id), point_key(p, code_fingerprint()), False))
     status = {r.get("status") for r in rows}
     assert status == {"ok", "failed"}
     failed = next(r for r in rows if r["status"] == "failed")

@@ -5,14 +5,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from irs_lib import trajectory as tr
-from irs_lib.errors import SolverError
-from irs_lib.gains import aligned_phases, channel_gain, link_vectors, signal_gain
-from irs_lib.geometry import distance_m, step_lengths_m
-from irs_lib.jammer import design_samples
-from irs_lib.params import load_params, resolve
-from irs_lib.rate import slot_rates_bps_hz
-from irs_lib.trajectory_init import initial_trajectory, straight_line
+from irs_lib.solvers.trajectory import p3 as tr
+from irs_lib.config.loading import load_params
+from irs_lib.config.resolve import resolve
+from irs_lib.core.errors import SolverError
+from irs_lib.core.geometry import distance_m, step_lengths_m
+from irs_lib.design.initial_trajectory import initial_trajectory, straight_line
+from irs_lib.model.gains import aligned_phases, channel_gain, link_vectors, signal_gain
+from irs_lib.model.jammer import design_samples
+from irs_lib.model.rate import slot_rates_bps_hz
 
 IRS_M = np.array([251.0, 50.0, 5.0])
 
@@ -329,7 +330,6 @@ def test_p3_trust_region_is_respected(smoke):
 
 def test_p3_matches_brute_force_on_one_free_point(smoke):
     """N = 2: only q[1] is free, in the lens |q1 - q_start| <= D_max, |q1 - q_end| <= D_max."""
-    rng = np.random.default_rng(14)
     system = replace(smoke, n_slots=2, q_start_m=np.array([150.0, 60.0, 100.0]),
                      q_end_m=np.array([190.0, 80.0, 100.0]))
     q0 = np.array([system.q_start_m, (system.q_start_m + system.q_end_m) / 2, system.q_end_m])

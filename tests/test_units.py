@@ -1,6 +1,6 @@
 import numpy as np
 
-from irs_lib import units
+from irs_lib.core import units
 
 
 def test_dbm_round_trip_and_anchors():

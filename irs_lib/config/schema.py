@@ -1,0 +1,281 @@
+"""The typed parameter schema: what a parameter file may contain, with units and allowed ranges.
+
+A parameter file (``params/*.yaml``) is validated by :class:`Params`: unknown keys are rejected,
+every field has its unit in its name and its allowed range here. Loading (``extends``, ``--set``) is
+:mod:`irs_lib.config.loading`; the derived SI quantities are :func:`irs_lib.config.resolve.resolve`.
+
+The ``assumptions`` mapping names each value the paper leaves open (a dotted field path) with the
+reason for the choice; the validator checks that every path names a real field, and the report
+prints the table.
+
+Scheme names: the built-in schemes are :data:`SCHEMES`; a scheme added with
+:func:`irs_lib.design.schemes.register_scheme` is accepted too (:func:`accept_scheme`). P2 methods:
+:data:`irs_lib.solvers.phases.methods.P2_METHODS`, the one list.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from irs_lib.solvers.phases.methods import P2_METHODS
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+
+SCHEMES = ("proposed", "no_irs", "non_robust", "straight_line", "random_phases")
+_EXTRA_SCHEMES: list[str] = []       # names added by irs_lib.design.schemes.register_scheme
+
+
+def accept_scheme(name: str) -> None:
+    """Let the schema accept a scheme name registered outside the built-in list."""
+    if name not in SCHEMES and name not in _EXTRA_SCHEMES:
+        _EXTRA_SCHEMES.append(name)
+
+
+def known_schemes() -> tuple[str, ...]:
+    """Every scheme name the schema accepts: the built-in ones, then the registered ones."""
+    return SCHEMES + tuple(_EXTRA_SCHEMES)
+
+
+def _check_scheme(name: str, where: str) -> str:
+    if name not in known_schemes():
+        raise ValueError(f"{where}: unknown scheme {name!r}; allowed: {', '.join(known_schemes())}")
+    return name
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class IrsParams(_Strict):
+    """The IRS: a uniform planar array in the x-z plane (eq. 7-8)."""
+
+    position_m: Vec3 = Field(description="IRS reference element position (x, y, z), metres")
+    lx: int = Field(ge=1, le=64, description="elements along x")
+    lz: int = Field(ge=1, le=64, description="elements along z")
+    n_elements: int | None = Field(default=None, ge=1, description="L; if given must equal lx*lz")
+
+    @model_validator(mode="after")
+    def _l_matches(self):
+        if self.n_elements is not None and self.n_elements != self.lx * self.lz:
+            raise ValueError(
+                f"n_elements = {self.n_elements} but lx * lz = {self.lx} * {self.lz} = {self.lx * self.lz}; "
+                "L must equal Lx * Lz"
+            )
+        return self
+
+
+class ScenarioParams(_Strict):
+    """Geometry of section II and IV."""
+
+    q_start_m: Vec3 = Field(description="UAV start q0 (x, y, z), metres")
+    q_end_m: Vec3 = Field(description="UAV end qN (x, y, z), metres")
+    uav_height_m: PositiveFloat = Field(description="fixed flight height H_u, metres")
+    gn_m: Vec3 = Field(description="ground node q_g, metres")
+    jammer_center_m: Vec3 = Field(description="centre of the jammer's uncertainty hemisphere, metres")
+    jammer_radius_m: NonNegativeFloat = Field(description="hemisphere radius D_m, metres (0: location known)")
+    irs: IrsParams | None = Field(default=None, description="the IRS, or null for schemes without one")
+
+
+class RadioParams(_Strict):
+    """Powers, path loss, noise and carrier."""
+
+    p_avg_dbm: FiniteFloat = Field(ge=-60, le=60, description="GN average power p_bar, dBm")
+    p_max_dbm: FiniteFloat = Field(ge=-60, le=60, description="GN peak power p_max, dBm")
+    jammer_power_dbm: FiniteFloat = Field(ge=-150, le=80, description="jammer power p_m, dBm")
+    rho_db: FiniteFloat = Field(ge=-100, le=0, description="path gain at the 1 m reference distance, dB")
+    noise_psd_dbm_per_hz: FiniteFloat = Field(ge=-220, le=-100, description="noise PSD, dBm/Hz")
+    bandwidth_hz: PositiveFloat = Field(le=1e11, description="receiver bandwidth, Hz")
+    wavelength_m: PositiveFloat = Field(le=100, description="carrier wavelength lambda, metres")
+    element_spacing_wavelengths: PositiveFloat = Field(le=10, description="IRS element spacing d / lambda")
+
+    @model_validator(mode="after")
+    def _peak_above_average(self):
+        if self.p_max_dbm < self.p_avg_dbm:
+            raise ValueError(
+                f"p_max_dbm = {self.p_max_dbm} is below p_avg_dbm = {self.p_avg_dbm}; need p_max_dbm >= p_avg_dbm"
+            )
+        return self
+
+
+class MobilityParams(_Strict):
+    """Time grid and speed limit (eq. 3-4)."""
+
+    v_max_mps: PositiveFloat = Field(le=1000, description="UAV maximum speed V_max, m/s")
+    dt_s: PositiveFloat = Field(le=1000, description="slot length Delta t, seconds")
+    flight_time_s: PositiveFloat = Field(le=1e5, description="flight time T_flight, seconds (N = T_flight / dt)")
+
+    @model_validator(mode="after")
+    def _integer_slots(self):
+        n = self.flight_time_s / self.dt_s
+        if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+            raise ValueError(
+                f"flight_time_s / dt_s = {self.flight_time_s} / {self.dt_s} = {n:g} must be a positive integer (N slots)"
+            )
+        return self
+
+
+class DesignParams(_Strict):
+    """Choices of the design algorithm (Algorithms 1-2) and of the scheme."""
+
+    scheme: str = Field(description="a scheme name: " + " | ".join(SCHEMES) + ", or one registered with register_scheme")
+    p2_method: Literal[P2_METHODS] = Field(default="bcd", description="solver of P2.3 at fixed alpha: " + " | ".join(P2_METHODS))
+    jammer_samples: int = Field(ge=1, le=100_000, description="T, sampled jammer positions in Algorithm 1")
+    mu1: PositiveFloat = Field(le=1.0, description="Algorithm 1 stopping threshold, bit/s/Hz")
+    mu2: PositiveFloat = Field(le=1.0, description="Algorithm 2 stopping threshold, bit/s/Hz")
+    max_ao_iterations: int = Field(ge=1, le=1000, description="cap on Algorithm 2 iterations")
+    max_alpha_iterations: int = Field(ge=1, le=1000, description="cap on Algorithm 1 iterations")
+    max_sca_iterations: int = Field(default=3, ge=1, le=100, description="SCA steps of P3.4 per AO iteration")
+    n_randomisations: int = Field(ge=0, le=100_000, description="Gaussian randomisations after the SDR")
+    sdr_check_slots: int = Field(default=0, ge=0, le=100_000, description="slots per run where the SDR bound is computed")
+    initial_trajectory: Literal["straight_line", "via_gn"] = Field(description="Algorithm 2's start Q^(0)")
+    trust_region_m: PositiveFloat | None = Field(default=None, le=1e4, description="P3 step limit |q[n] - q0[n]|, metres (null: none, the paper's form)")
+    min_trust_region_m: PositiveFloat = Field(default=0.5, le=1e4, description="Algorithm 2 stops when a rejected step shrinks the trust region below this, metres")
+    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the design's jammer samples and randomisations")
+
+    @field_validator("scheme")
+    @classmethod
+    def _known_scheme(cls, value: str) -> str:
+        return _check_scheme(value, "design.scheme")
+
+
+class EvaluationParams(_Strict):
+    """The honest evaluator's search effort and admissible region (docs/admissible_region.md)."""
+
+    jammer_irs_min_distance_m: NonNegativeFloat = Field(le=100, description="admissible jammer-IRS distance >= this, metres")
+    volume_samples: int = Field(ge=1, le=1_000_000, description="jammer positions uniform in the admissible volume")
+    surface_samples: int = Field(ge=0, le=1_000_000, description="positions on each boundary surface (cap, base disc, IRS exclusion sphere)")
+    mc_samples: int = Field(ge=1, le=1_000_000, description="independent positions for the Monte Carlo mean and 5th percentile")
+    refine_candidates: int = Field(ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
+    refine_iterations: int = Field(ge=0, le=10_000, description="compass-search iterations of the local refinement")
+    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the evaluator's samples (independent of the design's)")
+
+
+def _unique_non_empty(name: str, values: list) -> list:
+    if len(values) == 0:
+        raise ValueError(f"sweep axis {name} is empty; give at least one value")
+    seen = set()
+    for v in values:
+        key = tuple(v) if isinstance(v, (list, tuple)) else v
+        if key in seen:
+            raise ValueError(f"sweep axis {name} has the duplicate value {v!r}")
+        seen.add(key)
+    return values
+
+
+class SweepParams(_Strict):
+    """The axes of a figure's sweep; every combination is one design run (a "point").
+
+    ``schemes`` entries are ``scheme`` or ``scheme@deployment`` with a deployment named in
+    ``deployments`` (e.g. ``proposed@irs_g``); ``no_irs`` takes none. Axes left null keep the base value.
+    """
+
+    deployments: dict[str, Vec3] = Field(default_factory=dict, description="named IRS positions, metres")
+    schemes: list[str] = Field(description="scheme or scheme@deployment")
+    jammer_radius_m: list[NonNegativeFloat] = Field(description="D_m values, metres")
+    jammer_power_dbm: list[FiniteFloat] | None = Field(default=None, description="p_m values, dBm")
+    irs_elements: list[tuple[Annotated[int, Field(ge=1, le=64)], Annotated[int, Field(ge=1, le=64)]]] | None = Field(
+        default=None, description="(Lx, Lz) per point")
+    min_irs_distance_m: list[NonNegativeFloat] | None = Field(
+        default=None, description="re-evaluation axis: admissible jammer-IRS distances, metres")
+
+    @model_validator(mode="after")
+    def _axes(self):
+        _unique_non_empty("sweep.schemes", self.schemes)
+        _unique_non_empty("sweep.jammer_radius_m", self.jammer_radius_m)
+        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m"):
+            if getattr(self, name) is not None:
+                _unique_non_empty(f"sweep.{name}", getattr(self, name))
+        for label in self.schemes:
+            scheme, _, dep = label.partition("@")
+            _check_scheme(scheme, f"sweep.schemes: {label!r}")
+            if scheme == "no_irs" and dep:
+                raise ValueError(f"sweep.schemes: {label!r}: no_irs takes no IRS deployment")
+            if scheme != "no_irs" and dep and dep not in self.deployments:
+                raise ValueError(f"sweep.schemes: {label!r}: deployment {dep!r} is not in sweep.deployments ({', '.join(self.deployments) or 'none'})")
+        return self
+
+
+class Params(_Strict):
+    """A whole parameter file."""
+
+    name: str = Field(min_length=1, description="profile name")
+    scenario: ScenarioParams
+    radio: RadioParams
+    mobility: MobilityParams
+    design: DesignParams
+    evaluation: EvaluationParams
+    assumptions: dict[str, str] = Field(default_factory=dict, description="dotted field path -> reason for a value the paper leaves open")
+    sweep: SweepParams | None = Field(default=None, description="a figure's sweep (see irs_lib.pipeline.sweeps)")
+
+    @field_validator("assumptions")
+    @classmethod
+    def _paths_exist(cls, value: dict[str, str]):
+        for path, reason in value.items():
+            if not _schema_has_path(cls, path.split(".")):
+                raise ValueError(f"assumption names {path!r}, which is not a parameter")
+            if not str(reason).strip():
+                raise ValueError(f"assumption {path!r} has an empty reason")
+        return value
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        sc, mob, des, ev = self.scenario, self.mobility, self.design, self.evaluation
+        h = sc.uav_height_m
+        for key in ("q_start_m", "q_end_m"):
+            z = getattr(sc, key)[2]
+            if abs(z - h) > 1e-9:
+                raise ValueError(f"scenario.{key}: z = {z} must equal scenario.uav_height_m = {h} (fixed height)")
+        n = round(mob.flight_time_s / mob.dt_s)
+        reach = n * mob.v_max_mps * mob.dt_s
+        dist = math.dist(sc.q_start_m, sc.q_end_m)
+        if dist > reach * (1 + 1e-12):
+            raise ValueError(
+                f"scenario.q_end_m is unreachable: |q_end - q_start| = {dist:.2f} m > N * v_max_mps * dt_s = "
+                f"{n} * {mob.v_max_mps} * {mob.dt_s} = {reach:.2f} m; raise mobility.flight_time_s or v_max_mps"
+            )
+        top = sc.jammer_center_m[2] + sc.jammer_radius_m
+        if top >= h:
+            raise ValueError(
+                f"scenario.jammer_radius_m = {sc.jammer_radius_m}: the hemisphere reaches z = {top} >= uav_height_m = {h}; "
+                "the S-procedure bound needs the UAV above the uncertainty ball (jammer_center z + radius < uav_height_m)"
+            )
+        if des.scheme == "no_irs" and sc.irs is not None:
+            raise ValueError("scenario.irs must be null for design.scheme = 'no_irs' (got an IRS position)")
+        if des.scheme != "no_irs" and sc.irs is None:
+            raise ValueError(f"design.scheme = {des.scheme!r} needs scenario.irs (got null)")
+        if sc.irs is not None:
+            gn_gap = math.dist(sc.irs.position_m, sc.gn_m)
+            if gn_gap < self.radio.wavelength_m:
+                raise ValueError(
+                    f"scenario.irs.position_m is {gn_gap:.3g} m from scenario.gn_m: the line-of-sight model needs "
+                    f"at least one wavelength (radio.wavelength_m = {self.radio.wavelength_m}) between them"
+                )
+            gap = math.dist(sc.irs.position_m, sc.jammer_center_m)
+            if gap < ev.jammer_irs_min_distance_m:
+                raise ValueError(
+                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
+                    f"{gap:.3f} m from the IRS to the jammer's nominal centre: the centre must be admissible"
+                )
+        return self
+
+
+def _schema_has_path(model: type[BaseModel], parts: list[str]) -> bool:
+    """True when the dotted path names a field of the (nested) pydantic model."""
+    if not parts:
+        return True
+    field = model.model_fields.get(parts[0])
+    if field is None:
+        return False
+    if len(parts) == 1:
+        return True
+    ann = field.annotation
+    for candidate in getattr(ann, "__args__", (ann,)):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return _schema_has_path(candidate, parts[1:])
+    return False

@@ -1,0 +1,302 @@
+"""Algorithm 2: alternating optimisation of power (P1), phases (P2, Algorithm 1) and trajectory (P3).
+
+Each iteration solves P3 (SCA with the S-procedure) for the current power and phases, then makes the
+new trajectory's triple consistent (phases re-optimised by P2 and power by P1 for the new positions:
+phases designed for the old positions do not fit new ones, PAPER-NOTES section 3) and evaluates it with
+the honest evaluator. The objective is the evaluator's per-slot worst-case rate (the robust criterion
+of P1: "the jammer located closest to the UAV"); with D_m = 0 it is the rate. A step that lowers it is
+rejected and halves the P3 trust region; the run stops when an accepted step moves the objective by
+<= mu2, when the trust region falls below its minimum, or at the iteration cap.
+
+A sub-problem that fails (an exception, a non-optimal status, non-finite output) never ends the run:
+the last accepted iterate is kept, the event is recorded in the history and in ``events``, and the
+result's status becomes ``degraded``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from irs_lib.config.schema import Params
+from irs_lib.design.baseline import baseline_solution
+from irs_lib.design.initial_trajectory import initial_trajectory
+from irs_lib.evaluation.evaluate import Evaluation, evaluate
+from irs_lib.model.gains import (
+    channel_gain,
+    factored_link_vectors,
+    link_vectors,
+    signal_gain,
+)
+from irs_lib.model.jammer import design_samples
+from irs_lib.model.solution import Solution
+from irs_lib.model.system import System
+from irs_lib.solvers.phases.algorithm1 import design_phases, sdr_bounds_bps_hz
+from irs_lib.solvers.power import water_filling
+from irs_lib.solvers.trajectory.p3 import frozen_coefficients, solve_p3
+
+OBJECTIVE = "rate_per_slot_worst_bps_hz"
+
+
+@dataclass
+class DesignResult:
+    """What one design run produced.
+
+    solution: the accepted consistent triple; evaluation: its evaluator output (on the design's own
+    system, i.e. D_m = 0 for the non-robust scheme); history: one dict per iteration (0 = start);
+    trajectories: the accepted (N+1, 3) trajectory after each iteration (index = iteration);
+    candidate_trajectories: the trajectory each P3 step proposed (None where it failed);
+    events: failures recorded; status: "ok" or "degraded"; sdr_gap_db: the final phases' largest gap to the
+    SDR bound on the checked slots (dB of SINR; NaN where none was computed).
+    """
+
+    solution: Solution
+    evaluation: Evaluation
+    history: list[dict]
+    trajectories: list[np.ndarray]
+    candidate_trajectories: list[np.ndarray | None]
+    events: list[str] = field(default_factory=list)
+    sdr_gap_db: float = float("nan")
+
+    @property
+    def status(self) -> str:
+        return "degraded" if self.events else "ok"
+
+
+class StepFailed(Exception):
+    """A sub-problem produced no usable output (wraps the reason)."""
+
+
+def _finite(name: str, arr: np.ndarray) -> np.ndarray:
+    if not np.all(np.isfinite(arr)):
+        raise StepFailed(f"{name}: non-finite output")
+    return arr
+
+
+class Designer:
+    """Holds the fixed data of one design run: system, parameters, jammer samples, P3 cache."""
+
+    def __init__(self, params: Params, system: System, *, p2_method: str | None = None, fixed_theta: np.ndarray | None = None,
+                 fixed_trajectory: np.ndarray | None = None, faults=None):
+        self.params = params
+        self.system = system
+        d = params.design
+        self.p2_method = p2_method or d.p2_method
+        self.samples_m = design_samples(system, d.jammer_samples, d.seed)                 # (T, 3)
+        self.fixed_theta = fixed_theta
+        self.fixed_trajectory = fixed_trajectory
+        self.faults = faults                                                              # test hook: callable(step) -> None or raises
+        self.rng = np.random.default_rng([d.seed, 2])
+        self._p3 = None
+
+    # -- sub-problems ---------------------------------------------------------------------------
+    def _fault(self, step: str):
+        if self.faults is not None:
+            self.faults(step)
+
+    def worst_sample_jamming_gain(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """max_t g_m[n](sample t): the jamming P1 designs against ("closest jammer"), (N,)."""
+        return channel_gain(self.system, uav_m, theta, self.samples_m).max(axis=1)
+
+    def power(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """P1: capped water-filling on the worst sampled jamming of each slot."""
+        self._fault("P1")
+        s = self.system
+        gain = signal_gain(s, uav_m, theta) / (s.jammer_power_w * self.worst_sample_jamming_gain(uav_m, theta) + s.noise_w)
+        return _finite("P1", water_filling(gain, s.p_avg_w, s.p_max_w))
+
+    def phases(self, uav_m: np.ndarray, p_w: np.ndarray):
+        """P2 (Algorithm 1) for every slot at once; returns (theta (N, L), PhaseDesign or None)."""
+        s = self.system
+        if s.n_elements == 0:
+            return np.zeros((s.n_slots, 0)), None
+        if self.fixed_theta is not None:
+            return self.fixed_theta, None
+        self._fault("P2")
+
+        d = self.params.design
+        a, b = self._p2_data(uav_m, p_w)
+        pd = design_phases(a, b, np.full(s.n_slots, s.noise_w), method=self.p2_method, mu1=d.mu1,
+                           max_alpha_iterations=d.max_alpha_iterations, n_randomisations=d.n_randomisations,
+                           rng=self.rng)
+        return _finite("P2", np.asarray(pd.theta, dtype=float)), pd
+
+    def _p2_data(self, uav_m: np.ndarray, p_w: np.ndarray):
+        """a (N, L+1) and the factored b (N, T, L+1) of P2 for trajectory uav_m and power p_w."""
+        s = self.system
+        a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)
+        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w))
+        return a, b
+
+    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, pd) -> float:
+        """Largest gap (dB of SINR) between a phase design and the SDR bound (P2.5, by sdr_fast) on
+        ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS."""
+
+        k = min(self.params.design.sdr_check_slots, self.system.n_slots)
+        if pd is None or k == 0:
+            return float("nan")
+        slots = np.linspace(0, self.system.n_slots - 1, k).round().astype(int)
+        a, b = self._p2_data(uav_m, p2_power_w)
+        bound = sdr_bounds_bps_hz(a, b, np.full(self.system.n_slots, self.system.noise_w), pd.alpha, slots)
+        got = np.asarray(pd.objective_bps_hz)[slots]
+        return float(np.max(10 * np.log10((2 ** bound - 1) / np.maximum(2 ** got - 1, 1e-300))))
+
+    def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):
+        """P3: SCA on the frozen-phase model around q_m; returns the P3 result."""
+        self._fault("P3")
+
+        model = frozen_coefficients(self.system, q_m, theta, self.samples_m)
+        res = solve_p3(self.system, q_m, p_w, model, trust_region_m=trust_region_m,
+                       max_sca_iterations=self.params.design.max_sca_iterations)
+        _finite("P3", res.q)
+        return res
+
+    def consistent(self, q_m: np.ndarray, p_w: np.ndarray):
+        """Phases, then power, optimised for trajectory q_m (the paper's P2 and P1 at this Q)."""
+        uav = q_m[1:]
+        t0 = time.perf_counter()
+        theta, pd = self.phases(uav, p_w)
+        _finite("P2", np.asarray(theta))
+        t1 = time.perf_counter()
+        p_new = _finite("P1", np.asarray(self.power(uav, theta)))
+        t2 = time.perf_counter()
+        return Solution(q_m=np.array(q_m, dtype=float), p_w=p_new, theta=np.ascontiguousarray(theta, dtype=float)), pd, t1 - t0, t2 - t1
+
+    def evaluate(self, sol: Solution) -> Evaluation:
+        self._fault("evaluate")
+        ev = evaluate(sol, self.system, self.params.evaluation)
+        if not np.isfinite(getattr(ev, OBJECTIVE)):
+            raise StepFailed("evaluation: non-finite objective")
+        return ev
+
+
+def _phase_summary(pd) -> dict:
+    if pd is None:
+        return {"p2_objective_bps_hz": float("nan"), "p2_worst_sample_bps_hz": float("nan"), "p2_alpha_iterations": 0}
+    return {
+        "p2_objective_bps_hz": float(np.mean(pd.objective_bps_hz)),
+        "p2_worst_sample_bps_hz": float(np.mean(pd.worst_sample_bps_hz)),
+        "p2_alpha_iterations": int(np.max(pd.alpha_iterations)),
+    }
+
+
+def run_design(params: Params, system: System, *, designer: Designer | None = None, progress: bool = False) -> DesignResult:
+    """Algorithm 2 from Q^(0); see the module docstring. ``system`` is the system designed for."""
+    d = params.design
+    des = designer or Designer(params, system)
+    events: list[str] = []
+    if des.fixed_trajectory is not None:
+        q0 = np.array(des.fixed_trajectory, dtype=float)
+    else:
+        q0 = initial_trajectory(system, d.initial_trajectory)
+    # start: p = p_avg, then P2 and P1 at Q^(0) (Algorithm 2, lines 3-6)
+    p_start = np.full(system.n_slots, system.p_avg_w)
+    try:
+        sol, pd, t_p2, t_p1 = des.consistent(q0, p_start)
+        # one more pass so that P2 sees the water-filled power (Algorithm 2 alternates P1 and P2)
+        p2_power = sol.p_w
+        sol, pd, t_p2b, t_p1b = des.consistent(q0, p2_power)
+        t_p2, t_p1 = t_p2 + t_p2b, t_p1 + t_p1b
+    except Exception as exc:  # noqa: BLE001 - any failure at the start falls back to the closed forms
+        events.append(f"iteration 0: {type(exc).__name__}: {exc}; start kept with p = p_avg and aligned phases")
+
+        base = baseline_solution(system)
+        sol = Solution(q0, p_start, base.theta if des.fixed_theta is None else des.fixed_theta)
+        pd, t_p2, t_p1, p2_power = None, 0.0, 0.0, p_start
+    t0 = time.perf_counter()
+    ev = des.evaluate(sol)
+    t_eval = time.perf_counter() - t0
+    best = getattr(ev, OBJECTIVE)
+    trust = d.trust_region_m
+    history = [_history_row(0, True, ev, None, pd, trust, t_p1, t_p2, 0.0, t_eval, "start", "")]
+    history[0]["best_objective_bps_hz"] = best
+    trajectories = [sol.q_m.copy()]
+    candidates: list[np.ndarray | None] = [sol.q_m.copy()]
+    optimise_q = des.fixed_trajectory is None
+    iterator = range(1, d.max_ao_iterations + 1)
+    if progress:
+
+        iterator = tqdm(iterator, desc=f"Algorithm 2 ({params.design.scheme})", leave=False)
+    for it in iterator:
+        note, p3_status, surrogate = "", "", None
+        t_p1 = t_p2 = t_p3 = t_eval = 0.0
+        if optimise_q:
+            t0 = time.perf_counter()
+            try:
+                res = des.trajectory(sol.q_m, sol.p_w, sol.theta, trust)
+                q_new, p3_status = res.q, res.status
+                surrogate = res.surrogate_bps_hz[-1] if len(res.surrogate_bps_hz) else None
+            except Exception as exc:  # noqa: BLE001
+                q_new, p3_status = None, f"failed: {type(exc).__name__}"
+                events.append(f"iteration {it}: P3 {type(exc).__name__}: {exc}; previous iterate kept")
+            t_p3 = time.perf_counter() - t0
+        else:
+            q_new = sol.q_m
+        candidates.append(None if q_new is None else np.array(q_new))
+        accepted, ev_new, pd_new = False, None, None
+        if q_new is not None:
+            try:
+                cand_p2_power = sol.p_w
+                cand, pd_new, t_p2, t_p1 = des.consistent(q_new, cand_p2_power)
+                t0 = time.perf_counter()
+                ev_new = des.evaluate(cand)
+                t_eval = time.perf_counter() - t0
+                accepted = getattr(ev_new, OBJECTIVE) > best
+            except Exception as exc:  # noqa: BLE001
+                events.append(f"iteration {it}: {type(exc).__name__}: {exc}; previous iterate kept")
+                note = "sub-problem failed"
+        change = float("nan")
+        if accepted:
+            change = getattr(ev_new, OBJECTIVE) - best
+            best, sol, ev, pd, p2_power = getattr(ev_new, OBJECTIVE), cand, ev_new, pd_new, cand_p2_power
+            note = note or "accepted"
+        else:
+            note = note or "rejected: objective did not increase"
+            if trust is not None:
+                trust = trust / 2.0
+        history.append(_history_row(it, accepted, ev_new if ev_new is not None else ev, surrogate, pd_new, trust,
+                                    t_p1, t_p2, t_p3, t_eval, p3_status, note))
+        history[-1]["objective_change_bps_hz"] = change
+        history[-1]["best_objective_bps_hz"] = best
+        trajectories.append(sol.q_m.copy())
+        if accepted and abs(change) <= d.mu2:
+            break
+        if not optimise_q and accepted is False:
+            break
+        if trust is not None and trust < d.min_trust_region_m:
+            break
+        if trust is None and not accepted:
+            break
+    try:
+        final_gap = des.sdr_gap_db(sol.q_m[1:], p2_power, pd)
+    except Exception as exc:  # noqa: BLE001 - a failed certificate does not invalidate the design
+        events.append(f"SDR check: {type(exc).__name__}: {exc}")
+        final_gap = float("nan")
+    return DesignResult(solution=sol, evaluation=ev, history=history, trajectories=trajectories,
+                        candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap)
+
+
+def _history_row(it, accepted, ev: Evaluation, surrogate, pd, trust, t_p1, t_p2, t_p3, t_eval, p3_status, note) -> dict:
+    row = {
+        "iteration": it,
+        "accepted": bool(accepted),
+        "objective_bps_hz": getattr(ev, OBJECTIVE),
+        "rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
+        "rate_per_slot_worst_bps_hz": ev.rate_per_slot_worst_bps_hz,
+        "rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
+        "rate_mc_mean_bps_hz": ev.rate_mc_mean_bps_hz,
+        "p3_surrogate_bps_hz": float("nan") if surrogate is None else float(surrogate),
+        "p3_status": p3_status,
+        "trust_region_m": float("nan") if trust is None else float(trust),
+        "time_p1_s": t_p1,
+        "time_p2_s": t_p2,
+        "time_p3_s": t_p3,
+        "time_eval_s": t_eval,
+        "note": note,
+        "objective_change_bps_hz": float("nan"),
+    }
+    row.update(_phase_summary(pd))
+    return row

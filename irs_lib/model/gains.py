@@ -1,0 +1,105 @@
+"""Cascaded channel gains g0 and g_m, eq. (9)-(10), and the link vectors of P2.
+
+For a transmitter at position x (the GN or a jammer) and the UAV at q[n] the received amplitude is
+    h_xu[n] + h_xr^H Gamma[n] h_ru[n] = sum_l conj(h_xr,l) h_ru,l[n] e^{j theta_l[n]} + h_xu[n]
+                                      = w[n] @ s[n],
+with the link vector w = [conj(h_xr) * h_ru, h_xu] in C^{L+1} and s = [e^{j theta}, 1] (the direct
+path is the last entry). The gain is |w @ s|^2 (eq. 9 for the GN, eq. 10 for the jammer). The
+conjugate on h_xr is the paper's printed form (h_gr^H Gamma h_ru); it fixes the sign convention of
+the phases and does not change any optimum (the phases absorb it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from irs_lib.model.channels import irs_channel, los_channel
+from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.model.system import System
+
+
+def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
+    """s = [e^{j theta_1}, ..., e^{j theta_L}, 1]; theta (..., L) -> (..., L+1)."""
+    theta = np.asarray(theta, dtype=float)
+    ones = np.ones(theta.shape[:-1] + (1,), dtype=complex)
+    return np.concatenate([np.exp(1j * theta), ones], axis=-1)
+
+
+def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+    """Link vectors w of a transmitter towards the UAV at each slot.
+
+    uav_m: (N, 3) UAV positions q[1..N]. tx_m: (3,) one transmitter, (M, 3) transmitters shared by
+    all slots, or (N, K, 3) per-slot transmitters. Returns (N, L+1), (N, M, L+1) or (N, K, L+1).
+    """
+    uav = np.asarray(uav_m, dtype=float)
+    tx = np.asarray(tx_m, dtype=float)
+    if tx.ndim == 1:
+        uav_b, tx_b = uav, tx
+    elif tx.ndim == 2:
+        uav_b, tx_b = uav[:, None, :], tx[None, :, :]
+    elif tx.ndim == 3:
+        uav_b, tx_b = uav[:, None, :], tx
+    else:
+        raise ValueError(f"tx_m must have shape (3,), (M, 3) or (N, K, 3), got {tx.shape}")
+    direct = los_channel(tx_b, uav_b, system.rho, system.wavelength_m)
+    h_ru = irs_channel(uav_b, system)          # (N, [1,] L)
+    h_xr = irs_channel(tx_b, system)           # ([N|1], [M|K], L) or (L,)
+    reflected = np.conj(h_xr) * h_ru
+    direct = np.broadcast_to(direct, reflected.shape[:-1])
+    return np.concatenate([reflected, direct[..., None]], axis=-1)
+
+
+def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+    """Complex amplitude w @ s per slot (and per transmitter), same shapes as :func:`link_vectors` less the last axis.
+
+    For many transmitters shared by all slots ((M, 3)) the reflected part is one matrix product
+    (M, L) @ (L, N), so no (N, M, L) array is formed.
+    """
+    uav = np.asarray(uav_m, dtype=float)
+    tx = np.asarray(tx_m, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    if tx.ndim == 2:
+        direct = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)  # (N, M)
+        if system.n_elements == 0:
+            return direct
+        c = np.exp(1j * theta) * irs_channel(uav, system)          # (N, L)
+        h_xr = irs_channel(tx, system)                              # (M, L)
+        return direct + (np.conj(h_xr) @ c.T).T
+    w = link_vectors(system, uav, tx)
+    s = unit_modulus_vector(theta)
+    if tx.ndim == 3:
+        s = s[:, None, :]
+    return np.sum(w * s, axis=-1)
+
+
+def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+    """|h_xu + h_xr^H Gamma h_ru|^2, eq. (9)-(10): gain of each slot (and transmitter), linear."""
+    amp = received_amplitude(system, uav_m, theta, tx_m)
+    return amp.real**2 + amp.imag**2
+
+
+def signal_gain(system: System, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """g0[n] of eq. (9); uav_m (N, 3), theta (N, L) -> (N,)."""
+    return channel_gain(system, uav_m, theta, system.gn_m)
+
+
+def aligned_phases(w: np.ndarray) -> np.ndarray:
+    """Phases that co-phase every reflected path with the direct one: theta_l = angle(w_L) - angle(w_l).
+
+    w: (..., L+1) link vectors -> (..., L) radians in [0, 2 pi). They maximise |w @ s|^2 exactly
+    (|w @ s| = sum_l |w_l|, the coherent sum of amplitudes).
+    """
+    w = np.asarray(w)
+    theta = np.angle(w[..., -1:]) - np.angle(w[..., :-1])
+    return np.mod(theta, 2.0 * np.pi)
+
+
+def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0):
+    """The (N, M, L+1) link vectors of M transmitters shared by all slots, times ``scale``, in factored
+    form (:class:`irs_lib.model.jamming_samples.FactoredJamming`): equal to scale * link_vectors(system, uav_m, tx_m)
+    without forming the array."""
+
+    uav = np.asarray(uav_m, dtype=float)
+    tx = np.asarray(tx_m, dtype=float)
+    h_mu = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)    # (N, M)
+    return FactoredJamming(irs_channel(tx, system), irs_channel(uav, system), h_mu, scale)

@@ -1,0 +1,85 @@
+"""The resolved system: every quantity the model and the algorithms read, in SI units.
+
+:class:`System` is built once from a validated parameter file (:func:`irs_lib.config.resolve.resolve`)
+or read back from a solution directory's ``config.json`` (:meth:`System.from_resolved_dict`). It knows
+nothing of YAML or of the schema, so the physics depends only on numbers. Its serialisation is derived
+from its fields (``dataclasses.fields``): a field added here is written and read back with no other
+change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class System:
+    """Every quantity the model and the algorithms read, in SI units.
+
+    Positions are float64 arrays of shape (3,), metres; ``irs_m`` is None without an IRS (then
+    ``irs_lx = irs_lz = 0``). Powers in watts, ``rho`` the linear path gain at 1 m, ``n_slots`` = N.
+    """
+
+    gn_m: np.ndarray
+    jammer_center_m: np.ndarray
+    jammer_radius_m: float
+    irs_m: np.ndarray | None
+    irs_lx: int
+    irs_lz: int
+    wavelength_m: float
+    element_spacing_m: float
+    rho: float
+    noise_w: float
+    jammer_power_w: float
+    p_avg_w: float
+    p_max_w: float
+    v_max_mps: float
+    dt_s: float
+    n_slots: int
+    q_start_m: np.ndarray
+    q_end_m: np.ndarray
+    uav_height_m: float
+    jammer_irs_min_distance_m: float
+
+    @property
+    def n_elements(self) -> int:
+        """L = Lx * Lz (0 without an IRS)."""
+        return 0 if self.irs_m is None else self.irs_lx * self.irs_lz
+
+    @property
+    def d_max_m(self) -> float:
+        """Longest step per slot, D_max = V_max * dt (eq. 4), metres."""
+        return self.v_max_mps * self.dt_s
+
+    def with_jammer(self, *, jammer_radius_m: float | None = None, jammer_power_w: float | None = None) -> "System":
+        """A copy with another uncertainty radius or jammer power (e.g. the non-robust design)."""
+        kwargs = {}
+        if jammer_radius_m is not None:
+            kwargs["jammer_radius_m"] = float(jammer_radius_m)
+        if jammer_power_w is not None:
+            kwargs["jammer_power_w"] = float(jammer_power_w)
+        return replace(self, **kwargs)
+
+    def resolved_dict(self) -> dict[str, Any]:
+        """The ``resolved`` object of config.json: one key per field, JSON types (vectors as lists)."""
+        return {f.name: _to_json(f.type, getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_resolved_dict(cls, d: dict[str, Any]) -> "System":
+        """Inverse of :meth:`resolved_dict` (used when a solution directory is read back)."""
+        return cls(**{f.name: _from_json(f.type, d[f.name]) for f in fields(cls)})
+
+
+def _to_json(type_name: str, value):
+    if "ndarray" in type_name:
+        return None if value is None else [float(x) for x in value]
+    return int(value) if type_name == "int" else float(value)
+
+
+def _from_json(type_name: str, value):
+    if "ndarray" in type_name:
+        return None if value is None else np.asarray(value, dtype=float)
+    return int(value) if type_name == "int" else float(value)

@@ -1,0 +1,193 @@
+"""The report: one self-contained HTML page (figures embedded) written from the result files.
+
+Sections: the paper's claims with the numbers that decide them and computed verdicts
+(:mod:`irs_lib.pipeline.claims`), the figures, where the noise- and jamming-limited regimes lie, what
+robustness buys, the assumptions table (generated from ``params/``), per-run solver statuses,
+iterations, wall times and SDR gaps, the deviations from the printed paper, and the environment.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import platform
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from irs_lib.config.loading import load_params
+from irs_lib.io import atomic
+from irs_lib.io.solution import load_solution
+from irs_lib.pipeline.claims import all_claims
+
+FIGURES = [
+    ("fig2_trajectories", "Fig. 2: UAV trajectories (D_m = 0 left, D_m = 20 m right)"),
+    ("fig3_rate_vs_pm", "Fig. 3: rate versus the jammer power p_m"),
+    ("fig4_rate_vs_L", "Fig. 4: rate versus the number of IRS elements L"),
+    ("convergence", "Convergence of Algorithm 2 (Fig. 2 runs)"),
+    ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
+]
+SWEEPS = ["fig2", "fig3", "fig4", "robustness"]
+PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc", "rerun-sdk", "dask", "distributed"]
+VERDICT_COLOR = {"holds": "#d8f0d8", "partly": "#fff3c4", "does not hold": "#f6d0d0", "no data": "#eeeeee"}
+
+
+def _table(df: pd.DataFrame, cls: str = "") -> str:
+    return df.to_html(index=False, escape=True, classes=cls, float_format=lambda v: f"{v:.4g}", na_rep="")
+
+
+def _img(path: Path, alt: str) -> str:
+    if not path.is_file():
+        return f'<p class="missing">missing figure: {html.escape(str(path))}</p>'
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def assumptions_table(params_dir: str | Path) -> pd.DataFrame:
+    """Every named assumption of every parameter file: file, parameter, value, reason."""
+
+    rows = []
+    for f in sorted(Path(params_dir).glob("*.yaml")):
+        if f.name == "pipeline.yaml":
+            continue
+        p = load_params(f)
+        flat = _flatten(p.model_dump(mode="json"))
+        own = __import__("yaml").safe_load(f.read_text()).get("assumptions", {}) or {}
+        for path, reason in own.items():
+            rows.append({"file": f.name, "parameter": path, "value": json.dumps(flat.get(path)), "reason": reason})
+    return pd.DataFrame(rows)
+
+
+def runs_table(results_dir: Path) -> pd.DataFrame:
+    rows = []
+    for sweep in SWEEPS:
+        csv = results_dir / f"{sweep}.csv"
+        if not csv.is_file():
+            continue
+        for _, r in pd.read_csv(csv).iterrows():
+            d = results_dir / sweep / str(r["point"])
+            wall = np.nan
+            if (d / "timing.json").is_file():
+                wall = json.loads((d / "timing.json").read_text()).get("wall_s", np.nan)
+            p3 = ""
+            if (d / "history.csv").is_file():
+                h = pd.read_csv(d / "history.csv")
+                p3 = ", ".join(sorted({str(s) for s in h["p3_status"].dropna() if str(s) not in ("start", "")}))
+            rows.append({
+                "sweep": sweep, "point": r["point"], "status": r.get("status"),
+                "iterations": r.get("ao_iterations"), "accepted": r.get("ao_accepted_iterations"),
+                "wall time (s)": wall, "P3 statuses": p3, "max SDR gap (dB)": r.get("sdr_gap_db_max"),
+                "events / failure": r.get("events") if isinstance(r.get("events"), str) else r.get("failure", ""),
+            })
+    return pd.DataFrame(rows)
+
+
+def regime_note(results_dir: Path) -> str:
+    """Where the received jamming equals the noise, from the fig3 points' own parameters."""
+
+    csv = results_dir / "fig3.csv"
+    if not csv.is_file():
+        return ""
+    df = pd.read_csv(csv)
+    ok = df[df["status"] != "failed"]
+    if ok.empty:
+        return ""
+    _, _, s = load_solution(results_dir / "fig3" / ok.iloc[0]["point"])
+    above_gn = np.array([s.gn_m[0], s.gn_m[1], s.uav_height_m])
+    d = float(np.linalg.norm(above_gn - s.jammer_center_m))
+    pm_star_dbm = 10 * np.log10(s.noise_w * d**2 / s.rho) + 30
+    return (f"With the UAV above the GN ({d:.0f} m from the jammer's centre) the direct jamming p_m rho / d^2 equals the "
+            f"noise power {10 * np.log10(s.noise_w) + 30:.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link is "
+            f"noise-limited, above it jamming-limited. The Fig. 3 axis spans {ok['jammer_power_dbm'].min():g} to "
+            f"{ok['jammer_power_dbm'].max():g} dBm.")
+
+
+def _md_table_to_html(md: str) -> str:
+    lines = [ln for ln in md.splitlines() if ln.strip().startswith("|")]
+    other = "\n".join(ln for ln in md.splitlines() if not ln.strip().startswith("|") and not ln.startswith("#")).strip()
+    if len(lines) < 2:
+        return f"<pre>{html.escape(md)}</pre>"
+    cells = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
+    head, body = cells[0], cells[2:]
+    out = "<table><thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr></thead><tbody>"
+    out += "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in body)
+    return (f"<p>{html.escape(other)}</p>" if other else "") + out + "</tbody></table>"
+
+
+def environment_table() -> pd.DataFrame:
+    rows = [{"package": "python", "version": sys.version.split()[0]}, {"package": "platform", "version": platform.platform()}]
+    for p in PACKAGES:
+        try:
+            rows.append({"package": p, "version": metadata.version(p)})
+        except metadata.PackageNotFoundError:
+            rows.append({"package": p, "version": "not installed"})
+    return pd.DataFrame(rows)
+
+
+def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: str | Path = "params",
+                 deviations: str | Path = "DEVIATIONS.md") -> str:
+    results_dir, figures_dir = Path(results_dir), Path(figures_dir)
+    claims = all_claims(results_dir)
+    ct = pd.DataFrame([{"claim": c.claim_id, "figure": c.figure, "the paper says": c.text, "our numbers": c.evidence,
+                        "verdict": c.verdict} for c in claims])
+    claims_html = _table(ct, "claims") if len(ct) else "<p>no results</p>"
+    for v, col in VERDICT_COLOR.items():
+        claims_html = claims_html.replace(f"<td>{v}</td>", f'<td class="verdict" style="background:{col}">{v}</td>')
+    counts = ct["verdict"].value_counts().to_dict() if len(ct) else {}
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>IRS-assisted UAV under jamming: reproduction report</title>",
+        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}table{border-collapse:collapse;"
+        "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee;text-align:left}"
+        "img{max-width:100%;border:1px solid #ddd}figure{margin:1.5em 0}.missing{color:#b00}</style></head><body>",
+        "<h1>Robust trajectory and communication design in IRS-assisted UAV communication under jamming: reproduction report</h1>",
+        "<p>Every number on this page was computed by the pipeline from the result files: rates are the evaluator's, "
+        "recomputed from each final design (q, p, theta) with the true channel model. Unless an axis says otherwise the "
+        "rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer position.</p>",
+        "<h2>The paper's claims</h2>",
+        f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}.</p>",
+        claims_html,
+        "<h2>Figures</h2>",
+    ]
+    for name, caption in FIGURES:
+        parts.append(f"<figure>{_img(figures_dir / f'{name}.png', caption)}<figcaption>{html.escape(caption)}</figcaption></figure>")
+    note = regime_note(results_dir)
+    if note:
+        parts += ["<h2>Noise- and jamming-limited regimes</h2>", f"<p>{html.escape(note)}</p>"]
+    if (results_dir / "robustness.csv").is_file():
+        rb = pd.read_csv(results_dir / "robustness.csv")
+        cols = [c for c in ["label", "status", "rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
+                            "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz", "rate_mc_p05_bps_hz"] if c in rb]
+        parts += ["<h2>What robustness buys (D_m = 20 m)</h2>", _table(rb[cols])]
+    if (results_dir / "robustness_min_distance.csv").is_file():
+        md = pd.read_csv(results_dir / "robustness_min_distance.csv")
+        if len(md):
+            cols = [c for c in ["label", "min_irs_distance_m", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
+                                "rate_static_worst_bps_hz"] if c in md]
+            parts += ["<h3>Worst cases versus the minimum admissible jammer-IRS distance</h3>", _table(md[cols])]
+    parts += ["<h2>Assumptions (values the paper leaves open)</h2>", _table(assumptions_table(params_dir))]
+    rt = runs_table(results_dir)
+    parts += ["<h2>Runs: solver statuses, iterations, wall time, SDR gap</h2>", _table(rt) if len(rt) else "<p>no runs</p>"]
+    dev = Path(deviations)
+    if dev.is_file():
+        parts += ["<h2>Deviations from the printed paper</h2>", _md_table_to_html(dev.read_text())]
+    parts += ["<h2>Environment</h2>", _table(environment_table()), "</body></html>"]
+    return "\n".join(parts)
+
+
+def write_report(results_dir, figures_dir, out_path, params_dir="params") -> Path:
+    return atomic.write_text(out_path, build_report(results_dir, figures_dir, params_dir))

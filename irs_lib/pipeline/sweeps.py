@@ -1,0 +1,282 @@
+"""Sweeps: every combination of a figure's axes is one design run (a point) with its own directory.
+
+``run_sweep`` computes the points a figure needs, in parallel (local processes by default, or a Dask
+distributed cluster when a scheduler address is given), and reuses a point whose directory already
+holds a result for exactly the same resolved parameters and algorithm code (its ``key.json``). DVC
+decides when a figure's sweep stage must run; the key decides which of its points must be recomputed,
+so adding or changing one axis value computes only the new points. A point that fails is recorded
+with status ``failed`` and its reason; the others complete.
+
+Each point runs single-threaded (BLAS threads pinned to 1), so its numbers do not depend on where it runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing as mp
+import os
+import shutil
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from itertools import product
+from pathlib import Path
+
+import pandas as pd
+from threadpoolctl import threadpool_limits
+from tqdm.auto import tqdm
+
+from irs_lib.config.loading import params_from_dict
+from irs_lib.config.schema import Params
+from irs_lib.design.schemes import run_scheme
+from irs_lib.evaluation.evaluate import evaluate
+from irs_lib.io import atomic
+from irs_lib.io.run import write_run
+from irs_lib.io.solution import load_solution
+
+SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx", "irs_lz",
+                         "n_elements", "status"]
+SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
+last_run_counts = {"computed": 0, "reused": 0}   # of the latest run_sweep in this process (for its log line)
+# Code that changes no number of a design run (orchestration, presentation, the command line), named
+# by path relative to the package: a folder excludes everything under it. Every other module of the
+# package, in any subpackage, is in the fingerprint, so a moved or new file can never be left out.
+FINGERPRINT_EXCLUDED = ("pipeline/", "io/recording.py", "cli.py", "__main__.py")
+PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run of a sweep: its id, labels and the full parameter mapping (sweep removed)."""
+
+    point_id: str
+    label: str
+    scheme: str
+    deployment: str | None
+    params: dict
+
+    def row(self) -> dict:
+        sc = self.params["scenario"]
+        irs = sc.get("irs")
+        return {
+            "point": self.point_id,
+            "label": self.label,
+            "scheme": self.scheme,
+            "deployment": self.deployment or "",
+            "jammer_radius_m": sc["jammer_radius_m"],
+            "jammer_power_dbm": self.params["radio"]["jammer_power_dbm"],
+            "irs_lx": irs["lx"] if irs else 0,
+            "irs_lz": irs["lz"] if irs else 0,
+            "n_elements": irs["lx"] * irs["lz"] if irs else 0,
+        }
+
+
+def _num(x: float) -> str:
+    return f"{x:g}".replace("-", "m").replace(".", "p")
+
+
+def sweep_points(params: Params) -> list[Point]:
+    """The points of a parameter file's sweep (validated), in a fixed order, without duplicates."""
+    if params.sweep is None:
+        raise ValueError(f"{params.name}: the parameter file has no sweep section")
+    sw = params.sweep
+    base = params.model_dump(mode="json")
+    base.pop("sweep")
+    pms = sw.jammer_power_dbm or [params.radio.jammer_power_dbm]
+    elements = sw.irs_elements or [None]
+    out: dict[str, Point] = {}
+    for label, radius, pm, el in product(sw.schemes, sw.jammer_radius_m, pms, elements):
+        scheme, _, dep = label.partition("@")
+        d = json.loads(json.dumps(base))
+        d["design"]["scheme"] = scheme
+        d["scenario"]["jammer_radius_m"] = radius
+        d["radio"]["jammer_power_dbm"] = pm
+        if scheme == "no_irs":
+            d["scenario"]["irs"] = None
+            el_id = "L0"
+        else:
+            irs = d["scenario"]["irs"] or {"lx": 1, "lz": 1}
+            if dep:
+                irs["position_m"] = list(sw.deployments[dep])
+            if el is not None:
+                irs["lx"], irs["lz"] = int(el[0]), int(el[1])
+            irs["n_elements"] = None
+            d["scenario"]["irs"] = irs
+            el_id = f"L{irs['lx']}x{irs['lz']}"
+        pid = f"{label.replace('@', '-')}_D{_num(radius)}_pm{_num(pm)}_{el_id}"
+        d["name"] = pid
+        params_from_dict(d)  # validate every point before any work
+        out.setdefault(pid, Point(pid, label, scheme, dep or None, d))
+    return list(out.values())
+
+
+def fingerprinted_modules() -> list[Path]:
+    """The package's source files that compute designs and rates (all but FINGERPRINT_EXCLUDED), sorted."""
+    out = []
+    for f in sorted(PACKAGE_DIR.rglob("*.py")):
+        rel = f.relative_to(PACKAGE_DIR).as_posix()
+        if not any(rel == ex or (ex.endswith("/") and rel.startswith(ex)) for ex in FINGERPRINT_EXCLUDED):
+            out.append(f)
+    return out
+
+
+def code_fingerprint() -> str:
+    """sha256 over the relative path and source of every fingerprinted module."""
+    h = hashlib.sha256()
+    for f in fingerprinted_modules():
+        h.update(f.relative_to(PACKAGE_DIR).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def point_key(point: Point, fingerprint: str) -> str:
+    blob = json.dumps({"params": point.params, "code": fingerprint}, sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
+def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True) -> dict:
+    """Design, evaluate and write one point; returns its summary row. Never raises: failures are reported."""
+    threadpool_limits(1)
+
+    out = Path(out_dir)
+    t0 = time.perf_counter()
+    try:
+        params = params_from_dict(point_params)
+        run = run_scheme(params)
+        write_run(out, run, time.perf_counter() - t0, rrd=rrd)
+        atomic.write_json(out / "key.json", {"key": key})
+        return {"status": run.result.status, **_metric_columns(run.metrics())}
+    except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
+        reason = f"{type(exc).__name__}: {exc}"
+        atomic.write_json(out / "failure.json", {"reason": reason, "traceback": traceback.format_exc()})
+        return {"status": "failed", "failure": reason}
+
+
+def _metric_columns(m: dict) -> dict:
+    """The scalar entries of metrics.json (lists of strings, e.g. events, joined with ' | ')."""
+    out = {}
+    for k, v in m.items():
+        if isinstance(v, (int, float, str)) or v is None:
+            out[k] = v
+        elif isinstance(v, list) and all(isinstance(x, str) for x in v):
+            out[k] = " | ".join(v)
+    return out
+
+
+def _cached_row(out: Path, key: str) -> dict | None:
+    try:
+        if json.loads((out / "key.json").read_text())["key"] != key:
+            return None
+        m = json.loads((out / "metrics.json").read_text())
+    except (FileNotFoundError, KeyError, json.JSONDecodeError):
+        return None
+    return {"status": m.get("status", "ok"), **_metric_columns(m)}
+
+
+def _executor(workers: int | None, scheduler: str | None):
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV)
+    if scheduler:
+        from distributed import Client  # optional: only with a Dask scheduler
+
+
+        client = Client(scheduler)
+        return client, lambda fn, *a: client.submit(fn, *a, pure=False), lambda fut: fut.result()
+
+    n = workers or os.cpu_count() or 1
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
+    return pool, pool.submit, lambda fut: fut.result()
+
+
+def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+              rrd: bool = True, progress: bool = True) -> "list[dict]":
+    """Compute (or reuse) every point of the sweep under out_dir; returns the summary rows in point order.
+
+    Directories of points no longer in the sweep are removed. ``workers`` local processes (default: all
+    cores) or, when ``scheduler`` (or the environment variable IRS_LIB_DASK_SCHEDULER) names a Dask
+    scheduler address, that cluster's workers (they must see the same file system).
+    """
+    points = sweep_points(params)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    wanted = {p.point_id for p in points}
+    for d in out.iterdir():
+        if d.is_dir() and d.name not in wanted:
+            shutil.rmtree(d)
+    fp = code_fingerprint()
+    rows: dict[str, dict] = {}
+    todo = []
+    for p in points:
+        key = point_key(p, fp)
+        cached = _cached_row(out / p.point_id, key)
+        if cached is not None:
+            rows[p.point_id] = cached
+        else:
+            if (out / p.point_id).exists():
+                shutil.rmtree(out / p.point_id)
+            todo.append((p, key))
+    if todo:
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        if len(todo) == 1 and not (scheduler or os.environ.get(SCHEDULER_ENV)):
+            p, key = todo[0]
+            rows[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd)
+        else:
+            ex, submit, result = _executor(workers, scheduler)
+            try:
+                futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd) for p, key in todo}
+                bar = None
+                if progress:
+
+                    bar = tqdm(total=len(futs), desc=f"sweep {params.name}", leave=False)
+                for pid, fut in futs.items():
+                    rows[pid] = result(fut)
+                    if bar is not None:
+                        bar.update(1)
+                if bar is not None:
+                    bar.close()
+            finally:
+                ex.close() if hasattr(ex, "scheduler_info") else ex.shutdown()
+    summary = []
+    for p in points:
+        summary.append({**p.row(), **rows[p.point_id]})
+    last_run_counts["computed"], last_run_counts["reused"] = len(todo), len(points) - len(todo)
+    return summary
+
+
+def write_summary(rows: list[dict], path: str | Path) -> Path:
+    """The sweep's summary CSV (one row per point; numbers only from the points' metrics.json)."""
+
+    df = pd.DataFrame(rows)
+    cols = SUMMARY_COLUMNS_FIRST + [c for c in df.columns if c not in SUMMARY_COLUMNS_FIRST]
+    df = df.reindex(columns=cols)
+    return atomic.write_text(path, df.to_csv(index=False, float_format="%.12g"))
+
+
+def reevaluate_min_distance(params: Params, out_dir: str | Path) -> list[dict]:
+    """Re-evaluate every finished point for each admissible jammer-IRS distance of sweep.min_irs_distance_m.
+
+    Returns rows (point, label, jammer_radius_m, min_irs_distance_m, the evaluator's rates). The
+    designs are not recomputed: only the evaluator's admissible region changes.
+    """
+
+
+    distances = params.sweep.min_irs_distance_m if params.sweep else None
+    if not distances:
+        return []
+    rows = []
+    for p in sweep_points(params):
+        d = Path(out_dir) / p.point_id
+        if not (d / "metrics.json").is_file():
+            continue
+        sol, pp, system = load_solution(d)
+        for dist in distances:
+            if system.irs_m is not None:
+                gap = float(((system.irs_m - system.jammer_center_m) ** 2).sum() ** 0.5)
+                if dist > gap:
+                    continue  # the nominal centre would be inadmissible
+            sys_d = replace(system, jammer_irs_min_distance_m=float(dist))
+            ev = evaluate(sol, sys_d, pp.evaluation)
+            rows.append({**p.row(), "min_irs_distance_m": dist, **ev.metrics()})
+    return rows

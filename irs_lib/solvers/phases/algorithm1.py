@@ -1,0 +1,368 @@
+"""IRS phase design for fixed trajectory and power: sub-problem (P2), Algorithm 1 of the paper.
+
+Data of N slots (all complex128, transmit powers included, watts):
+    a: (N, L+1)     signal vectors, received signal amplitude a[n] @ s[n] (no conjugation);
+    b: (N, T, L+1)  jammer vectors of T sampled jammer positions, amplitude b[n, t] @ s[n];
+    noise_w: (N,)   noise power.
+with s = [e^{j theta_1}, ..., e^{j theta_L}, 1] (the last entry is the direct path).
+
+Algorithm 1 (per slot, all slots batched): from the signal-aligned phases, repeat
+    alpha_t = |b_t @ s|^2 / sum_t' |b_t' @ s|^2                                   (eq. 12)
+    s = argmax |a @ s|^2 / (s^H B s + sigma^2),  B = sum_t alpha_t conj(b_t) b_t^T   (P2.3)
+    R_irs = log2(1 + that ratio)
+until |R_irs^(i) - R_irs^(i-1)| <= mu1 (R_irs^(0) = 0 as in the paper) or an iteration cap.
+The paper's initialisation "v = I_{L+1}" is a typo; the signal-aligned phases are used instead.
+
+P2.3 methods (``method``): "bcd" (exact coordinate ascent, `irs_lib.solvers.phases.bcd`), "sdr" (the
+paper's SDR P2.5 through cvxpy, `irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by `irs_lib.solvers.phases.ipm`);
+closed-form and benchmark schemes "align" and "random"; and "maxmin" (beyond the paper: the worst
+sampled position maximised directly, started from Algorithm 1 with "bcd").
+
+Every solver sees noise-normalised data (a / sqrt(noise), b / sqrt(noise), noise = 1: SINR units);
+the SDR solvers rescale further themselves. Rates are log2(1 + SINR) in bit/s/Hz.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from irs_lib.core.errors import ConfigError
+from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.solvers.phases.bcd import (
+    TWO_PI,
+    aligned_unit_modulus,
+    phases_of,
+    signal_matrix,
+    solve_p23_bcd,
+    unit_modulus_vector,
+)
+from irs_lib.solvers.phases.ipm import solve_p25_ipm
+from irs_lib.solvers.phases.sdr import solve_p23_sdr, solve_p25_cvxpy
+
+METHODS = ("bcd", "sdr", "sdr_fast", "align", "random", "maxmin")
+_LN2 = np.log(2.0)
+
+
+@dataclass(frozen=True)
+class PhaseDesign:
+    """Designed phases of N slots and what they achieve.
+
+    theta: (N, L) radians in [0, 2 pi). s: (N, L+1) unit modulus, last entry 1.
+    objective_bps_hz: (N,) R_irs = log2(1 + |a@s|^2 / (s^H B s + sigma^2)) with B weighted by
+        `alpha` (the weights of the last P2.3 solve; for the non-iterative methods and "maxmin",
+        eq. 12 evaluated at the final s).
+    worst_sample_bps_hz: (N,) log2(1 + |a@s|^2 / (max_t |b_t@s|^2 + sigma^2)) over the T samples.
+    alpha_iterations: (N,) Algorithm-1 iterations (0 for "align", "random", L = 0).
+    sdr_bound_bps_hz: (N,) log2(1 + SDR value of P2.5 with the same alpha) where an SDR was solved
+        for the slot ("sdr", "sdr_fast", or the slots in sdr_slots), NaN elsewhere. It bounds
+        objective_bps_hz from above.
+    status: per slot "converged" (|dR| <= mu1), "iteration_cap", or "closed_form" / "random" /
+        "no_irs" for the methods without iterations; "maxmin" adds "+maxmin_improved" when the
+        worst-sample refinement improved the slot.
+    time_s: wall time of the whole design (s).
+    alpha: (N, T) the weights behind objective_bps_hz (sum 1 per slot; uniform when no jamming).
+    method: the P2.3 method used.
+    """
+
+    theta: np.ndarray
+    s: np.ndarray
+    objective_bps_hz: np.ndarray
+    worst_sample_bps_hz: np.ndarray
+    alpha_iterations: np.ndarray
+    sdr_bound_bps_hz: np.ndarray
+    status: list
+    time_s: float
+    alpha: np.ndarray
+    method: str
+
+
+def sample_powers(b, s: np.ndarray) -> np.ndarray:
+    """Jamming power of every sample, |b[n, t] @ s[n]|^2: b (N, T, M) or FactoredJamming, s (N, M) -> (N, T)."""
+    if isinstance(b, FactoredJamming):
+        return b.powers(s)
+    return np.abs(np.matmul(b, s[:, :, None])[:, :, 0]) ** 2
+
+
+def jamming_weights(b: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Weights of eq. (12), alpha_t = |b_t@s|^2 / sum_t' |b_t'@s|^2: (N, T), each row sums to 1.
+
+    A slot whose samples all give zero jamming gets uniform weights (then B = 0 either way).
+    """
+    power = sample_powers(b, s)
+    total = power.sum(axis=1, keepdims=True)
+    n_samples = b.shape[1]
+    uniform = np.full_like(power, 1.0 / max(n_samples, 1))
+    return np.where(total > 0, power / np.where(total > 0, total, 1.0), uniform)
+
+
+def weighted_jamming_matrix(b, alpha: np.ndarray) -> np.ndarray:
+    """B = sum_t alpha_t conj(b_t) b_t^T (so s^H B s = sum_t alpha_t |b_t@s|^2): (N, M, M)."""
+    if isinstance(b, FactoredJamming):
+        return b.weighted_matrix(alpha)
+    weighted = np.ascontiguousarray(np.swapaxes(np.conj(b) * alpha[:, :, None], 1, 2))
+    return np.matmul(weighted, b)
+
+
+def _rates(a, b, s, alpha):
+    """(objective, worst) in bit/s/Hz for noise-normalised a (N, M), b (N, T, M)."""
+    signal = np.abs(np.sum(a * s, axis=1)) ** 2
+    power = sample_powers(b, s)
+    weighted = np.sum(alpha * power, axis=1)
+    worst = power.max(axis=1) if power.shape[1] else np.zeros(len(s))
+    return np.log1p(signal / (weighted + 1.0)) / _LN2, np.log1p(signal / (worst + 1.0)) / _LN2
+
+
+def worst_sample_rate_bps_hz(a, b, noise_w, s) -> np.ndarray:
+    """log2(1 + |a@s|^2 / (max_t |b_t@s|^2 + noise)) per slot, for raw a (N, M), b (N, T, M),
+    noise_w (N,) and s (N, M)."""
+    a_n, b_n = _normalise(np.asarray(a, complex), np.asarray(b, complex), np.asarray(noise_w, float))
+    return _rates(a_n, b_n, np.asarray(s, complex), np.zeros(b_n.shape[:2]))[1]
+
+
+def _normalise(a, b, noise_w):
+    root = np.sqrt(noise_w)
+    if isinstance(b, FactoredJamming):
+        return a / root[:, None], b.scaled(1.0 / root)
+    return a / root[:, None], b / root[:, None, None]
+
+
+def _check(a, b, noise_w):
+    a = np.asarray(a)
+    b = b if isinstance(b, FactoredJamming) else np.asarray(b)
+    noise_w = np.asarray(noise_w, dtype=float)
+    if a.ndim != 2 or a.shape[1] < 1:
+        raise ConfigError(f"a must be (N, L+1), got {a.shape}")
+    n_slots, m = a.shape
+    if b.ndim != 3 or b.shape[0] != n_slots or b.shape[2] != m:
+        raise ConfigError(f"b must be (N, T, L+1) = ({n_slots}, T, {m}), got {b.shape}")
+    noise_w = np.broadcast_to(noise_w, (n_slots,))
+    if not np.all(np.isfinite(noise_w)) or np.any(noise_w <= 0):
+        raise ConfigError("noise_w must be finite and > 0")
+    if isinstance(b, FactoredJamming):
+        if not (np.all(np.isfinite(a)) and b.is_finite()):
+            raise ConfigError("a and b must be finite")
+        return a.astype(complex), b, noise_w
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ConfigError("a and b must be finite")
+    return a.astype(complex), b.astype(complex), noise_w
+
+
+def _sdr_solver(method: str, sdr_solver: str):
+    """The P2.5 solve(A, B, noise) -> SdrResult for "sdr" (cvxpy) or "sdr_fast" (sdr_ipm)."""
+    if method == "sdr_fast":
+        return solve_p25_ipm
+    return lambda A, B, noise: solve_p25_cvxpy(A, B, noise, solver=sdr_solver)
+
+
+def _bound_bps_hz(results) -> np.ndarray:
+    return np.log1p(np.array([r.value for r in results], dtype=float)) / _LN2
+
+
+def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
+                  max_alpha_iterations: int = 50, n_randomisations: int = 100,
+                  rng: np.random.Generator | None = None, sdr_solver: str = "CLARABEL",
+                  sdr_slots=None, bound_method: str = "sdr", bcd_tol: float = 1e-9,
+                  bcd_max_sweeps: int = 500) -> PhaseDesign:
+    """Design the IRS phases of N slots, (P2) / Algorithm 1.
+
+    a: (N, L+1), b: (N, T, L+1) complex (W^0.5, powers included); noise_w: (N,) W.
+    method: one of METHODS (see the module docstring). mu1: stopping tolerance of Algorithm 1 on
+    R_irs (bit/s/Hz; the paper's 1e-3). max_alpha_iterations: cap on its iterations.
+    n_randomisations: Gaussian randomisations of the SDR recovery. rng: generator for "random" and
+    the randomisations (default: numpy.random.default_rng(0)). sdr_solver: cvxpy solver of "sdr".
+    sdr_slots: slot indices on which to also solve P2.5 with the final alpha (for "bcd", "maxmin",
+    "align", "random"), recorded in sdr_bound_bps_hz; bound_method: which P2.5 solver computes those
+    bounds, "sdr" (cvxpy with sdr_solver; Clarabel needs ~20 GB at L = 100) or "sdr_fast"
+    (`irs_lib.solvers.phases.ipm`). bcd_tol, bcd_max_sweeps: stopping rule of the
+    coordinate ascent. With L = 0 (no IRS) no solver is called.
+
+    Alignment ("align", theta_l = angle(a_{L+1}) - angle(a_l)) maximises |a@s|^2 exactly and is
+    optimal for P2.3 when the jamming does not depend on the phases (no reflected jamming); with
+    reflected jamming P2.3 has no closed form in general, and "align" is the starting point of
+    Algorithm 1 and a baseline.
+    """
+    start_time = time.perf_counter()
+    if method not in METHODS:
+        raise ConfigError(f"unknown phase method {method!r}; choose one of {METHODS}")
+    if bound_method not in ("sdr", "sdr_fast"):
+        raise ConfigError(f"bound_method must be 'sdr' or 'sdr_fast', got {bound_method!r}")
+    if not (mu1 > 0) or int(max_alpha_iterations) < 1:
+        raise ConfigError("mu1 must be > 0 and max_alpha_iterations >= 1")
+    a, b, noise_w = _check(a, b, noise_w)
+    rng = rng if rng is not None else np.random.default_rng(0)
+    n_slots, m = a.shape
+    idx_sdr = None
+    if sdr_slots is not None:
+        idx_sdr = np.asarray(list(sdr_slots), dtype=int).reshape(-1)
+        if np.any(idx_sdr < 0) or np.any(idx_sdr >= n_slots):
+            raise ConfigError(f"sdr_slots must lie in [0, {n_slots})")
+    a_n, b_n = _normalise(a, b, noise_w)
+    bounds = np.full(n_slots, np.nan)
+
+    if m == 1 or method in ("align", "random"):
+        if m == 1:
+            s, status = np.ones((n_slots, 1), dtype=complex), "no_irs"
+        elif method == "align":
+            s, status = aligned_unit_modulus(a_n), "closed_form"
+        else:
+            s, status = unit_modulus_vector(rng.uniform(0.0, TWO_PI, (n_slots, m - 1))), "random"
+        alpha = jamming_weights(b_n, s)
+        iterations = np.zeros(n_slots, dtype=int)
+        statuses = [status] * n_slots
+    else:
+        p23_method = "bcd" if method == "maxmin" else method
+        s, alpha, iterations, statuses, sdr_results = _algorithm1(
+            a_n, b_n, p23_method, mu1, int(max_alpha_iterations), n_randomisations, rng, sdr_solver,
+            bcd_tol, bcd_max_sweeps)
+        if sdr_results is not None:
+            bounds = _bound_bps_hz(sdr_results)
+        if method == "maxmin":
+            s, improved = maxmin_refine(a_n, b_n.dense() if isinstance(b_n, FactoredJamming) else b_n, s)
+            alpha = jamming_weights(b_n, s)
+            statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
+
+    if idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
+        bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, bound_method, sdr_solver)
+
+    objective, worst = _rates(a_n, b_n, s, alpha)
+    return PhaseDesign(theta=phases_of(s), s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,
+                       alpha_iterations=iterations, sdr_bound_bps_hz=bounds, status=statuses,
+                       time_s=time.perf_counter() - start_time, alpha=alpha, method=method)
+
+
+def _normalised_sdr_bounds(a_n, b_n, alpha, idx, bound_method, sdr_solver) -> np.ndarray:
+    """log2(1 + P2.5 value) of the slots idx for noise-normalised data and weights alpha."""
+    B = weighted_jamming_matrix(b_n[idx], alpha[idx])
+    solve = _sdr_solver(bound_method, sdr_solver)
+    return _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0) for i, n in enumerate(idx)])
+
+
+def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast", sdr_solver: str = "CLARABEL") -> np.ndarray:
+    """The SDR bound log2(1 + P2.5 value) of P2.3 on the given slots, for weights alpha (N, T).
+
+    a, b, noise_w as in :func:`design_phases`; returns (len(slots),) bit/s/Hz. With the alpha of a
+    PhaseDesign it certifies how far that design's objective_bps_hz is from the relaxation.
+    """
+    a, b, noise_w = _check(a, b, noise_w)
+    a_n, b_n = _normalise(a, b, noise_w)
+    idx = np.asarray(list(slots), dtype=int).reshape(-1)
+    return _normalised_sdr_bounds(a_n, b_n, np.asarray(alpha, dtype=float), idx, bound_method, sdr_solver)
+
+
+def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_solver, bcd_tol,
+                bcd_max_sweeps):
+    """Algorithm 1 on noise-normalised data, batched; slots leave the batch when they converge.
+
+    Returns s (N, M), alpha (N, T) of the last P2.3 solve, iterations (N,), statuses, and the list
+    of the last SdrResult per slot for the SDR methods (else None).
+    """
+    n_slots = a.shape[0]
+    s = aligned_unit_modulus(a)
+    alpha = jamming_weights(b, s)
+    previous = np.zeros(n_slots)                  # R_irs^(0) = 0
+    iterations = np.zeros(n_slots, dtype=int)
+    active = np.ones(n_slots, dtype=bool)
+    sdr_results = [None] * n_slots if method in ("sdr", "sdr_fast") else None
+    solve = _sdr_solver(method, sdr_solver) if sdr_results is not None else None
+    for iteration in range(1, max_iterations + 1):
+        idx = np.flatnonzero(active)
+        alpha_i = jamming_weights(b[idx], s[idx])
+        B = weighted_jamming_matrix(b[idx], alpha_i)
+        if method == "bcd":
+            s_i = solve_p23_bcd(a[idx], B, 1.0, s_warm=s[idx], tol=bcd_tol, max_sweeps=bcd_max_sweeps).s
+        else:
+            s_i, results = solve_p23_sdr(a[idx], B, 1.0, n_randomisations, rng, solve=solve)
+            for n, result in zip(idx, results):
+                sdr_results[n] = result
+        s[idx] = s_i
+        alpha[idx] = alpha_i
+        iterations[idx] = iteration
+        signal = np.abs(np.sum(a[idx] * s_i, axis=1)) ** 2
+        rate = np.log1p(signal / (np.sum(alpha_i * sample_powers(b[idx], s_i), axis=1) + 1.0)) / _LN2
+        done = np.abs(rate - previous[idx]) <= mu1
+        previous[idx] = rate
+        active[idx[done]] = False
+        if not np.any(active):
+            break
+    statuses = ["iteration_cap" if act else "converged" for act in active]
+    return s, alpha, iterations, statuses, sdr_results
+
+
+def _smooth_worst_log_sinr(theta, a, b, beta):
+    """-(log |a@s|^2 - smax_beta_t log(|b_t@s|^2 + 1)) and its gradient in theta (L,).
+
+    smax_beta(x) = (1/beta) log sum_t exp(beta x_t) >= max_t x_t, within log(T)/beta of it, so the
+    objective is a smooth lower bound of the worst-sample log-SINR, tight as beta grows.
+    """
+    s = unit_modulus_vector(theta)
+    u = a @ s
+    w = b @ s
+    signal = abs(u) ** 2
+    log_den = np.log(np.abs(w) ** 2 + 1.0)
+    shifted = beta * (log_den - log_den.max())
+    weights = np.exp(shifted)
+    total = weights.sum()
+    smax = log_den.max() + np.log(total) / beta
+    weights /= total
+    # d|c@s|^2 / d theta_l = -2 Im(conj(c@s) c_l s_l)
+    d_signal = -2.0 * np.imag(np.conj(u) * a[:-1] * s[:-1]) / signal
+    d_den = -2.0 * np.imag((weights / np.exp(log_den) * np.conj(w)) @ b[:, :-1] * s[:-1])
+    value = np.log(signal) - smax
+    return -value, -(d_signal - d_den)
+
+
+def maxmin_refine(a, b, s0, n_extra_starts: int = 4, betas=(4.0, 16.0, 64.0, 256.0, 1024.0),
+                  max_iter: int = 300):
+    """Maximise the worst sampled SINR, min_t |a@s|^2 / (|b_t@s|^2 + 1), from s0 (beyond the paper).
+
+    a: (N, M), b: (N, T, M) noise-normalised; s0: (N, M) the incumbent (Algorithm 1's solution).
+    Starts: s0, and the P2.3 solutions (by BCD) against each of the n_extra_starts samples that
+    jam hardest at s0 alone (max-min problems have local maxima; on i.i.d. L = 2 instances s0
+    alone missed the grid optimum in 3 of 48 slots, these starts recovered all three). From each
+    start, L-BFGS on a log-sum-exp smooth minimum of the log-SINRs (`_smooth_worst_log_sinr`) with a
+    growing sharpness beta, each stage starting where the previous stopped. After every stage the
+    true worst-sample SINR is evaluated and the point replaces the incumbent only if it is better,
+    so the result is never worse than s0 on the worst sample.
+    Returns (s (N, M), improved (N,) bool).
+    """
+    s = np.array(s0, dtype=complex)
+    improved = np.zeros(len(s), dtype=bool)
+    if b.shape[1] == 0 or s.shape[1] == 1:
+        return s, improved
+    starts = s[:, None, :]
+    if n_extra_starts > 0:
+        starts = np.concatenate([starts, _harmful_sample_starts(a, b, s, n_extra_starts)], axis=1)
+    for n in range(len(s)):
+        best = _worst_sinr(a[n], b[n], s[n])
+        if not best > 0:           # no signal in this slot: nothing to improve
+            continue
+        for start in starts[n]:
+            theta = phases_of(start)
+            for beta in betas:
+                result = minimize(_smooth_worst_log_sinr, theta, args=(a[n], b[n], beta), jac=True,
+                                  method="L-BFGS-B", options={"maxiter": max_iter})
+                theta = result.x
+                candidate = unit_modulus_vector(theta)
+                value = _worst_sinr(a[n], b[n], candidate)
+                if value > best:
+                    best, s[n], improved[n] = value, candidate, True
+    return s, improved
+
+
+def _harmful_sample_starts(a, b, s, count):
+    """(N, K, M): for the K = min(count, T) samples with the most jamming power at s, the P2.3
+    solution (BCD) against that sample alone (B = conj(b_t) b_t^T)."""
+    n_slots, n_samples, m = b.shape
+    k = min(count, n_samples)
+    top = np.argsort(-sample_powers(b, s), axis=1, kind="stable")[:, :k]
+    b_top = b[np.arange(n_slots)[:, None], top].reshape(n_slots * k, m)
+    B = np.conj(b_top)[:, :, None] * b_top[:, None, :]
+    return solve_p23_bcd(np.repeat(a, k, axis=0), B, 1.0).s.reshape(n_slots, k, m)
+
+
+def _worst_sinr(a, b, s):
+    return abs(a @ s) ** 2 / (np.max(np.abs(b @ s) ** 2) + 1.0)
