@@ -152,8 +152,8 @@ stages:
   report:
     cmd: python -m irs_lib report --results results --figures reports/figures --out reports/report.html
     deps:
-      - irs_lib/report.py
-      - irs_lib/claims.py
+      - irs_lib/pipeline/report.py
+      - irs_lib/pipeline/claims.py
       - params
       - results/fig2.csv
       - results/fig3.csv

@@ -81,7 +81,8 @@ def bench_p3(sizes=(50, 100, 200)) -> pd.DataFrame:
     from irs_lib.config.resolve import resolve
     from irs_lib.design.ao import Designer
     from irs_lib.design.initial_trajectory import initial_trajectory
-    from irs_lib.solvers.trajectory.p3 import frozen_coefficients, solve_p3
+    from irs_lib.solvers.trajectory.frozen import frozen_coefficients
+    from irs_lib.solvers.trajectory.sca import solve_p3
 
     rows = []
     for n in sizes:

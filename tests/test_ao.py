@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
-from tests.conftest import IRS_M, system_for
 
 from irs_lib.core.errors import SolverError
 from irs_lib.design.ao import Designer, run_design
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.model.gains import channel_gain, link_vectors
+from tests.conftest import IRS_M, system_for
 
 
 def test_objective_never_decreases_and_the_result_is_feasible():

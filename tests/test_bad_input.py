@@ -2,9 +2,9 @@
 nothing is written; the command exits non-zero without a traceback."""
 
 import pytest
-from tests.conftest import PARAMS
 
 from irs_lib.cli import main
+from tests.conftest import PARAMS
 
 CASES = [
     ("radio.bandwith_hz=1e6", "radio.bandwith_hz: unknown parameter"),                  # misspelt key

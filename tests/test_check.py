@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
-from tests.conftest import system_for
 
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.model.solution import Solution
+from tests.conftest import system_for
 
 
 @pytest.fixture

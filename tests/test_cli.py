@@ -3,9 +3,9 @@ import subprocess
 import sys
 
 import numpy as np
-from tests.conftest import PARAMS
 
 from irs_lib.io.atomic import write_npz
+from tests.conftest import PARAMS
 
 
 def _run(*args, cwd=None):

@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-from tests.conftest import IRS_G, IRS_M, system_for
 
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.evaluation.evaluate import evaluate, jamming_gain_upper_bound
@@ -8,6 +7,7 @@ from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
 from irs_lib.model.solution import Solution
+from tests.conftest import IRS_G, IRS_M, system_for
 
 CASES = [(irs, d) for irs in (IRS_G, IRS_M) for d in (0.0, 20.0)]
 

@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+
 from tests.conftest import PARAMS
 
 pytestmark = pytest.mark.slow

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
-from tests.conftest import IRS_M, system_for
 from scipy import stats
 
 from irs_lib.model.jammer import JammerRegion, design_samples
+from tests.conftest import IRS_M, system_for
 
 
 def _region(radius=20.0, irs=None, rmin=0.0):

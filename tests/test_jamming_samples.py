@@ -1,5 +1,4 @@
 import numpy as np
-from tests.conftest import IRS_M, system_for
 
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jammer import design_samples
@@ -8,6 +7,7 @@ from irs_lib.solvers.phases.algorithm1 import (
     sample_powers,
     weighted_jamming_matrix,
 )
+from tests.conftest import IRS_M, system_for
 
 
 def _data(rng, n=6, t=30):

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
-from tests.conftest import PARAMS
 
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError
+from tests.conftest import PARAMS
 
 
 def test_paper_profile_resolves_the_derived_quantities(paper):

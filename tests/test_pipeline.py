@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from tests.conftest import ROOT
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]

@@ -3,13 +3,13 @@
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tests.conftest import system_for
 
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.evaluation.evaluate import evaluate, jamming_gain_upper_bound
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
+from tests.conftest import system_for
 
 coord = st.floats(-300, 300, allow_nan=False)
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

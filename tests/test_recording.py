@@ -5,10 +5,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from irs_lib.io.run import write_run
-from tests.conftest import system_for
 
 from irs_lib.design.schemes import run_scheme
+from irs_lib.io.run import write_run
+from tests.conftest import system_for
 
 
 @pytest.fixture(scope="module")

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
-from tests.conftest import system_for
 
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.evaluation.evaluate import evaluate
+from tests.conftest import system_for
 
 
 @pytest.mark.parametrize("scheme, extra", [

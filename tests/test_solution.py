@@ -2,13 +2,13 @@ import json
 
 import numpy as np
 import pytest
-from tests.conftest import system_for
 
 from irs_lib.core.errors import SolutionError
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io.solution import load_solution, save_solution
 from irs_lib.model.solution import Solution
+from tests.conftest import system_for
 
 
 def test_round_trip_gives_the_same_numbers(tmp_path):

@@ -3,11 +3,11 @@
 import json
 
 import pytest
-from tests.conftest import PARAMS
 
 from irs_lib.config.loading import load_params
 from irs_lib.core.errors import ConfigError
 from irs_lib.pipeline.sweeps import code_fingerprint, point_key, run_sweep, sweep_points
+from tests.conftest import PARAMS
 
 
 def test_figure_sweeps_have_the_expected_points():

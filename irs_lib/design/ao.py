@@ -36,7 +36,8 @@ from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
 from irs_lib.solvers.phases.algorithm1 import design_phases, sdr_bounds_bps_hz
 from irs_lib.solvers.power import water_filling
-from irs_lib.solvers.trajectory.p3 import frozen_coefficients, solve_p3
+from irs_lib.solvers.trajectory.frozen import frozen_coefficients
+from irs_lib.solvers.trajectory.sca import solve_p3
 
 OBJECTIVE = "rate_per_slot_worst_bps_hz"
 
