@@ -3,7 +3,7 @@
 Sections (each a table; ratios where a peer exists), also written to ``reports/benchmarks.md``:
 1. P2 per slot at L = 16, 36, 64, 100: cvxpy+Clarabel (where it finishes), cvxpy+SCS, ``sdr_fast``
    (the structured interior point), ``bcd``; seconds per slot and gap to the SDR bound
-   (:mod:`irs_lib.bench_p2`);
+   (:mod:`benchmarks.bench_p2`);
 2. P2 batched at paper settings (N = 100 slots, L = 100, T = 10^3 samples): Algorithm 1 with ``bcd``;
 3. P1: water-filling against cvxpy at N = 100 and 2000;
 4. P3: one SCA step at N = 50, 100, 200 (first solve, including the build, and re-solves);
@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.bench_p2 import least_time
+from irs_lib.model.rate import sinr_gap_db
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,7 +55,7 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
         bound = sdr_bounds_bps_hz(a, b, noise, pd_.alpha, slots)
         t_sdr = (time.perf_counter() - t0) / len(slots)
         got = pd_.objective_bps_hz[slots]
-        gap_db = 10 * np.log10((2 ** bound - 1) / (2 ** got - 1))
+        gap_db = sinr_gap_db(bound, got)
         rows.append({"geometry": name, "slots": s.n_slots, "L": s.n_elements, "T": len(des.samples_m),
                      "bcd ms/slot (Algorithm 1, all alpha iterations)": 1e3 * t / s.n_slots,
                      "max alpha iterations": int(pd_.alpha_iterations.max()),
@@ -63,7 +64,7 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
 
 
 def bench_p1(sizes=(100, 2000), seed=0) -> pd.DataFrame:
-    from irs_lib.solvers.power import average_rate_bps_hz, power_cvxpy, water_filling
+    from irs_lib.solvers.power import p1_objective_bps_hz, power_cvxpy, water_filling
 
     rows = []
     for n in sizes:
@@ -72,7 +73,7 @@ def bench_p1(sizes=(100, 2000), seed=0) -> pd.DataFrame:
         pw, t_wf = least_time(lambda: water_filling(gain, 1.0, 1.5))
         pc, t_cv = least_time(lambda: power_cvxpy(gain, 1.0, 1.5), 2)
         rows.append({"N": n, "water-filling ms": 1e3 * t_wf, "cvxpy+Clarabel ms": 1e3 * t_cv, "speed-up": t_cv / t_wf,
-                     "rate difference (bit/s/Hz)": abs(average_rate_bps_hz(pw, gain) - average_rate_bps_hz(pc, gain))})
+                     "rate difference (bit/s/Hz)": abs(p1_objective_bps_hz(pw, gain) - p1_objective_bps_hz(pc, gain))})
     return pd.DataFrame(rows)
 
 

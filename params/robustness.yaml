@@ -12,6 +12,6 @@ sweep:
   min_irs_distance_m: [0.25, 0.5, 1.0, 2.0, 5.0]
 assumptions:
   sweep.min_irs_distance_m: >-
-    How the worst cases move with the admissible jammer-IRS distance (PAPER-NOTES section 4): from a
+    How the worst cases move with the admissible jammer-IRS distance (docs/admissible_region.md): from a
     quarter wavelength-ish 0.25 m up to 5 m (IRS-M is 5.1 m from the nominal centre, the largest value
     that keeps the centre admissible).

@@ -20,7 +20,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from irs_lib.model.jammer import admissible_fraction
 from irs_lib.solvers.phases.methods import P2_METHODS
+
+MIN_ADMISSIBLE_SHARE = 0.01   # the samplers need a region that is not (nearly) empty
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -261,6 +264,12 @@ class Params(_Strict):
                 raise ValueError(
                     f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
                     f"{gap:.3f} m from the IRS to the jammer's nominal centre: the centre must be admissible"
+                )
+            share = admissible_fraction(sc.jammer_center_m, sc.jammer_radius_m, sc.irs.position_m, ev.jammer_irs_min_distance_m)
+            if share < MIN_ADMISSIBLE_SHARE:
+                raise ValueError(
+                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves {100 * share:.2f} % of the "
+                    f"jammer's hemisphere admissible (need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
                 )
         return self
 

@@ -34,3 +34,7 @@ class SolverError(IrsLibError, RuntimeError):
 
 class SolutionError(IrsLibError, ValueError):
     """A solution directory is missing files or holds arrays of the wrong shape or type."""
+
+
+class RegionError(ConfigError):
+    """The admissible jammer region is empty or too small to sample (the exclusion ball covers it)."""

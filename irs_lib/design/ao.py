@@ -2,7 +2,7 @@
 
 Each iteration solves P3 (SCA with the S-procedure) for the current power and phases, then makes the
 new trajectory's triple consistent (phases re-optimised by P2 and power by P1 for the new positions:
-phases designed for the old positions do not fit new ones, PAPER-NOTES section 3) and evaluates it with
+phases designed for the old positions do not fit new ones, docs/algorithm2.md) and evaluates it with
 the honest evaluator. The objective is the evaluator's per-slot worst-case rate (the robust criterion
 of P1: "the jammer located closest to the UAV"); with D_m = 0 it is the rate. A step that lowers it is
 rejected and halves the P3 trust region; the run stops when an accepted step moves the objective by
@@ -32,6 +32,7 @@ from irs_lib.model.gains import (
     signal_gain,
 )
 from irs_lib.model.jammer import design_samples
+from irs_lib.model.rate import sinr_gap_db, sinr_per_w
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
 from irs_lib.solvers.phases.algorithm1 import design_phases, sdr_bounds_bps_hz
@@ -106,7 +107,7 @@ class Designer:
         """P1: capped water-filling on the worst sampled jamming of each slot."""
         self._fault("P1")
         s = self.system
-        gain = signal_gain(s, uav_m, theta) / (s.jammer_power_w * self.worst_sample_jamming_gain(uav_m, theta) + s.noise_w)
+        gain = sinr_per_w(signal_gain(s, uav_m, theta), self.worst_sample_jamming_gain(uav_m, theta), s.jammer_power_w, s.noise_w)
         return _finite("P1", water_filling(gain, s.p_avg_w, s.p_max_w))
 
     def phases(self, uav_m: np.ndarray, p_w: np.ndarray):
@@ -143,7 +144,7 @@ class Designer:
         a, b = self._p2_data(uav_m, p2_power_w)
         bound = sdr_bounds_bps_hz(a, b, np.full(self.system.n_slots, self.system.noise_w), pd.alpha, slots)
         got = np.asarray(pd.objective_bps_hz)[slots]
-        return float(np.max(10 * np.log10((2 ** bound - 1) / np.maximum(2 ** got - 1, 1e-300))))
+        return float(np.max(sinr_gap_db(bound, got)))
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):
         """P3: SCA on the frozen-phase model around q_m; returns the P3 result."""

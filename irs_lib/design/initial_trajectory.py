@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from irs_lib.core.errors import ConfigError
 from irs_lib.model.system import System
 
 
@@ -46,4 +47,4 @@ def initial_trajectory(system: System, kind: str) -> np.ndarray:
         return straight_line(system)
     if kind == "via_gn":
         return via_point(system, system.gn_m)
-    raise ValueError(f"unknown initial trajectory {kind!r}")
+    raise ConfigError(f"unknown initial trajectory {kind!r}")

@@ -6,17 +6,20 @@
   D_m: what robustness buys;
 - ``straight_line``: power and phases only, on the straight line q0 -> qN;
 - ``random_phases``: trajectory and power with fixed random IRS phases (seeded).
-Every scheme's reported rates come from the evaluator on the true system.
+Every scheme's reported rates come from the evaluator on the true system. A new scheme is one
+:func:`register_scheme` call (docs/extending.md).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from irs_lib.config.resolve import resolve
-from irs_lib.config.schema import Params
+from irs_lib.config.schema import SCHEMES, Params, accept_scheme
+from irs_lib.core.errors import ConfigError
 from irs_lib.design.ao import Designer, DesignResult, run_design
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.evaluation.evaluate import Evaluation, evaluate
@@ -25,6 +28,8 @@ from irs_lib.model.system import System
 
 @dataclass
 class SchemeRun:
+    """One scheme's run: its parameters, the true and the design system, the design and its evaluation."""
+
     params: Params
     system: System
     design_system: System
@@ -49,17 +54,53 @@ class SchemeRun:
         }
 
 
+DesignerBuilder = Callable[[Params, System, object], tuple[Designer, System]]
+"""A scheme: (params, true system, faults) -> (the Designer to run Algorithm 2 with, the system it designs for)."""
+
+
+def _proposed(params: Params, system: System, faults) -> tuple[Designer, System]:
+    return Designer(params, system, faults=faults), system
+
+
+def _non_robust(params: Params, system: System, faults) -> tuple[Designer, System]:
+    design_system = system.with_jammer(jammer_radius_m=0.0)
+    return Designer(params, design_system, faults=faults), design_system
+
+
+def _straight_line(params: Params, system: System, faults) -> tuple[Designer, System]:
+    return Designer(params, system, faults=faults, fixed_trajectory=straight_line(system)), system
+
+
+def _random_phases(params: Params, system: System, faults) -> tuple[Designer, System]:
+    rng = np.random.default_rng([params.design.seed, 3])
+    theta = rng.uniform(0.0, 2.0 * np.pi, size=(system.n_slots, system.n_elements))
+    return Designer(params, system, faults=faults, fixed_theta=theta), system
+
+
+SCHEME_BUILDERS: dict[str, DesignerBuilder] = {
+    "proposed": _proposed,
+    "no_irs": _proposed,            # the same Algorithm 2; the schema makes scenario.irs null
+    "non_robust": _non_robust,
+    "straight_line": _straight_line,
+    "random_phases": _random_phases,
+}
+if tuple(SCHEME_BUILDERS) != SCHEMES:   # the schema's list and this registry are one list
+    raise ImportError(f"scheme registry {tuple(SCHEME_BUILDERS)} differs from irs_lib.config.schema.SCHEMES {SCHEMES}")
+
+
+def register_scheme(name: str, builder: DesignerBuilder) -> None:
+    """Add a scheme: ``design.scheme = name`` then runs Algorithm 2 with the Designer that ``builder``
+    returns, and its rates come from the evaluator on the true system like every scheme's.
+    See docs/extending.md for a worked example."""
+    if name in SCHEME_BUILDERS:
+        raise ConfigError(f"scheme {name!r} is already registered")
+    SCHEME_BUILDERS[name] = builder
+    accept_scheme(name)
+
+
 def designer_for(params: Params, system: System, faults=None) -> tuple[Designer, System]:
-    """The Designer of a scheme and the system it designs for."""
-    scheme = params.design.scheme
-    design_system = system.with_jammer(jammer_radius_m=0.0) if scheme == "non_robust" else system
-    kwargs = {}
-    if scheme == "straight_line":
-        kwargs["fixed_trajectory"] = straight_line(system)
-    if scheme == "random_phases":
-        rng = np.random.default_rng([params.design.seed, 3])
-        kwargs["fixed_theta"] = rng.uniform(0.0, 2.0 * np.pi, size=(system.n_slots, system.n_elements))
-    return Designer(params, design_system, faults=faults, **kwargs), design_system
+    """The Designer of the scheme named by ``params.design.scheme`` and the system it designs for."""
+    return SCHEME_BUILDERS[params.design.scheme](params, system, faults)
 
 
 def run_scheme(params: Params, *, progress: bool = False, faults=None) -> SchemeRun:

@@ -1,4 +1,4 @@
-"""The evaluator: the only source of reported rates (PAPER-NOTES section 4).
+"""The evaluator: the only source of reported rates (docs/admissible_region.md).
 
 From a solution (q, p, theta) and the true channel model it computes, each under its own name:
 

@@ -23,6 +23,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from irs_lib.core.units import linear_to_db
+from irs_lib.model.rate import sinr_from_rate
+
 APP_ID = "irs_uav_jamming"
 
 COLORS = {
@@ -58,7 +61,8 @@ def hemisphere_mesh(center_m: np.ndarray, radius_m: float, n_lat: int = 8, n_lon
 
 
 def _db(x):
-    return 10.0 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))
+    """dB of a linear ratio, with 1e-300 as the floor so a zero logs as a finite value."""
+    return linear_to_db(np.maximum(np.asarray(x, dtype=float), 1e-300))
 
 
 def record_run(path: str | Path, run) -> Path:
@@ -132,8 +136,8 @@ def _log_iterations(rec, rr, result) -> None:
 def _log_flight(rec, rr, system, sol, ev) -> None:
     rec.reset_time()
     rec.log("world/trajectory/final", rr.LineStrips3D([sol.q_m], colors=[COLORS["uav"]], radii=[0.8]), static=True)
-    sinr_nom = (2.0 ** ev.slot_nominal_rate_bps_hz) - 1.0
-    sinr_worst = (2.0 ** ev.slot_worst_rate_bps_hz) - 1.0
+    sinr_nom = sinr_from_rate(ev.slot_nominal_rate_bps_hz)
+    sinr_worst = sinr_from_rate(ev.slot_worst_rate_bps_hz)
     for name in ("power_w", "sinr_nominal_db", "sinr_worst_db", "jamming_gain_nominal_db", "jamming_gain_worst_db"):
         rec.log(f"plots/slot/{name}", rr.SeriesLines(names=[name]), static=True)
     for n in range(system.n_slots):

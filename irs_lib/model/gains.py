@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from irs_lib.core.errors import ConfigError
 from irs_lib.model.channels import irs_channel, los_channel
 from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.model.system import System
@@ -40,7 +41,7 @@ def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndar
     elif tx.ndim == 3:
         uav_b, tx_b = uav[:, None, :], tx
     else:
-        raise ValueError(f"tx_m must have shape (3,), (M, 3) or (N, K, 3), got {tx.shape}")
+        raise ConfigError(f"tx_m must have shape (3,), (M, 3) or (N, K, 3), got {tx.shape}")
     direct = los_channel(tx_b, uav_b, system.rho, system.wavelength_m)
     h_ru = irs_channel(uav_b, system)          # (N, [1,] L)
     h_xr = irs_channel(tx_b, system)           # ([N|1], [M|K], L) or (L,)

@@ -3,7 +3,7 @@
 The jammer lies in the hemisphere {c + D : |D| <= D_m, D_z >= 0} around the nominal centre c. The
 far-field model breaks down next to the IRS (the reflected jamming grows like 1 / d_mr), so the
 admissible region also excludes the open ball of radius ``jammer_irs_min_distance_m`` around the
-IRS (PAPER-NOTES section 4). All samplers are deterministic given their ``numpy.random.Generator``.
+IRS (docs/admissible_region.md). All samplers are deterministic given their ``numpy.random.Generator``.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from irs_lib.core.errors import RegionError
 from irs_lib.core.geometry import (
     distance_m,
     hemisphere_closest_distance_m,
@@ -84,7 +85,9 @@ class JammerRegion:
             have += len(batch)
             tries += 1
             if tries > 200:
-                raise ValueError("the admissible jammer region is (nearly) empty: lower evaluation.jammer_irs_min_distance_m")
+                raise RegionError(
+                    f"the admissible jammer region is (nearly) empty: {tries} batches of draws gave {have} of {n} positions "
+                    f"outside the exclusion ball; lower evaluation.jammer_irs_min_distance_m (now {self.min_irs_distance_m} m)")
         return np.concatenate(out)[:n]
 
     def sample_volume(self, n: int, rng: np.random.Generator, include_center: bool = True) -> np.ndarray:
@@ -139,6 +142,17 @@ class JammerRegion:
         if self.irs_m is None:
             return float("inf")
         return float(max(self.closest_distance_m(self.irs_m), self.min_irs_distance_m if self.excludes else 0.0))
+
+
+def admissible_fraction(center_m, radius_m: float, irs_m, min_irs_distance_m: float, n_points: int = 20_000) -> float:
+    """Share of the hemisphere's volume that is admissible (outside the exclusion ball), estimated on
+    n_points fixed pseudo-random points (the same every call): 1.0 without an IRS or exclusion."""
+    if irs_m is None or min_irs_distance_m <= 0.0 or radius_m == 0.0:
+        return 1.0
+    rng = np.random.default_rng(0)
+    r = radius_m * rng.uniform(0.0, 1.0, n_points) ** (1.0 / 3.0)
+    pts = np.asarray(center_m, dtype=float) + r[:, None] * _upper_directions(n_points, rng)
+    return float(np.mean(distance_m(pts, np.asarray(irs_m, dtype=float)) >= min_irs_distance_m))
 
 
 def design_samples(system: System, n_samples: int, seed: int) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from irs_lib.config.loading import load_params
+from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
 from irs_lib.io.solution import load_solution
 from irs_lib.pipeline.claims import all_claims
@@ -110,9 +111,9 @@ def regime_note(results_dir: Path) -> str:
     _, _, s = load_solution(results_dir / "fig3" / ok.iloc[0]["point"])
     above_gn = np.array([s.gn_m[0], s.gn_m[1], s.uav_height_m])
     d = float(np.linalg.norm(above_gn - s.jammer_center_m))
-    pm_star_dbm = 10 * np.log10(s.noise_w * d**2 / s.rho) + 30
+    pm_star_dbm = float(w_to_dbm(s.noise_w * d**2 / s.rho))
     return (f"With the UAV above the GN ({d:.0f} m from the jammer's centre) the direct jamming p_m rho / d^2 equals the "
-            f"noise power {10 * np.log10(s.noise_w) + 30:.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link is "
+            f"noise power {float(w_to_dbm(s.noise_w)):.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link is "
             f"noise-limited, above it jamming-limited. The Fig. 3 axis spans {ok['jammer_power_dbm'].min():g} to "
             f"{ok['jammer_power_dbm'].max():g} dBm.")
 

@@ -30,6 +30,7 @@ from tqdm.auto import tqdm
 
 from irs_lib.config.loading import params_from_dict
 from irs_lib.config.schema import Params
+from irs_lib.core.errors import ConfigError
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
@@ -80,7 +81,7 @@ def _num(x: float) -> str:
 def sweep_points(params: Params) -> list[Point]:
     """The points of a parameter file's sweep (validated), in a fixed order, without duplicates."""
     if params.sweep is None:
-        raise ValueError(f"{params.name}: the parameter file has no sweep section")
+        raise ConfigError(f"{params.name}: the parameter file has no sweep section")
     sw = params.sweep
     base = params.model_dump(mode="json")
     base.pop("sweep")

@@ -25,8 +25,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from irs_lib.core.errors import ConfigError, SolverError
-
-_LN2 = np.log(2.0)
+from irs_lib.model.rate import rate_from_sinr_bps_hz
 
 
 def _check_inputs(gain_per_w, p_avg_w: float, p_max_w: float) -> np.ndarray:
@@ -151,14 +150,12 @@ def power_cvxpy(gain_per_w, p_avg_w: float, p_max_w: float, solver: str = "CLARA
     return p
 
 
-def average_rate_bps_hz(p_w, gain_per_w) -> float:
-    """Objective of (P1): (1/N) sum_n log2(1 + p[n] gain_per_w[n]) in bit/s/Hz.
+def p1_objective_bps_hz(p_w, gain_per_w) -> float:
+    """Objective of (P1): (1/N) sum_n log2(1 + p[n] gain_per_w[n]) in bit/s/Hz (R0 at fixed Q, Gamma).
 
-    p_w: (N,) power (W); gain_per_w: (N,) SINR per watt (1/W).
+    p_w: (N,) power (W); gain_per_w: (N,) SINR per watt (1/W, :func:`irs_lib.model.rate.sinr_per_w`).
     """
-    p = np.asarray(p_w, dtype=float)
-    gain = np.asarray(gain_per_w, dtype=float)
-    return float(np.mean(np.log1p(p * gain)) / _LN2)
+    return float(np.mean(rate_from_sinr_bps_hz(np.asarray(p_w, dtype=float) * np.asarray(gain_per_w, dtype=float))))
 
 
 @dataclass(frozen=True)

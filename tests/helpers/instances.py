@@ -7,6 +7,11 @@ relaxation is not tight. Every generator takes a ``numpy.random.Generator``.
 
 from __future__ import annotations
 
+import ctypes
+import glob
+import importlib
+import os
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -51,3 +56,75 @@ def rayleigh_p2_instance(rng: np.random.Generator, n_slots: int, n_elements: int
     a = amplitude * cn((n_slots, m))
     b = jam_scale * amplitude * cn((n_slots, n_samples, m))
     return a, b, np.full(n_slots, noise_w)
+
+
+SIGNAL_POWER_W = 1.0
+JAMMER_POWER_W = 1.0
+
+
+def _weighted_gram(b: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """sum_t w_t conj(b_t) b_t^T for b (T, n), w (T,) -> (n, n) Hermitian PSD."""
+    return np.einsum("t,ti,tj->ij", weights, np.conj(b), b)
+
+
+def los_instance(L: int, rng: np.random.Generator, T: int = 20):
+    """Line-of-sight P2.5 data of one slot: the paper's IRS-G geometry (irs_lib.instances), the UAV at a
+    random point of the straight path q0 -> qN, T jammer positions uniform in the 20 m ball.
+
+    L must be a perfect square (Lx = Lz = sqrt(L)). Returns (A, B, noise): A = p conj(a) a^T and
+    B (n, n) complex in W, n = L + 1, noise in W.
+    """
+    side = int(round(np.sqrt(L)))
+    if side * side != L:
+        raise ValueError(f"L = {L} is not a perfect square")
+    system = paper_system(side, side)
+    uav = system.q_start_m + rng.random() * (system.q_end_m - system.q_start_m)
+    a, b, noise = los_p2_instance(system, uav[None, :], jammer_ball_samples(system, (1, T), rng), SIGNAL_POWER_W, JAMMER_POWER_W)
+    weights = rng.random(T)
+    weights /= weights.sum()
+    return np.outer(np.conj(a[0]), a[0]), _weighted_gram(b[0], weights), float(noise[0])
+
+
+def rayleigh_instance(L: int, rng: np.random.Generator, T: int | None = None, noise: float = 0.1):
+    """i.i.d. Rayleigh P2.5 data: a, b_t ~ CN(0, I_n), T samples (default 20..50) with random
+    weights summing to 1; B = sum_t alpha_t conj(b_t) b_t^T (jamming power comparable to the
+    signal's, tr B ~ tr A ~ n); noise as given.
+
+    Returns (A, B, noise) with A, B (n, n) complex, n = L + 1.
+    """
+    if T is None:
+        T = int(rng.integers(20, 51))
+    a, b, _ = rayleigh_p2_instance(rng, 1, L, T)
+    weights = rng.random(T)
+    weights /= weights.sum()
+    return np.outer(np.conj(a[0]), a[0]), _weighted_gram(b[0], weights), noise
+
+
+def signal_vector(A: np.ndarray) -> np.ndarray:
+    """a (n,) with A = conj(a) a^T, up to a common phase (which |a @ s|^2 ignores): A (n, n)."""
+    j = int(np.argmax(np.real(np.diag(A))))
+    return A[j, :] / np.sqrt(np.real(A[j, j]))
+
+
+@contextmanager
+def blas_threads(n_threads: int):
+    """Set the thread count of numpy's and scipy's bundled OpenBLAS for a block (no-op where the
+    libraries do not expose it); restores the previous counts. Used for single-core timings."""
+    libs = []
+    for pkg in ("numpy", "scipy"):
+        root = os.path.dirname(importlib.import_module(pkg).__file__)
+        folder = os.path.join(root, "..", pkg + ".libs")
+        for path in glob.glob(os.path.join(folder, "libscipy_openblas*.so*")):
+            lib = ctypes.CDLL(path)
+            for suffix in ("64_", ""):
+                get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
+                put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
+                if get is not None and put is not None:
+                    libs.append((get, put, get()))
+                    put(n_threads)
+                    break
+    try:
+        yield
+    finally:
+        for _, put, previous in libs:
+            put(previous)

@@ -13,8 +13,9 @@ Algorithm 1 (per slot, all slots batched): from the signal-aligned phases, repea
 until |R_irs^(i) - R_irs^(i-1)| <= mu1 (R_irs^(0) = 0 as in the paper) or an iteration cap.
 The paper's initialisation "v = I_{L+1}" is a typo; the signal-aligned phases are used instead.
 
-P2.3 methods (``method``): "bcd" (exact coordinate ascent, `irs_lib.solvers.phases.bcd`), "sdr" (the
-paper's SDR P2.5 through cvxpy, `irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by `irs_lib.solvers.phases.ipm`);
+P2.3 methods (``method``, the list :data:`irs_lib.solvers.phases.methods.P2_METHODS`): "bcd"
+(exact coordinate ascent, :mod:`irs_lib.solvers.phases.bcd`), "sdr" (the paper's SDR P2.5 through
+cvxpy, :mod:`irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by :mod:`irs_lib.solvers.phases.ipm`);
 closed-form and benchmark schemes "align" and "random"; and "maxmin" (beyond the paper: the worst
 sampled position maximised directly, started from Algorithm 1 with "bcd").
 
@@ -32,6 +33,7 @@ from scipy.optimize import minimize
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.model.rate import rate_from_sinr_bps_hz
 from irs_lib.solvers.phases.bcd import (
     TWO_PI,
     aligned_unit_modulus,
@@ -41,10 +43,10 @@ from irs_lib.solvers.phases.bcd import (
     unit_modulus_vector,
 )
 from irs_lib.solvers.phases.ipm import solve_p25_ipm
+from irs_lib.solvers.phases.methods import P2_METHODS
 from irs_lib.solvers.phases.sdr import solve_p23_sdr, solve_p25_cvxpy
 
-METHODS = ("bcd", "sdr", "sdr_fast", "align", "random", "maxmin")
-_LN2 = np.log(2.0)
+METHODS = P2_METHODS
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,7 @@ def _rates(a, b, s, alpha):
     power = sample_powers(b, s)
     weighted = np.sum(alpha * power, axis=1)
     worst = power.max(axis=1) if power.shape[1] else np.zeros(len(s))
-    return np.log1p(signal / (weighted + 1.0)) / _LN2, np.log1p(signal / (worst + 1.0)) / _LN2
+    return rate_from_sinr_bps_hz(signal / (weighted + 1.0)), rate_from_sinr_bps_hz(signal / (worst + 1.0))
 
 
 def worst_sample_rate_bps_hz(a, b, noise_w, s) -> np.ndarray:
@@ -159,7 +161,7 @@ def _sdr_solver(method: str, sdr_solver: str):
 
 
 def _bound_bps_hz(results) -> np.ndarray:
-    return np.log1p(np.array([r.value for r in results], dtype=float)) / _LN2
+    return rate_from_sinr_bps_hz(np.array([r.value for r in results], dtype=float))
 
 
 def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
@@ -282,7 +284,7 @@ def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_so
         alpha[idx] = alpha_i
         iterations[idx] = iteration
         signal = np.abs(np.sum(a[idx] * s_i, axis=1)) ** 2
-        rate = np.log1p(signal / (np.sum(alpha_i * sample_powers(b[idx], s_i), axis=1) + 1.0)) / _LN2
+        rate = rate_from_sinr_bps_hz(signal / (np.sum(alpha_i * sample_powers(b[idx], s_i), axis=1) + 1.0))
         done = np.abs(rate - previous[idx]) <= mu1
         previous[idx] = rate
         active[idx[done]] = False

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from irs_lib.core.errors import ConfigError
 from irs_lib.model.gains import aligned_phases, unit_modulus_vector  # noqa: F401 (re-exported)
 
 TWO_PI = 2.0 * np.pi
@@ -136,7 +137,7 @@ def bcd_maximise_ratio(a, B, noise, s0, tol: float = 1e-9, max_sweeps: int = 100
     B = np.asarray(B, dtype=complex)
     s = np.array(s0, dtype=complex)
     if a.ndim != 2 or B.shape != a.shape + a.shape[-1:] or s.shape != a.shape:
-        raise ValueError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {B.shape}, {s.shape}")
+        raise ConfigError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {B.shape}, {s.shape}")
     n_slots, m = a.shape
     noise = np.broadcast_to(np.asarray(noise, dtype=float), (n_slots,))
     a_t = np.ascontiguousarray(a.T)                        # a_t[l] = a[:, l]

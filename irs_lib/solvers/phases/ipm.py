@@ -101,6 +101,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
+from irs_lib.core.errors import ConfigError
 from irs_lib.solvers.phases.result import SdrResult
 
 __all__ = ["P25Certificate", "solve_p25_ipm", "solve_p25_ipm_batch", "solve_p25_ipm_certified"]
@@ -518,17 +519,17 @@ def _as_stack(A, B, noise):
     if B.ndim == 2:
         B = B[None]
     if A.ndim != 3 or A.shape[1] != A.shape[2] or A.shape != B.shape:
-        raise ValueError(
+        raise ConfigError(
             f"A and B must be (n, n) or (N, n, n) of equal shape, got {A.shape}, {B.shape}"
         )
     if noise.size == 1 and A.shape[0] > 1:
         noise = np.full(A.shape[0], noise[0])
     if noise.shape != (A.shape[0],):
-        raise ValueError(f"noise must be a scalar or of shape ({A.shape[0]},), got {noise.shape}")
+        raise ConfigError(f"noise must be a scalar or of shape ({A.shape[0]},), got {noise.shape}")
     if not np.all(np.isfinite(noise)) or np.any(noise <= 0.0):
-        raise ValueError("noise must be finite and > 0")
+        raise ConfigError("noise must be finite and > 0")
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
-        raise ValueError("A and B must be finite")
+        raise ConfigError("A and B must be finite")
     return _herm(A), _herm(B), noise
 
 
@@ -585,7 +586,7 @@ def solve_p25_ipm_certified(
     reason ("max_iter", "stalled") or "inaccurate"; solve_time_s is the wall time divided by N.
     """
     if step_rule not in ("ritz", "eig"):
-        raise ValueError(f"step_rule must be 'ritz' or 'eig', got {step_rule!r}")
+        raise ConfigError(f"step_rule must be 'ritz' or 'eig', got {step_rule!r}")
     start = time.perf_counter()
     A, B, noise = _as_stack(A, B, noise)
     N, n, _ = A.shape
@@ -634,7 +635,7 @@ def solve_p25_ipm_batch(A, B, noise, tol: float = 1e-9, max_iter: int = 100) -> 
     """
     A = np.asarray(A)
     if A.ndim != 3:
-        raise ValueError(f"A must be (N, n, n), got shape {A.shape}")
+        raise ConfigError(f"A must be (N, n, n), got shape {A.shape}")
     return solve_p25_ipm_certified(A, B, noise, tol, max_iter)[0]
 
 
@@ -647,5 +648,5 @@ def solve_p25_ipm(A, B, noise, tol: float = 1e-9, max_iter: int = 100) -> SdrRes
     """
     A = np.asarray(A)
     if A.ndim != 2:
-        raise ValueError(f"A must be (n, n), got shape {A.shape}")
+        raise ConfigError(f"A must be (n, n), got shape {A.shape}")
     return solve_p25_ipm_certified(A, B, noise, tol, max_iter)[0][0]

@@ -25,6 +25,7 @@ no good: with strong low-rank jamming it exceeds the value by 1e4 and Clarabel t
 from __future__ import annotations
 
 import time
+import warnings
 from functools import lru_cache
 from typing import Callable
 
@@ -90,6 +91,48 @@ def _check_slot(A, B, noise):
     return _hermitian(A), _hermitian(B), float(noise)
 
 
+def solve_p25_cvxpy_any_status(A: np.ndarray, B: np.ndarray, noise: float, solver: str = "CLARABEL",
+                               solver_options: dict | None = None) -> tuple[SdrResult | None, str]:
+    """Solve (P2.5) for one slot with cvxpy and return (result, status) whatever the status.
+
+    The one cvxpy formulation of P2.5 (built once per size, :func:`_p25_problem`); the benchmark
+    uses it to report non-optimal statuses. result is None when the solver raised or returned no
+    value; otherwise an :class:`SdrResult` in the caller's units (see :func:`solve_p25_cvxpy`).
+    """
+    A, B, noise = _check_slot(A, B, noise)
+    m = A.shape[0]
+    beta = 1.0 / (np.real(np.trace(B)) + noise)
+    lower = feasible_lower_bound(A, B, noise)
+    if lower <= 0:   # no signal at all
+        return SdrResult(0.0, np.eye(m, dtype=complex), beta, "optimal", 0.0, 0, 0.0), cp.OPTIMAL
+    gamma = beta / lower
+    problem, A_par, B_par, noise_par, V_tilde, k, scale = _p25_problem(m)
+    A_par.value = _hermitian(gamma * A)
+    B_par.value = _hermitian(beta * B)
+    noise_par.value = beta * noise
+    options = dict(DEFAULT_OPTIONS.get(solver, {}) if solver_options is None else solver_options)
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():       # "solution may be inaccurate": the status says so
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=solver, **options)
+    except cp.SolverError as exc:
+        return None, f"solver_error: {exc}"
+    elapsed = time.perf_counter() - start
+    status = str(problem.status)
+    if problem.value is None or V_tilde.value is None or k.value is None or not np.isfinite(problem.value):
+        return None, status
+    value_scaled = float(problem.value)
+    dual = scale.dual_value
+    dual_scaled = abs(float(np.real(dual))) if dual is not None else float("nan")
+    gap = abs(value_scaled - dual_scaled) / max(1.0, abs(value_scaled))
+    k_scaled = float(k.value)
+    V = _hermitian(np.asarray(V_tilde.value, dtype=complex) / k_scaled)
+    iterations = int(problem.solver_stats.num_iters) if problem.solver_stats.num_iters is not None else -1
+    return SdrResult(value=value_scaled * lower, V=V, k=k_scaled * beta, status=status,
+                     duality_gap=gap, iterations=iterations, solve_time_s=elapsed), status
+
+
 def solve_p25_cvxpy(A: np.ndarray, B: np.ndarray, noise: float, solver: str = "CLARABEL",
                     solver_options: dict | None = None) -> SdrResult:
     """Solve (P2.5) for one slot with cvxpy.
@@ -103,34 +146,10 @@ def solve_p25_cvxpy(A: np.ndarray, B: np.ndarray, noise: float, solver: str = "C
     normalisation constraint, whose optimum equals the value), iterations, solve_time_s.
     Raises SolverError("P2", status) unless the status is `cp.OPTIMAL`.
     """
-    A, B, noise = _check_slot(A, B, noise)
-    m = A.shape[0]
-    beta = 1.0 / (np.real(np.trace(B)) + noise)
-    lower = feasible_lower_bound(A, B, noise)
-    if lower <= 0:   # no signal at all
-        return SdrResult(0.0, np.eye(m, dtype=complex), beta, "optimal", 0.0, 0, 0.0)
-    gamma = beta / lower
-    problem, A_par, B_par, noise_par, V_tilde, k, scale = _p25_problem(m)
-    A_par.value = _hermitian(gamma * A)
-    B_par.value = _hermitian(beta * B)
-    noise_par.value = beta * noise
-    options = dict(DEFAULT_OPTIONS.get(solver, {}) if solver_options is None else solver_options)
-    start = time.perf_counter()
-    try:
-        problem.solve(solver=solver, **options)
-    except cp.SolverError as exc:
-        raise SolverError("P2", "solver_error", f"{solver}: {exc}") from exc
-    elapsed = time.perf_counter() - start
-    if problem.status != cp.OPTIMAL:
-        raise SolverError("P2", str(problem.status), solver)
-    value_scaled = float(problem.value)
-    dual_scaled = abs(float(np.real(scale.dual_value)))
-    gap = abs(value_scaled - dual_scaled) / max(1.0, abs(value_scaled))
-    k_scaled = float(k.value)
-    V = _hermitian(np.asarray(V_tilde.value, dtype=complex) / k_scaled)
-    iterations = int(problem.solver_stats.num_iters) if problem.solver_stats.num_iters is not None else -1
-    return SdrResult(value=value_scaled * lower, V=V, k=k_scaled * beta, status=str(problem.status),
-                     duality_gap=gap, iterations=iterations, solve_time_s=elapsed)
+    result, status = solve_p25_cvxpy_any_status(A, B, noise, solver, solver_options)
+    if result is None or status != cp.OPTIMAL:
+        raise SolverError("P2", status, solver)
+    return result
 
 
 def recover_unit_modulus(V: np.ndarray, A: np.ndarray, B: np.ndarray, noise: float,

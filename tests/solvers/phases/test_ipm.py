@@ -8,7 +8,6 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from benchmarks.bench_p2 import blas_threads, los_instance, rayleigh_instance
 from irs_lib.solvers.phases.ipm import (
     _certificate,
     _jamming_floor,
@@ -18,6 +17,7 @@ from irs_lib.solvers.phases.ipm import (
     solve_p25_ipm_batch,
     solve_p25_ipm_certified,
 )
+from tests.helpers.instances import blas_threads, los_instance, rayleigh_instance
 
 TOL = 1e-9
 
@@ -299,7 +299,7 @@ def test_regimes_all_certified_optimal():
 
 
 def test_benchmark_smoke():
-    """irs_lib.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
+    """benchmarks.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
     from benchmarks.bench_p2 import run, summary_table
 
     df = run(Ls=(4,), n_slots=1, repeats=1)

@@ -64,7 +64,58 @@ def test_wrong_unit_key_is_rejected():
         load_params(PARAMS / "paper.yaml", ["radio.p_avg_w=1.0"])
 
 
-def test_resolve_is_deterministic():
-    a = resolve(load_params(PARAMS / "paper.yaml")).resolved_dict()
-    b = resolve(load_params(PARAMS / "paper.yaml")).resolved_dict()
-    assert a == b
+def test_resolved_dict_round_trips_through_json(paper):
+    """config.json's ``resolved`` object, derived from the System's fields, reads back to an equal System."""
+    import json
+    from dataclasses import fields
+
+    from irs_lib.model.system import System
+
+    _, s = paper
+    back = System.from_resolved_dict(json.loads(json.dumps(s.resolved_dict())))
+    for f in fields(System):
+        assert np.array_equal(np.asarray(getattr(back, f.name), dtype=float), np.asarray(getattr(s, f.name), dtype=float)), f.name
+        assert type(getattr(back, f.name)) is type(getattr(s, f.name)), f.name
+
+
+def test_no_irs_system_round_trips(paper):
+    from irs_lib.model.system import System
+
+    _, s = system_for_no_irs()
+    back = System.from_resolved_dict(s.resolved_dict())
+    assert back.irs_m is None and back.n_elements == 0
+
+
+def system_for_no_irs():
+    params = load_params(PARAMS / "paper.yaml", ["scenario.irs=null", "design.scheme=no_irs"])
+    return params, resolve(params)
+
+
+def test_a_nearly_empty_admissible_region_is_rejected_up_front(monkeypatch):
+    """An exclusion ball that leaves too little of the hemisphere is refused by the schema, naming the field.
+
+    With an IRS 60 m above the centre and a 60 m exclusion radius about 13 % of the hemisphere stays
+    admissible; with the threshold raised to 20 % the schema must refuse it (and accept it at 1 %).
+    """
+    import irs_lib.config.schema as schema
+
+    overrides = ["scenario.irs.position_m=[250, 50, 60.01]", "evaluation.jammer_irs_min_distance_m=60"]
+    load_params(PARAMS / "paper.yaml", overrides)
+    monkeypatch.setattr(schema, "MIN_ADMISSIBLE_SHARE", 0.2)
+    with pytest.raises(ConfigError, match="jammer_irs_min_distance_m.*admissible"):
+        load_params(PARAMS / "paper.yaml", overrides)
+
+
+def test_sampling_a_nearly_empty_region_raises_a_region_error():
+    from irs_lib.core.errors import IrsLibError, RegionError
+    from irs_lib.model.jammer import JammerRegion
+
+    region = JammerRegion(np.zeros(3), 20.0, np.array([0.0, 0.0, 1e4 + 0.01]), 1e4)   # admissible: a sliver of the base
+    with pytest.raises(RegionError, match="jammer_irs_min_distance_m") as err:
+        region.sample_volume(100, np.random.default_rng(0))
+    assert isinstance(err.value, IrsLibError)
+
+
+def test_an_irs_on_the_gn_is_rejected():
+    with pytest.raises(ConfigError, match="scenario.irs.position_m.*wavelength"):
+        load_params(PARAMS / "paper.yaml", ["scenario.irs.position_m=[200, 100, 0.1]"])

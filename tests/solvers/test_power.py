@@ -5,8 +5,8 @@ import pytest
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.solvers.power import (
-    average_rate_bps_hz,
     kkt_residuals,
+    p1_objective_bps_hz,
     power_cvxpy,
     water_filling,
 )
@@ -47,8 +47,8 @@ def test_water_filling_matches_cvxpy(seed):
     if seed % 2 == 0:
         useful = gain > 0
         assert np.any(p_wf == p_max) and np.any(p_wf[useful] == 0)
-    r_wf = average_rate_bps_hz(p_wf, gain)
-    r_cv = average_rate_bps_hz(p_cv, gain)
+    r_wf = p1_objective_bps_hz(p_wf, gain)
+    r_cv = p1_objective_bps_hz(p_cv, gain)
     assert r_wf >= r_cv - 1e-6 * max(1.0, r_cv)
     assert abs(r_wf - r_cv) <= 1e-6 * max(1.0, r_cv)
     # the optimum is unique on slots with positive gain (strictly concave there); the conic
@@ -68,8 +68,8 @@ def test_caps_bind_and_zero_power_slots_occur():
     assert np.count_nonzero(p == P_MAX_W) >= 5
     assert np.count_nonzero(p[gain > 0] == 0) >= 5
     assert p.mean() == pytest.approx(P_AVG_W, rel=1e-12)
-    r_cv = average_rate_bps_hz(power_cvxpy(gain, P_AVG_W, P_MAX_W), gain)
-    assert average_rate_bps_hz(p, gain) == pytest.approx(r_cv, abs=1e-6)
+    r_cv = p1_objective_bps_hz(power_cvxpy(gain, P_AVG_W, P_MAX_W), gain)
+    assert p1_objective_bps_hz(p, gain) == pytest.approx(r_cv, abs=1e-6)
     assert kkt_residuals(p, gain, P_AVG_W, P_MAX_W).max() < 1e-9
 
 
@@ -94,17 +94,17 @@ def test_kkt_detects_a_suboptimal_allocation():
     i, j = np.argmax(gain), np.argmin(gain)
     moved[i], moved[j] = moved[i] - 0.1 * moved[i], moved[j] + 0.1 * moved[i]
     assert kkt_residuals(moved, gain, P_AVG_W, P_MAX_W).max() > 1e-3
-    assert average_rate_bps_hz(moved, gain) < average_rate_bps_hz(p, gain)
+    assert p1_objective_bps_hz(moved, gain) < p1_objective_bps_hz(p, gain)
 
 
 def test_water_filling_beats_random_feasible_allocations():
     rng = np.random.default_rng(5)
     gain = _gains(rng, 25, n_zero=2)
-    best = average_rate_bps_hz(water_filling(gain, P_AVG_W, P_MAX_W), gain)
+    best = p1_objective_bps_hz(water_filling(gain, P_AVG_W, P_MAX_W), gain)
     for _ in range(200):
         q = rng.dirichlet(np.ones(gain.size)) * gain.size * P_AVG_W
         q = np.minimum(q, P_MAX_W)
-        assert average_rate_bps_hz(q, gain) <= best + 1e-12
+        assert p1_objective_bps_hz(q, gain) <= best + 1e-12
 
 
 def test_edge_cases():

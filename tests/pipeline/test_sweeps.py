@@ -109,3 +109,34 @@ def test_dask_cluster_gives_identical_results(tmp_path):
         ma = json.loads((tmp_path / "local" / r["point"] / "metrics.json").read_text())
         mb = json.loads((tmp_path / "dask" / r["point"] / "metrics.json").read_text())
         assert ma == mb
+
+
+def test_the_fingerprint_covers_every_computing_module_recursively():
+    """Every module of every subpackage is fingerprinted except the folders and files named in
+    FINGERPRINT_EXCLUDED, and a change to a fingerprinted file changes the fingerprint."""
+    from irs_lib.pipeline import sweeps
+
+    rel = {f.relative_to(sweeps.PACKAGE_DIR).as_posix() for f in sweeps.fingerprinted_modules()}
+    every = {f.relative_to(sweeps.PACKAGE_DIR).as_posix() for f in sweeps.PACKAGE_DIR.rglob("*.py")}
+    excluded = every - rel
+    assert {"cli.py", "io/recording.py", "__main__.py"} <= excluded
+    assert all(x.startswith("pipeline/") or x in sweeps.FINGERPRINT_EXCLUDED for x in excluded)
+    for needed in ("model/channels.py", "solvers/trajectory/p34.py", "solvers/phases/bcd.py", "evaluation/evaluate.py",
+                   "design/ao.py", "config/schema.py", "io/solution.py", "core/units.py"):
+        assert needed in rel, needed
+
+
+def test_the_fingerprint_moves_with_the_code(tmp_path, monkeypatch):
+    from irs_lib.pipeline import sweeps
+
+    pkg = tmp_path / "irs_lib"
+    for f in ("model/a.py", "pipeline/p.py", "io/recording.py", "cli.py"):
+        (pkg / f).parent.mkdir(parents=True, exist_ok=True)
+        (pkg / f).write_text("x = 1\n")
+    monkeypatch.setattr(sweeps, "PACKAGE_DIR", pkg)
+    base = sweeps.code_fingerprint()
+    (pkg / "pipeline" / "p.py").write_text("x = 2\n")
+    (pkg / "cli.py").write_text("x = 2\n")
+    assert sweeps.code_fingerprint() == base
+    (pkg / "model" / "a.py").write_text("x = 2\n")
+    assert sweeps.code_fingerprint() != base
