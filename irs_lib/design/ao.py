@@ -8,9 +8,14 @@ of P1: "the jammer located closest to the UAV"); with D_m = 0 it is the rate. A 
 rejected and halves the P3 trust region; the run stops when an accepted step moves the objective by
 <= mu2, when the trust region falls below its minimum, or at the iteration cap.
 
+Stopping rules: an accepted step that moves the objective by <= mu2; the trust region below its
+minimum; without a trust region, or with a fixed trajectory, the first rejected step; the iteration cap.
+
 A sub-problem that fails (an exception, a non-optimal status, non-finite output) never ends the run:
 the last accepted iterate is kept, the event is recorded in the history and in ``events``, and the
-result's status becomes ``degraded``.
+result's status becomes ``degraded``. A failure of P1/P2 at the start falls back to p = p_avg and
+aligned phases; only the evaluation of the start itself has nothing to fall back to and raises.
+Details: docs/algorithm2.md.
 """
 
 from __future__ import annotations
@@ -256,7 +261,7 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
             best, sol, ev, pd, p2_power = getattr(ev_new, OBJECTIVE), cand, ev_new, pd_new, cand_p2_power
             note = note or "accepted"
         else:
-            note = note or "rejected: objective did not increase"
+            note = note or ("rejected: P3 failed" if q_new is None else "rejected: objective did not increase")
             if trust is not None:
                 trust = trust / 2.0
         history.append(_history_row(it, accepted, ev_new if ev_new is not None else ev, surrogate, pd_new, trust,

@@ -6,6 +6,8 @@ l = ix * Lz + iz (ix = 0..Lx-1 along x, iz = 0..Lz-1 along z) has the extra phas
 -2 pi d (ix phi_x + iz phi_z) / lambda, with phi_x = (x - x_r) / dist and phi_z = (z - z_r) / dist
 for the other node at (x, y, z) and the IRS's reference element at (x_r, y_r, z_r).
 The same model serves the GN-IRS, jammer-IRS and IRS-UAV links (the paper: "the same model is adopted").
+
+Derivations: docs/model.md.
 """
 
 from __future__ import annotations

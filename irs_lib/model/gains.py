@@ -6,7 +6,10 @@ For a transmitter at position x (the GN or a jammer) and the UAV at q[n] the rec
 with the link vector w = [conj(h_xr) * h_ru, h_xu] in C^{L+1} and s = [e^{j theta}, 1] (the direct
 path is the last entry). The gain is |w @ s|^2 (eq. 9 for the GN, eq. 10 for the jammer). The
 conjugate on h_xr is the paper's printed form (h_gr^H Gamma h_ru); it fixes the sign convention of
-the phases and does not change any optimum (the phases absorb it).
+the phases. For the GN alone the phases absorb it (the same optimum), but not with a jammer: it
+rotates each element's reflected jamming by 2 (arg h_mr,l - arg h_gr,l), which varies with the
+element and the jammer's position, so it changes the relative phase of direct and reflected jamming
+(docs/model.md).
 """
 
 from __future__ import annotations

@@ -3,6 +3,8 @@
 R0 of slot n is log2(1 + SINR[n]) with SINR[n] = p[n] g0[n] / (p_m g_m[n] + sigma^2) (eq. 9-10 give g0
 and g_m). The P1 gain per watt g0 / (p_m g_m + sigma^2) is :func:`sinr_per_w`; every solver that
 scores a rate, the evaluator and the power allocation go through :func:`rate_from_sinr_bps_hz`.
+
+Derivations: docs/model.md.
 """
 
 from __future__ import annotations

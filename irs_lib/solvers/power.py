@@ -13,6 +13,8 @@ a concave problem whose optimum is the capped water-filling p[n] = clip(level - 
 All solvers here work with powers divided by ``p_avg_w`` (x = p / p_avg, dimensionless) and with the
 SNR at average power ``gain_per_w * p_avg_w``: raw gains are ~1e10 /W and raw powers ~1 W, the
 scaled numbers are near 1.
+
+Derivations: docs/p1_power.md.
 """
 
 from __future__ import annotations

@@ -21,6 +21,8 @@ sampled position maximised directly, started from Algorithm 1 with "bcd").
 
 Every solver sees noise-normalised data (a / sqrt(noise), b / sqrt(noise), noise = 1: SINR units);
 the SDR solvers rescale further themselves. Rates are log2(1 + SINR) in bit/s/Hz.
+
+Derivations: docs/p2_phases.md.
 """
 
 from __future__ import annotations

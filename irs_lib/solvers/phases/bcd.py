@@ -17,6 +17,8 @@ optimised; the direct-path entry stays exactly 1 (no rotation needed afterwards)
 All functions take batched arrays: s (N, M), A and B (N, M, M), noise (N,) or a scalar, in any
 consistent power units (the ratio is scale-free); callers normalise by the noise power first so
 that the numbers are near 1.
+
+Derivations: docs/p2_phases.md.
 """
 
 from __future__ import annotations

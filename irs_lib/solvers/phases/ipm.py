@@ -91,6 +91,8 @@ Cost at n = 101: 11-12 iterations in line of sight, 20-25 for i.i.d. channels wh
 high-rank V can null, each a dozen n x n products and factorisations. Known hard regime: i.i.d.
 channels with T < n and noise 1e-4 of the signal (1/sigma_s ~ 1e6, the jammer nulled exactly):
 40-70 iterations, and a few slots stop "stalled" at a relative gap near 1e-8 (status says so).
+
+Derivations: docs/p2_phases.md.
 """
 
 from __future__ import annotations

@@ -15,11 +15,12 @@ P2.5 solver of the signature solve(A, B, noise) -> SdrResult.
 
 Scaling: the caller's A, B and noise may be in watts (~1e-12). Before the solver sees them, B and
 noise are divided by tr(B) + noise (so V_tilde = I / (tr B + noise), k = 1 / (tr B + noise) is
-feasible with entries of size one) and A by the same factor times the pencil bound
-the value of a good feasible point (`feasible_lower_bound`), so the scaled optimum is >= 1 and
-near it. (Scaling by an upper bound such as the pencil eigenvalue lambda_max(A, B + noise/M I) is
+feasible with entries of size one) and A by that factor times the value of a good feasible point
+(`feasible_lower_bound`), so the scaled optimum is >= 1 and near it. (Scaling by an upper bound such as the pencil eigenvalue lambda_max(A, B + noise/M I) is
 no good: with strong low-rank jamming it exceeds the value by 1e4 and Clarabel then stops
 "optimal" 0.2 % low.) Results are mapped back to the caller's units.
+
+Derivations: docs/p2_phases.md.
 """
 
 from __future__ import annotations

@@ -75,8 +75,10 @@ def frozen_coefficients(system: System, q0_m, theta, jammer_samples_m=None) -> F
     jammer_samples_m: (T, 3) the design's sampled jammer positions; needed when D_m > 0, where
         b4[n] = max_t |reflected jamming amplitude of sample t at q0[n]| * d_ru(q0[n]).
 
-    Returns the :class:`FrozenModel`; at q = q0 its gains equal :func:`irs_lib.model.gains.channel_gain`
-    (jammer at the centre) exactly.
+    Returns the :class:`FrozenModel`; at q = q0 its signal gain equals :func:`irs_lib.model.gains.signal_gain`
+    exactly, and so does its jamming gain for D_m = 0 (the jammer at the centre). For D_m > 0 the
+    jamming term is the constructive bound (direct plus largest reflected amplitude), which is at
+    least the gain of any design sample, not the gain at the centre.
     """
     q0 = _check_trajectory(system, q0_m)
     uav = q0[1:]
