@@ -96,13 +96,15 @@ def cmd_sweep(args) -> int:
         extra = reevaluate_min_distance(params, args.out)
         atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
+    damaged = last_run_counts["damaged"]
     print(f"{params.name}: {len(rows)} points ({last_run_counts['computed']} computed, {last_run_counts['reused']} reused; "
+          f"{len(damaged)} damaged{': ' + ', '.join(damaged) if damaged else ''}; "
           f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), {time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0
 
 
 def cmd_report(args) -> int:
-    path = write_report(args.results, args.figures, args.out, args.params)
+    path = write_report(args.results, args.figures, args.out, args.params, notebooks_dir=args.notebooks)
     print(f"report -> {path}")
     return 0
 
@@ -148,6 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--results", default="results")
     p.add_argument("--figures", default="reports/figures")
     p.add_argument("--params", default="params")
+    p.add_argument("--notebooks", default=None, help="folder of the executed notebooks the figures link to")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_report)
     return parser

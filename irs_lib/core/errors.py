@@ -38,3 +38,8 @@ class SolutionError(IrsLibError, ValueError):
 
 class RegionError(ConfigError):
     """The admissible jammer region is empty or too small to sample (the exclusion ball covers it)."""
+
+
+class ResultFileError(IrsLibError):
+    """A result file of the pipeline is missing, truncated or unreadable; the message names the file
+    and the command that rebuilds it."""

@@ -13,6 +13,7 @@ Every file is written atomically (:mod:`irs_lib.io.atomic`). The variables thems
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -58,9 +59,12 @@ def load_solution(sol_dir: str | Path) -> tuple[Solution, Params, System]:
         system = System.from_resolved_dict(cfg["resolved"])
     except (KeyError, json.JSONDecodeError) as exc:
         raise SolutionError(f"{d / CONFIG_FILE}: unreadable ({exc})") from None
-    with np.load(d / SOLUTION_FILE, allow_pickle=False) as z:
-        missing = {"q", "p", "theta"} - set(z.files)
-        if missing:
-            raise SolutionError(f"{d / SOLUTION_FILE}: missing arrays {sorted(missing)}")
-        sol = Solution(q_m=z["q"], p_w=z["p"], theta=z["theta"])
+    try:
+        with np.load(d / SOLUTION_FILE, allow_pickle=False) as z:
+            missing = {"q", "p", "theta"} - set(z.files)
+            if missing:
+                raise SolutionError(f"{d / SOLUTION_FILE}: missing arrays {sorted(missing)}")
+            sol = Solution(q_m=z["q"], p_w=z["p"], theta=z["theta"])
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:     # truncated or not an npz file
+        raise SolutionError(f"{d / SOLUTION_FILE}: unreadable ({type(exc).__name__}: {exc})") from None
     return sol.validate(system), params, system

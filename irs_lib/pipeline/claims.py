@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irs_lib.io.solution import load_solution
+from irs_lib.pipeline.results import read_point, read_summary
 
 METRIC = "rate_per_slot_worst_bps_hz"
 G, M, W = "proposed@irs_g", "proposed@irs_m", "no_irs"
@@ -25,6 +25,9 @@ SATURATION_SHARE = 0.25    # "saturates": the last L step gives < this share of 
 
 @dataclass(frozen=True)
 class Claim:
+    """One claim of the paper: its id (2a ... 4d), figure, the paper's words, the numbers that decide it
+    (as a sentence built from the results) and the verdict computed from them."""
+
     claim_id: str
     figure: str
     text: str
@@ -33,6 +36,7 @@ class Claim:
 
 
 def _verdict(flags: list[bool]) -> str:
+    """holds (every compared point agrees), partly (some do), does not hold (none), no data (no point)."""
     if not flags:
         return "no data"
     if all(flags):
@@ -72,7 +76,7 @@ def fig2_stats(summary: pd.DataFrame, results_dir: str | Path) -> pd.DataFrame:
 
     rows = []
     for _, r in _ok(summary).iterrows():
-        sol, _, system = load_solution(Path(results_dir) / r["point"])
+        sol, _, system = read_point(Path(results_dir) / r["point"])
         st = trajectory_stats(sol.q_m, system.gn_m, system.jammer_center_m)
         rows.append({"label": r["label"], "jammer_radius_m": r["jammer_radius_m"], "point": r["point"], METRIC: r[METRIC], **st,
                      "q": sol.q_m})
@@ -85,6 +89,13 @@ def _traj(stats: pd.DataFrame, label: str, radius: float):
 
 
 def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
+    """Claims 2a-2f of Fig. 2 (L = 100, p_m = 30 dBm) from the trajectory descriptors of :func:`fig2_stats`.
+
+    2a: with D_m = 0 IRS-G hovers above the GN (at least 30 % of the slots within HOVER_RADIUS_M of it);
+    2b: IRS-M's path is at most STRAIGHT_RATIO x the straight line; 2c: w/o IRS keeps the largest mean
+    distance to the jammer; 2d: both IRS paths are shorter than w/o IRS's; 2e: with D_m = 20 the IRS-M
+    path comes closer to w/o IRS's than with D_m = 0; 2f: with D_m = 20 IRS-G's rate exceeds w/o IRS's.
+    """
     out = []
     g0, m0, w0 = (_traj(stats, lbl, 0.0) for lbl in (G, M, W))
     g20, m20, w20 = (_traj(stats, lbl, 20.0) for lbl in (G, M, W))
@@ -120,6 +131,12 @@ def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
 
 
 def fig3_claims(df: pd.DataFrame) -> list[Claim]:
+    """Claims 3a-3e of Fig. 3 (rate versus p_m) from the sweep summary, compared point by point in p_m.
+
+    3a: with D_m = 0 both IRS schemes beat w/o IRS; 3b: IRS-G ahead at the lowest p_m, IRS-M at the
+    highest (a crossover); 3c: every scheme's rate is lower at D_m = 20 than at D_m = 0; 3d: with
+    D_m = 20 IRS-M is below w/o IRS; 3e: with D_m = 20 IRS-G is the best of the three.
+    """
     x = "jammer_power_dbm"
     g0, m0, w0 = (_series(df, lbl, 0.0, x) for lbl in (G, M, W))
     g20, m20, w20 = (_series(df, lbl, 20.0, x) for lbl in (G, M, W))
@@ -148,6 +165,13 @@ def fig3_claims(df: pd.DataFrame) -> list[Claim]:
 
 
 def fig4_claims(df: pd.DataFrame) -> list[Claim]:
+    """Claims 4a-4d of Fig. 4 (rate versus L) from the sweep summary.
+
+    4a: with D_m = 0 IRS-M rises and saturates (the last L step gives less than SATURATION_SHARE of
+    the whole gain); 4b: IRS-G rises at every step; 4c: with D_m = 20 IRS-G is above both others at
+    every L and rises from the first to the last L; 4d: with D_m = 20 IRS-M is below w/o IRS at every
+    L and falls from the first to the last L.
+    """
     x = "n_elements"
     g0, m0 = _series(df, G, 0.0, x), _series(df, M, 0.0, x)
     g20, m20 = _series(df, G, 20.0, x), _series(df, M, 20.0, x)
@@ -183,9 +207,9 @@ def all_claims(results_dir: str | Path) -> list[Claim]:
     r = Path(results_dir)
     out: list[Claim] = []
     if (r / "fig2.csv").is_file():
-        out += fig2_claims(fig2_stats(pd.read_csv(r / "fig2.csv"), r / "fig2"))
+        out += fig2_claims(fig2_stats(read_summary(r / "fig2.csv"), r / "fig2"))
     if (r / "fig3.csv").is_file():
-        out += fig3_claims(pd.read_csv(r / "fig3.csv"))
+        out += fig3_claims(read_summary(r / "fig3.csv"))
     if (r / "fig4.csv").is_file():
-        out += fig4_claims(pd.read_csv(r / "fig4.csv"))
+        out += fig4_claims(read_summary(r / "fig4.csv"))
     return out

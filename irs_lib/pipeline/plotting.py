@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.patches import Circle
 
 from irs_lib.io import atomic
-from irs_lib.io.solution import load_solution
+from irs_lib.pipeline.results import read_csv, read_point, read_summary
 
 SCHEME_STYLE = {
     "proposed@irs_g": {"name": "IRS-G (proposed)", "color": "#1f77b4", "marker": "o"},
@@ -51,13 +51,13 @@ def style(label: str) -> dict:
 
 
 def load_summary(path: str | Path) -> pd.DataFrame:
-    return pd.read_csv(path)
+    """A sweep's summary CSV (a damaged file is named with the command that rebuilds it)."""
+    return read_summary(path)
 
 
 def load_point(results_dir: str | Path, point_id: str):
     """(Solution, Params, System) of one point."""
-
-    return load_solution(Path(results_dir) / point_id)
+    return read_point(Path(results_dir) / point_id)
 
 
 def save_figure(fig, figures_dir: str | Path, name: str) -> list[Path]:
@@ -168,7 +168,7 @@ def convergence_panel(summary: pd.DataFrame, results_dir: str | Path):
         path = Path(results_dir) / r["point"] / "history.csv"
         if r["status"] == "failed" or not path.is_file():
             continue
-        h = pd.read_csv(path)
+        h = read_csv(path)
         st = style(r["label"])
         ax.plot(h["iteration"], h["best_objective_bps_hz"], color=st["color"], marker=st["marker"],
                 linestyle="-" if r["jammer_radius_m"] == 0 else "--", label=f"{st['name']}, D_m = {r['jammer_radius_m']:g} m")

@@ -9,10 +9,14 @@ iterations, wall times and SDR gaps, the deviations from the printed paper, and 
 from __future__ import annotations
 
 import base64
+import hashlib
 import html
 import json
+import os
 import platform
+import subprocess
 import sys
+from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
 
@@ -22,8 +26,8 @@ import pandas as pd
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
-from irs_lib.io.solution import load_solution
 from irs_lib.pipeline.claims import all_claims
+from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
     ("fig2_trajectories", "Fig. 2: UAV trajectories (D_m = 0 left, D_m = 20 m right)"),
@@ -33,6 +37,8 @@ FIGURES = [
     ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
 ]
 SWEEPS = ["fig2", "fig3", "fig4", "robustness"]
+MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
+LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc", "rerun-sdk", "dask", "distributed"]
 VERDICT_COLOR = {"holds": "#d8f0d8", "partly": "#fff3c4", "does not hold": "#f6d0d0", "no data": "#eeeeee"}
 
@@ -80,14 +86,14 @@ def runs_table(results_dir: Path) -> pd.DataFrame:
         csv = results_dir / f"{sweep}.csv"
         if not csv.is_file():
             continue
-        for _, r in pd.read_csv(csv).iterrows():
+        for _, r in read_summary(csv).iterrows():
             d = results_dir / sweep / str(r["point"])
             wall = np.nan
             if (d / "timing.json").is_file():
-                wall = json.loads((d / "timing.json").read_text()).get("wall_s", np.nan)
+                wall = read_json(d / "timing.json").get("wall_s", np.nan)
             p3 = ""
             if (d / "history.csv").is_file():
-                h = pd.read_csv(d / "history.csv")
+                h = read_csv(d / "history.csv")
                 p3 = ", ".join(sorted({str(s) for s in h["p3_status"].dropna() if str(s) not in ("start", "")}))
             rows.append({
                 "sweep": sweep, "point": r["point"], "status": r.get("status"),
@@ -104,11 +110,11 @@ def regime_note(results_dir: Path) -> str:
     csv = results_dir / "fig3.csv"
     if not csv.is_file():
         return ""
-    df = pd.read_csv(csv)
+    df = read_summary(csv)
     ok = df[df["status"] != "failed"]
     if ok.empty:
         return ""
-    _, _, s = load_solution(results_dir / "fig3" / ok.iloc[0]["point"])
+    _, _, s = read_point(results_dir / "fig3" / ok.iloc[0]["point"])
     above_gn = np.array([s.gn_m[0], s.gn_m[1], s.uav_height_m])
     d = float(np.linalg.norm(above_gn - s.jammer_center_m))
     pm_star_dbm = float(w_to_dbm(s.noise_w * d**2 / s.rho))
@@ -140,9 +146,57 @@ def environment_table() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def provenance(repo_dir: str | Path = ".") -> dict[str, str]:
+    """Where the numbers come from: git commit (and whether the tree had changes), the hash of
+    environment.lock, the date (UTC) and the machine."""
+    repo = Path(repo_dir)
+
+    def git(*args) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, timeout=30, check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    commit = git("rev-parse", "HEAD") or "unknown (not a git checkout)"
+    dirty = git("status", "--porcelain", "--untracked-files=no")
+    lock = repo / LOCK_FILE
+    return {
+        "git commit": commit + (" (with uncommitted changes)" if dirty else ""),
+        "environment.lock sha256": hashlib.sha256(lock.read_bytes()).hexdigest() if lock.is_file() else "missing",
+        "date (UTC)": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S"),
+        "machine": f"{platform.node()}: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}",
+    }
+
+
+def _link(href: str, text: str) -> str:
+    return f'<a href="{html.escape(href)}">{html.escape(text)}</a>'
+
+
+def reproduce_one_number(results_dir: Path) -> str:
+    """A worked example: the command that recomputes the Fig. 2 rates of one saved design, and what it gives."""
+    csv = results_dir / "fig2.csv"
+    if not csv.is_file():
+        return ""
+    df = read_summary(csv)
+    ok = df[df["status"] != "failed"]
+    if ok.empty:
+        return ""
+    row = ok.iloc[0]
+    point = results_dir.name + "/fig2/" + str(row["point"])
+    return (f"<p>Every rate is recomputed from a saved design by the evaluator. For the Fig. 2 point "
+            f"<code>{html.escape(str(row['label']))}</code> at D_m = {row['jammer_radius_m']:g} m:</p>"
+            f"<pre>python -m irs_lib evaluate {html.escape(point)}</pre>"
+            f"<p>prints the metrics as JSON, among them <code>rate_per_slot_worst_bps_hz</code> = "
+            f"{row['rate_per_slot_worst_bps_hz']:.6g} and <code>rate_nominal_bps_hz</code> = {row['rate_nominal_bps_hz']:.6g} "
+            f"(this page's numbers); <code>python -m irs_lib check {html.escape(point)}</code> checks every constraint.</p>")
+
+
 def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: str | Path = "params",
-                 deviations: str | Path = "DEVIATIONS.md") -> str:
+                 deviations: str | Path = "DEVIATIONS.md", notebooks_dir: str | Path | None = None,
+                 out_path: str | Path | None = None) -> str:
+    """The report's HTML. Links to the executed notebooks are relative to ``out_path``'s folder."""
     results_dir, figures_dir = Path(results_dir), Path(figures_dir)
+    base = Path(out_path).resolve().parent if out_path is not None else Path.cwd()
     claims = all_claims(results_dir)
     ct = pd.DataFrame([{"claim": c.claim_id, "figure": c.figure, "the paper says": c.text, "our numbers": c.evidence,
                         "verdict": c.verdict} for c in claims])
@@ -159,23 +213,35 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         "<p>Every number on this page was computed by the pipeline from the result files: rates are the evaluator's, "
         "recomputed from each final design (q, p, theta) with the true channel model. Unless an axis says otherwise the "
         "rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer position.</p>",
+        "<table class='provenance'>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
+                                               for k, v in provenance(Path(params_dir).resolve().parent).items()) + "</table>",
         "<h2>The paper's claims</h2>",
         f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}.</p>",
         claims_html,
         "<h2>Figures</h2>",
     ]
     for name, caption in FIGURES:
-        parts.append(f"<figure>{_img(figures_dir / f'{name}.png', caption)}<figcaption>{html.escape(caption)}</figcaption></figure>")
+        links = ""
+        if notebooks_dir is not None:
+            nb = Path(notebooks_dir) / f"{name}.ipynb"
+            links = (f" Executed notebook: {_link(os.path.relpath(nb.resolve(), base), nb.name)}; source "
+                     f"<code>notebooks/{name}.ipynb</code> (<code>make lab</code> to change it); regenerate with "
+                     f"<code>dvc repro notebook@{name}</code>.")
+        parts.append(f"<figure>{_img(figures_dir / f'{name}.png', caption)}<figcaption>{html.escape(caption)}.{links}"
+                     "</figcaption></figure>")
+    one = reproduce_one_number(results_dir)
+    if one:
+        parts += ["<h2>Reproduce one number</h2>", one]
     note = regime_note(results_dir)
     if note:
         parts += ["<h2>Noise- and jamming-limited regimes</h2>", f"<p>{html.escape(note)}</p>"]
     if (results_dir / "robustness.csv").is_file():
-        rb = pd.read_csv(results_dir / "robustness.csv")
+        rb = read_summary(results_dir / "robustness.csv")
         cols = [c for c in ["label", "status", "rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
                             "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz", "rate_mc_p05_bps_hz"] if c in rb]
         parts += ["<h2>What robustness buys (D_m = 20 m)</h2>", _table(rb[cols])]
-    if (results_dir / "robustness_min_distance.csv").is_file():
-        md = pd.read_csv(results_dir / "robustness_min_distance.csv")
+    if (results_dir / MIN_DISTANCE_CSV).is_file():
+        md = read_csv(results_dir / MIN_DISTANCE_CSV)
         if len(md):
             cols = [c for c in ["label", "min_irs_distance_m", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
                                 "rate_static_worst_bps_hz"] if c in md]
@@ -190,5 +256,7 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
     return "\n".join(parts)
 
 
-def write_report(results_dir, figures_dir, out_path, params_dir="params") -> Path:
-    return atomic.write_text(out_path, build_report(results_dir, figures_dir, params_dir))
+def write_report(results_dir, figures_dir, out_path, params_dir="params", notebooks_dir=None) -> Path:
+    """Write the report atomically to out_path."""
+    return atomic.write_text(out_path, build_report(results_dir, figures_dir, params_dir, notebooks_dir=notebooks_dir,
+                                                     out_path=out_path))

@@ -21,6 +21,7 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
+from importlib import metadata
 from itertools import product
 from pathlib import Path
 
@@ -35,12 +36,14 @@ from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
 from irs_lib.io.run import write_run
-from irs_lib.io.solution import load_solution
+from irs_lib.io.solution import METRICS_FILE, load_solution
 
 SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx", "irs_lz",
                          "n_elements", "status"]
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
-last_run_counts = {"computed": 0, "reused": 0}   # of the latest run_sweep in this process (for its log line)
+last_run_counts: dict = {"computed": 0, "reused": 0, "damaged": []}   # of the latest run_sweep in this process (its log line)
+KEY_FILE = "key.json"
+LOCK_FILE = "environment.lock"
 # Code that changes no number of a design run (orchestration, presentation, the command line), named
 # by path relative to the package: a folder excludes everything under it. Every other module of the
 # package, in any subpackage, is in the fingerprint, so a moved or new file can never be left out.
@@ -132,9 +135,44 @@ def code_fingerprint() -> str:
     return h.hexdigest()
 
 
-def point_key(point: Point, fingerprint: str) -> str:
-    blob = json.dumps({"params": point.params, "code": fingerprint}, sort_keys=True).encode()
+def environment_fingerprint() -> str:
+    """sha256 of the repository's ``environment.lock`` (the exact packages every number was computed
+    with); where the package runs without the repository, of the installed distributions and versions."""
+    lock = PACKAGE_DIR.parent / LOCK_FILE
+    if lock.is_file():
+        return hashlib.sha256(lock.read_bytes()).hexdigest()
+    installed = sorted(f"{d.metadata['Name']}=={d.version}" for d in metadata.distributions())
+    return hashlib.sha256("\n".join(installed).encode()).hexdigest()
+
+
+def point_key(point: Point, fingerprint: str, environment: str | None = None) -> str:
+    """The key a point's result is reused under: its resolved parameters, the algorithm code and the environment."""
+    env = environment_fingerprint() if environment is None else environment
+    blob = json.dumps({"params": point.params, "code": fingerprint, "environment": env}, sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()
+
+
+def _file_hashes(folder: Path) -> dict[str, str]:
+    """sha256 of every file of a point directory (key.json itself excepted), by name."""
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(folder.iterdir())
+            if f.is_file() and f.name != KEY_FILE and not f.name.startswith(".")}
+
+
+def damaged_files(folder: Path) -> list[str]:
+    """Files of a point whose content no longer matches the hashes recorded when it was written
+    (missing, truncated or edited), with the reason; empty when the point is intact."""
+    try:
+        recorded = json.loads((folder / KEY_FILE).read_text())["files"]
+    except (FileNotFoundError, KeyError, TypeError, json.JSONDecodeError):
+        return [f"{KEY_FILE} (missing or unreadable)"]
+    out = []
+    for name, digest in recorded.items():
+        f = folder / name
+        if not f.is_file():
+            out.append(f"{name} (missing)")
+        elif hashlib.sha256(f.read_bytes()).hexdigest() != digest:
+            out.append(f"{name} (content differs from the hash recorded when it was written)")
+    return out
 
 
 def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True) -> dict:
@@ -147,7 +185,7 @@ def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True) -> d
         params = params_from_dict(point_params)
         run = run_scheme(params)
         write_run(out, run, time.perf_counter() - t0, rrd=rrd)
-        atomic.write_json(out / "key.json", {"key": key})
+        atomic.write_json(out / KEY_FILE, {"key": key, "files": _file_hashes(out)})      # last: the point is complete
         return {"status": run.result.status, **_metric_columns(run.metrics())}
     except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
         reason = f"{type(exc).__name__}: {exc}"
@@ -166,14 +204,19 @@ def _metric_columns(m: dict) -> dict:
     return out
 
 
-def _cached_row(out: Path, key: str) -> dict | None:
+def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
+    """(summary row, []) of a point that can be reused: same key and every file intact; else
+    (None, the damaged files by name; empty when the point is simply absent or stale)."""
     try:
-        if json.loads((out / "key.json").read_text())["key"] != key:
-            return None
-        m = json.loads((out / "metrics.json").read_text())
-    except (FileNotFoundError, KeyError, json.JSONDecodeError):
-        return None
-    return {"status": m.get("status", "ok"), **_metric_columns(m)}
+        if json.loads((out / KEY_FILE).read_text())["key"] != key:
+            return None, []
+    except (FileNotFoundError, KeyError, TypeError, json.JSONDecodeError):
+        return None, []
+    damaged = damaged_files(out)
+    if damaged:
+        return None, damaged
+    m = json.loads((out / METRICS_FILE).read_text())
+    return {"status": m.get("status", "ok"), **_metric_columns(m)}, []
 
 
 def _executor(workers: int | None, scheduler: str | None):
@@ -205,12 +248,16 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
     for d in out.iterdir():
         if d.is_dir() and d.name not in wanted:
             shutil.rmtree(d)
-    fp = code_fingerprint()
+    fp, env = code_fingerprint(), environment_fingerprint()
     rows: dict[str, dict] = {}
     todo = []
+    last_run_counts["damaged"] = []
     for p in points:
-        key = point_key(p, fp)
-        cached = _cached_row(out / p.point_id, key)
+        key = point_key(p, fp, env)
+        cached, damaged = _cached_row(out / p.point_id, key)
+        if damaged:
+            last_run_counts["damaged"].append(p.point_id)
+            print(f"point {p.point_id}: damaged ({'; '.join(damaged)}); recomputing", flush=True)
         if cached is not None:
             rows[p.point_id] = cached
         else:

@@ -1,8 +1,10 @@
 """The DVC pipeline end to end on the smoke profile, in a copy of the repository.
 
 Runs every stage (sweeps, notebooks, report), then checks: every output exists; a second
-`dvc repro` runs nothing; changing one sweep value reruns only that figure's stages (and only its
-new point); the report is a working web page (headless Chromium: every figure loaded).
+`dvc repro` runs nothing; the results can be pushed to a DVC remote and pulled into a fresh clone
+that then has nothing to run; damaged point files are found by name and recomputed; changing one
+sweep value reruns only that figure's stages (and only its new points); the report is a working web
+page (headless Chromium: every figure loaded, every link resolves).
 """
 
 import os
@@ -59,7 +61,7 @@ def repo(tmp_path_factory):
 
 def test_every_output_exists(repo):
     dst, log = repo
-    assert {"sweep_fig2", "sweep_fig3", "sweep_fig4", "sweep_robustness", "report"} <= _stages_run(log)
+    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report"} | {f"notebook@{f}" for f in FIGS} <= _stages_run(log)
     for name in ("fig2", "fig3", "fig4", "robustness"):
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
@@ -78,6 +80,59 @@ def test_second_repro_runs_nothing(repo):
     assert "up to date" in _run(["dvc", "status"], dst).lower()
 
 
+def test_results_are_shared_through_a_dvc_remote(repo, tmp_path):
+    """push to a local-directory remote, clone, pull: the clone has every result and nothing to run."""
+    dst, _ = repo
+    remote = tmp_path / "remote"
+    _run(["dvc", "remote", "add", "-f", "-d", "shared", str(remote)], dst)
+    _run("git add -A && git commit -qm 'results of the smoke pipeline'", dst)
+    _run(["dvc", "push"], dst)
+    clone = tmp_path / "clone"
+    _run(["git", "clone", "-q", str(dst), str(clone)], tmp_path)
+    _run(["dvc", "pull"], clone)
+    for fig in FIGS:
+        assert (clone / "reports" / "figures" / f"{fig}.png").read_bytes() == (dst / "reports" / "figures" / f"{fig}.png").read_bytes()
+    assert (clone / "results" / "fig3.csv").read_bytes() == (dst / "results" / "fig3.csv").read_bytes()
+    assert "up to date" in _run(["dvc", "status"], clone).lower()
+    assert _stages_run(_run(["dvc", "repro"], clone)) == set()
+
+
+def test_damaged_points_are_named_and_recomputed(repo):
+    """A truncated solution.npz and one changed digit in another point's metrics.json: exactly those two
+    points are recomputed, by name, every notebook succeeds, and dvc.lock ends up recording good files."""
+    dst, _ = repo
+    points = sorted(p for p in (dst / "results" / "fig3").iterdir() if p.is_dir())
+    truncated, edited = points[0], points[1]
+    npz = truncated / "solution.npz"
+    npz.write_bytes(npz.read_bytes()[:100])
+    m = edited / "metrics.json"
+    text = m.read_text()
+    digit = re.search(r'"rate_nominal_bps_hz": \d+\.(\d)', text)
+    pos = digit.start(1)
+    m.write_text(text[:pos] + str((int(text[pos]) + 1) % 10) + text[pos + 1:])
+    log = _run(["dvc", "repro"], dst)
+    assert f"point {truncated.name}: damaged (solution.npz" in log and f"point {edited.name}: damaged (metrics.json" in log, log
+    assert re.search(r"fig3: \d+ points \(2 computed, \d+ reused; 2 damaged", log), log
+    assert "notebook@fig3_rate_vs_pm" in _stages_run(log)
+    assert _stages_run(_run(["dvc", "repro"], dst)) == set()
+    from irs_lib.pipeline.sweeps import damaged_files
+
+    assert damaged_files(truncated) == [] and damaged_files(edited) == []
+
+
+def test_a_damaged_summary_is_named_by_the_notebook(repo, tmp_path):
+    """A notebook run on a damaged result names the file and the command that rebuilds it."""
+    dst, _ = repo
+    bad = tmp_path / "results" / "fig3.csv"
+    bad.parent.mkdir(parents=True)
+    bad.write_bytes(b"\x00\x01garbage")
+    cmd = ["papermill", "--cwd", str(dst), "-k", "python3", "--no-progress-bar", "notebooks/fig3_rate_vs_pm.ipynb",
+           str(tmp_path / "out.ipynb"), "-p", "summary_csv", str(bad), "-p", "figures_dir", str(tmp_path)]
+    r = subprocess.run(cmd, cwd=dst, env=_env(dst), capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0
+    assert "ResultFileError" in r.stdout + r.stderr and "dvc repro sweep@fig3" in r.stdout + r.stderr
+
+
 def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     dst, _ = repo
     f = dst / "params" / "fig3.yaml"
@@ -85,7 +140,7 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     assert "40.0]" in text
     f.write_text(text.replace("40.0]", "35.0]"))
     log = _run(["dvc", "repro"], dst)
-    assert _stages_run(log) == {"sweep_fig3", "fig3_rate_vs_pm", "report"}, log
+    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "report"}, log
     # six new points (3 schemes x 2 radii at the new p_m), the others reused
     m = re.search(r"fig3: (\d+) points .*?(\d+) computed, (\d+) reused", log)
     assert m and int(m.group(2)) == 6 and int(m.group(3)) == int(m.group(1)) - 6, log
@@ -109,6 +164,14 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
     m = re.search(r"IMAGES (\d+) BROKEN (\d+)", dom)
     assert m, dom[:500]
     assert int(m.group(1)) == len(FIGS) and int(m.group(2)) == 0
+    # every link of the report resolves to a file that the browser opens
+    links = re.findall(r'href="([^"#]+)"', html)
+    assert len(links) >= len(FIGS)
+    for href in links:
+        target = (dst / "reports" / href).resolve()
+        assert target.is_file(), href
+        shown = subprocess.run([chromium, *flags, "--dump-dom", target.as_uri()], capture_output=True, text=True, timeout=120).stdout
+        assert len(shown) > 100, href
     shot = tmp_path / "shot.png"
     subprocess.run([chromium, *flags, "--window-size=1200,3000", f"--screenshot={shot}", (dst / "reports" / "report.html").as_uri()],
                    capture_output=True, timeout=120)

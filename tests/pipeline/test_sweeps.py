@@ -140,3 +140,32 @@ def test_the_fingerprint_moves_with_the_code(tmp_path, monkeypatch):
     assert sweeps.code_fingerprint() == base
     (pkg / "model" / "a.py").write_text("x = 2\n")
     assert sweeps.code_fingerprint() != base
+
+
+def test_a_changed_environment_invalidates_every_point(tmp_path):
+    """The point key includes the hash of environment.lock: another lock, another key for every point."""
+    params = _tiny(tmp_path, "[30.0, 10.0]")
+    fp = code_fingerprint()
+    keys_a = [point_key(p, fp, "lock-a") for p in sweep_points(params)]
+    keys_b = [point_key(p, fp, "lock-b") for p in sweep_points(params)]
+    assert all(a != b for a, b in zip(keys_a, keys_b))
+    assert keys_a == [point_key(p, fp, "lock-a") for p in sweep_points(params)]
+
+
+def test_reuse_checks_the_recorded_file_hashes(tmp_path):
+    from irs_lib.pipeline.sweeps import damaged_files
+
+    out = tmp_path / "pts"
+    run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
+    point = sorted(d for d in out.iterdir() if d.is_dir())[0]
+    assert damaged_files(point) == []
+    (point / "history.csv").write_text((point / "history.csv").read_text() + " ")
+    assert damaged_files(point) == ["history.csv (content differs from the hash recorded when it was written)"]
+    (point / "history.csv").unlink()
+    assert damaged_files(point) == ["history.csv (missing)"]
+    stamps = {d.name: (d / "solution.npz").stat().st_mtime_ns for d in out.iterdir()}
+    run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
+    assert (point / "solution.npz").stat().st_mtime_ns != stamps[point.name]        # recomputed
+    others = [d for d in out.iterdir() if d != point]
+    assert all((d / "solution.npz").stat().st_mtime_ns == stamps[d.name] for d in others)   # reused
+    assert damaged_files(point) == []
