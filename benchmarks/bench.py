@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmarks.bench_certify import bench_certified_evaluation
 from benchmarks.bench_p2 import least_time
 from irs_lib.model.rate import sinr_gap_db
 
@@ -151,6 +152,8 @@ SECTIONS = {
     "p1": ("P1: water-filling against cvxpy", bench_p1),
     "p3": ("P3: one SCA step with the S-procedure LMIs", bench_p3),
     "ao": ("Algorithm 2 at paper settings (IRS-G, D_m = 20 m)", bench_ao),
+    "certify": ("Certified evaluation at paper settings (N = 100, L = 100, D_m = 20 m, tolerance 1e-3, one core)",
+                bench_certified_evaluation),
     "dvc": ("dvc repro of the smoke profile", bench_dvc_smoke),
 }
 

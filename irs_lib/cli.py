@@ -3,7 +3,9 @@
 Commands
 - ``baseline PARAMS --out DIR``: write the reference solution and its metrics;
 - ``solve PARAMS --out DIR``: run the design (Algorithm 2 or a benchmark scheme), write a run directory;
-- ``evaluate DIR``: recompute the metrics of a solution directory and print them as JSON;
+- ``evaluate DIR [--tolerance T]``: recompute the metrics of a solution directory (worst cases certified
+  to T bit/s/Hz) and print them as JSON;
+- ``worst DIR --slot n``: the certified worst jammer position of one slot, with its bracket;
 - ``check DIR``: check every constraint; exit status 1 naming each violation;
 - ``sweep PARAMS --out DIR --summary CSV``: compute (or reuse) every point of a figure's sweep;
 - ``report --out HTML``: the self-contained report from the result files.
@@ -27,7 +29,7 @@ from irs_lib.core.errors import IrsLibError
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
-from irs_lib.evaluation.evaluate import evaluate
+from irs_lib.evaluation.evaluate import evaluate, slot_worst_case
 from irs_lib.io import atomic
 from irs_lib.io.run import write_run
 from irs_lib.io.solution import load_solution, save_solution
@@ -38,6 +40,16 @@ from irs_lib.pipeline.sweeps import (
     run_sweep,
     write_summary,
 )
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (0.0 < value <= 1.0):
+        raise argparse.ArgumentTypeError(f"{text} must lie in (0, 1] bit/s/Hz")
+    return value
 
 
 def _add_params_args(p: argparse.ArgumentParser) -> None:
@@ -58,7 +70,13 @@ def cmd_baseline(args) -> int:
 
 def cmd_evaluate(args) -> int:
     sol, params, system = load_solution(args.dir)
-    print(atomic.to_json_text(evaluate(sol, system, params.evaluation).metrics()), end="")
+    print(atomic.to_json_text(evaluate(sol, system, params.evaluation, tolerance_bps_hz=args.tolerance).metrics()), end="")
+    return 0
+
+
+def cmd_worst(args) -> int:
+    sol, params, system = load_solution(args.dir)
+    print(atomic.to_json_text(slot_worst_case(sol, system, params.evaluation, args.slot, args.tolerance)), end="")
     return 0
 
 
@@ -118,9 +136,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="solution directory to write")
     p.set_defaults(func=cmd_baseline)
 
-    p = sub.add_parser("evaluate", help="recompute and print a solution's metrics (JSON)")
+    p = sub.add_parser("evaluate", help="recompute and print a solution's metrics, worst cases certified (JSON)")
     p.add_argument("dir")
+    p.add_argument("--tolerance", type=_positive_float, default=None, metavar="T",
+                   help="bracket of the certified worst cases, bit/s/Hz (default: the run's evaluation.certify_tolerance_bps_hz)")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("worst", help="the certified worst jammer position of one slot, with its bracket (JSON)")
+    p.add_argument("dir")
+    p.add_argument("--slot", type=int, required=True, help="slot index, 0-based (0 .. N-1)")
+    p.add_argument("--tolerance", type=_positive_float, default=None, metavar="T", help="bracket, bit/s/Hz")
+    p.set_defaults(func=cmd_worst)
 
     p = sub.add_parser("check", help="check every constraint of a solution")
     p.add_argument("dir")

@@ -81,9 +81,15 @@ assumptions:
     inside the D_m = 20 hemisphere. Jammer positions closer to the IRS than the 2 m x 2 m aperture
     of the 10 x 10 array are excluded (the model does not hold there); the report shows how the worst
     case moves with this distance.
-  evaluation.volume_samples: Dense uniform samples for the worst-case searches (independent of the design's samples).
-  evaluation.surface_samples: Samples on each boundary surface, where the worst positions lie.
+  evaluation.volume_samples: Dense uniform samples of the design-side worst-case search (independent of the design's samples).
+  evaluation.surface_samples: Samples of the design-side search on each boundary surface, where the worst positions lie.
   evaluation.mc_samples: Monte Carlo positions for the mean and 5th percentile.
   evaluation.refine_candidates: Candidates per slot refined by local search.
   evaluation.refine_iterations: Compass-search iterations of the refinement (step halves on failure).
-  evaluation.seed: Seed of the evaluator's samples, different from the design's.
+  evaluation.seed: Seed of the reported Monte Carlo positions, different from the design's and the design-side evaluator's.
+  evaluation.certify_tolerance_bps_hz: >-
+    Every reported worst case (per slot and static) is certified by branch and bound to a bracket of at most
+    1e-3 bit/s/Hz, a thousandth of the rates compared in the figures and well below their differences.
+  design.acceptance_seed: >-
+    Seed of the design-side sampled evaluator that accepts or rejects Algorithm 2's steps; the reported rates
+    come from the certified evaluator, so the numbers a design was selected on are never the reported ones.

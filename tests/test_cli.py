@@ -37,3 +37,23 @@ def test_bad_parameter_exits_2_without_traceback_and_writes_nothing(tmp_path):
     assert r.returncode == 2
     assert "scenario.jammer_radius_m" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_evaluate_with_a_tolerance_and_worst_of_one_slot(tmp_path):
+    out = tmp_path / "bl"
+    assert _run("baseline", str(PARAMS / "smoke.yaml"), "--out", str(out)).returncode == 0
+    fine = json.loads(_run("evaluate", str(out), "--tolerance", "1e-5").stdout)
+    assert fine["certify_tolerance_bps_hz"] == 1e-5 and fine["per_slot_bracket_width_bps_hz"] <= 1e-5 + 1e-12
+    coarse = json.loads((out / "metrics.json").read_text())
+    # the finer bracket lies inside the coarser one
+    assert coarse["rate_per_slot_worst_lower_bound_bps_hz"] - 1e-12 <= fine["rate_per_slot_worst_lower_bound_bps_hz"]
+    assert fine["rate_per_slot_worst_bps_hz"] <= coarse["rate_per_slot_worst_bps_hz"] + 1e-12
+    r = _run("worst", str(out), "--slot", "4")
+    assert r.returncode == 0, r.stderr
+    w = json.loads(r.stdout)
+    assert w["slot"] == 4 and w["converged"] and 0 <= w["bracket_bps_hz"] <= w["tolerance_bps_hz"]
+    assert w["rate_lower_bound_bps_hz"] <= w["rate_worst_bps_hz"]
+    r = _run("worst", str(out), "--slot", "20")
+    assert r.returncode == 2 and "--slot 20" in r.stderr and "Traceback" not in r.stderr
+    r = _run("evaluate", str(out), "--tolerance", "0")
+    assert r.returncode == 2 and "(0, 1]" in r.stderr

@@ -140,6 +140,8 @@ class DesignParams(_Strict):
     trust_region_m: PositiveFloat | None = Field(default=None, le=1e4, description="P3 step limit |q[n] - q0[n]|, metres (null: none, the paper's form)")
     min_trust_region_m: PositiveFloat = Field(default=0.5, le=1e4, description="Algorithm 2 stops when a rejected step shrinks the trust region below this, metres")
     seed: int = Field(ge=0, le=2**32 - 1, description="seed of the design's jammer samples and randomisations")
+    acceptance_seed: int = Field(default=11, ge=0, le=2**32 - 1,
+                                 description="seed of the design-side sampled evaluator that accepts or rejects Algorithm 2's steps")
 
     @field_validator("scheme")
     @classmethod
@@ -148,7 +150,9 @@ class DesignParams(_Strict):
 
 
 class EvaluationParams(_Strict):
-    """The honest evaluator's search effort and admissible region (docs/admissible_region.md)."""
+    """The evaluators' admissible region (docs/admissible_region.md), the certified evaluator's tolerance
+    and budgets (docs/certified_worst_case.md), the Monte Carlo sample, and the design-side sampled
+    search's effort (volume, surface and refinement settings; its seed is design.acceptance_seed)."""
 
     jammer_irs_min_distance_m: NonNegativeFloat = Field(le=100, description="admissible jammer-IRS distance >= this, metres")
     volume_samples: int = Field(ge=1, le=1_000_000, description="jammer positions uniform in the admissible volume")
@@ -156,7 +160,13 @@ class EvaluationParams(_Strict):
     mc_samples: int = Field(ge=1, le=1_000_000, description="independent positions for the Monte Carlo mean and 5th percentile")
     refine_candidates: int = Field(ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
     refine_iterations: int = Field(ge=0, le=10_000, description="compass-search iterations of the local refinement")
-    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the evaluator's samples (independent of the design's)")
+    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the reported Monte Carlo positions (independent of the design's)")
+    certify_tolerance_bps_hz: PositiveFloat = Field(default=1e-3, le=1.0,
+                                                    description="bracket of every certified worst case (per slot and static), bit/s/Hz")
+    certify_max_boxes_per_slot: int = Field(default=500_000, ge=100, le=100_000_000,
+                                            description="branch-and-bound box budget of each slot's certified worst case")
+    certify_max_boxes_static: int = Field(default=500_000, ge=100, le=100_000_000,
+                                          description="branch-and-bound box budget of the certified static worst case")
 
 
 def _unique_non_empty(name: str, values: list) -> list:

@@ -29,7 +29,7 @@ from tqdm.auto import tqdm
 from irs_lib.config.schema import Params
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.design.initial_trajectory import initial_trajectory
-from irs_lib.evaluation.evaluate import Evaluation, evaluate
+from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
 from irs_lib.model.gains import (
     channel_gain,
     factored_link_vectors,
@@ -173,8 +173,9 @@ class Designer:
         return Solution(q_m=np.array(q_m, dtype=float), p_w=p_new, theta=np.ascontiguousarray(theta, dtype=float)), pd, t1 - t0, t2 - t1
 
     def evaluate(self, sol: Solution) -> Evaluation:
+        """The design-side evaluation of a triple (the sampled search, seeded by design.acceptance_seed)."""
         self._fault("evaluate")
-        ev = evaluate(sol, self.system, self.params.evaluation)
+        ev = sampled_evaluation(sol, self.system, self.params.evaluation, self.params.design.acceptance_seed)
         if not np.isfinite(getattr(ev, OBJECTIVE)):
             raise StepFailed("evaluation: non-finite objective")
         return ev

@@ -47,7 +47,11 @@ class SchemeRun:
             "events": list(self.result.events),
             "ao_iterations": len(h) - 1,
             "ao_accepted_iterations": int(sum(r["accepted"] for r in h[1:])),
+            # the design-side value Algorithm 2 selected on (sampled search, its own seed, on the design's own
+            # system) beside the certified one; their difference shows how optimistic the in-sample figure was
             "design_objective_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"]),
+            "design_minus_certified_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"])
+            - self.evaluation.rate_per_slot_worst_bps_hz,
             "design_jammer_radius_m": self.design_system.jammer_radius_m,
             "sdr_gap_db_max": gap if gap == gap else None,
             **self.evaluation.metrics(),
@@ -108,5 +112,5 @@ def run_scheme(params: Params, *, progress: bool = False, faults=None) -> Scheme
     system = resolve(params)
     designer, design_system = designer_for(params, system, faults)
     result = run_design(params, design_system, designer=designer, progress=progress)
-    ev = result.evaluation if design_system is system else evaluate(result.solution, system, params.evaluation)
+    ev = evaluate(result.solution, system, params.evaluation)      # certified, on the true system: what is reported
     return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=ev)

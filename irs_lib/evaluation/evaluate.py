@@ -1,22 +1,24 @@
-"""The evaluator: the only source of reported rates (docs/admissible_region.md).
+"""The evaluators: the certified one, the only source of reported rates, and the sampled design-side one.
 
-From a solution (q, p, theta) and the true channel model it computes, each under its own name:
+:func:`evaluate` (reported; no seed for the worst cases) computes from a solution (q, p, theta) and the
+true channel model, each under its own name:
 
 - ``rate_nominal_bps_hz``: the jammer at the nominal centre;
-- ``rate_per_slot_worst_bps_hz``: for each slot the worst admissible jammer position (dense samples
-  of the volume and of every boundary surface, the static search's positions, then a compass-search
-  refinement), averaged over slots; next to it ``rate_per_slot_worst_lower_bound_bps_hz``, a certified
-  lower bound from an upper bound on each slot's jamming gain (direct and reflected amplitudes added
-  constructively at the closest admissible distances), so the true per-slot worst rate lies in
-  [lower bound, found worst]; ``per_slot_bracket_width_bps_hz`` is the width;
-- ``rate_static_worst_bps_hz``: one jammer position for the whole flight, the one that minimises the
-  average rate (searched over all samples, including the Monte Carlo ones, then refined);
-- ``rate_mc_mean_bps_hz`` and ``rate_mc_p05_bps_hz``: mean and 5th percentile of the average rate over
-  independent positions uniform in the admissible volume.
+- ``rate_per_slot_worst_bps_hz``: for each slot the worst admissible jammer position, found and
+  certified by branch and bound (:mod:`irs_lib.evaluation.certify`, docs/certified_worst_case.md),
+  averaged over slots; ``rate_per_slot_worst_lower_bound_bps_hz`` is the certified lower bound, and
+  their difference ``per_slot_bracket_width_bps_hz`` is at most ``evaluation.certify_tolerance_bps_hz``
+  in every slot (unless the box budget ran out: ``certify_converged`` is then false);
+- ``rate_static_worst_bps_hz`` with ``rate_static_worst_lower_bound_bps_hz``: one jammer position for
+  the whole flight, the one that minimises the average rate, certified the same way;
+- ``rate_mc_mean_bps_hz`` (with its standard error) and ``rate_mc_p05_bps_hz``: mean and 5th
+  percentile of the average rate over independent positions uniform in the admissible volume
+  (seeded by ``evaluation.seed``).
 
-By construction per-slot worst <= static worst <= the average rate at every sampled position (the
-nominal one and the Monte Carlo ones included). The evaluator draws its own samples (its own seed),
-never the design's.
+:func:`sampled_evaluation` is the fast sampled search (dense samples of the volume and of every
+boundary surface, then a compass refinement) with its own seed: Algorithm 2 accepts or rejects its
+steps on it (``design.acceptance_seed``), so the numbers a design was selected on are never the
+numbers that are reported. The admissible region: docs/admissible_region.md.
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from irs_lib.config.schema import EvaluationParams
+from irs_lib.core.errors import ConfigError
+from irs_lib.core.units import linear_to_db
+from irs_lib.evaluation.certify import certify_per_slot, certify_worst_case
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
@@ -55,10 +60,20 @@ class Evaluation:
     slot_worst_rate_bps_hz: np.ndarray
     n_candidates: int
     n_mc: int
+    rate_static_worst_lower_bound_bps_hz: float = float("nan")
+    rate_mc_mean_stderr_bps_hz: float = float("nan")
+    method: str = "sampled"                 # "certified" (reported) or "sampled" (design side)
+    certify_tolerance_bps_hz: float = float("nan")
+    certify_converged: bool = False
+    certify_boxes: int = 0
 
     @property
     def per_slot_bracket_width_bps_hz(self) -> float:
         return self.rate_per_slot_worst_bps_hz - self.rate_per_slot_worst_lower_bound_bps_hz
+
+    @property
+    def static_bracket_width_bps_hz(self) -> float:
+        return self.rate_static_worst_bps_hz - self.rate_static_worst_lower_bound_bps_hz
 
     def metrics(self) -> dict:
         """The evaluator's part of metrics.json (stable names)."""
@@ -68,9 +83,16 @@ class Evaluation:
             "rate_per_slot_worst_lower_bound_bps_hz": self.rate_per_slot_worst_lower_bound_bps_hz,
             "per_slot_bracket_width_bps_hz": self.per_slot_bracket_width_bps_hz,
             "rate_static_worst_bps_hz": self.rate_static_worst_bps_hz,
+            "rate_static_worst_lower_bound_bps_hz": self.rate_static_worst_lower_bound_bps_hz,
+            "static_bracket_width_bps_hz": self.static_bracket_width_bps_hz,
             "static_worst_jammer_m": [float(x) for x in self.static_worst_jammer_m],
             "rate_mc_mean_bps_hz": self.rate_mc_mean_bps_hz,
+            "rate_mc_mean_stderr_bps_hz": self.rate_mc_mean_stderr_bps_hz,
             "rate_mc_p05_bps_hz": self.rate_mc_p05_bps_hz,
+            "evaluator": self.method,
+            "certify_tolerance_bps_hz": self.certify_tolerance_bps_hz,
+            "certify_converged": self.certify_converged,
+            "certify_boxes": self.certify_boxes,
             "evaluator_candidates": self.n_candidates,
             "evaluator_mc_samples": self.n_mc,
         }
@@ -118,8 +140,13 @@ def _compass_maximise(f, x0: np.ndarray, region: JammerRegion, step0_m: float, i
     return x, fx
 
 
-def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> Evaluation:
-    """All reported rates of one solution (see the module docstring)."""
+def sampled_evaluation(solution: Solution, system: System, settings: EvaluationParams, seed: int) -> Evaluation:
+    """The design-side evaluation: the sampled search with its own ``seed`` (see the module docstring).
+
+    Its per-slot and static worst cases are the best positions found among the samples (an upper
+    bound on the true worst-case rate); its lower bound is the constructive one of
+    :func:`jamming_gain_upper_bound`. Algorithm 2 decides on it; nothing reported comes from it.
+    """
     solution.validate(system)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
@@ -137,8 +164,8 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
     gm_nominal = gains_shared(centre)[:, 0]
     rate_nominal_slots = rates_from_gain(gm_nominal)
 
-    rng = np.random.default_rng(settings.seed)
-    rng_mc = np.random.default_rng([settings.seed, 1])
+    rng = np.random.default_rng(seed)
+    rng_mc = np.random.default_rng([seed, 1])
     if region.radius_m == 0.0:
         candidates = centre
         mc = centre
@@ -220,3 +247,83 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
         n_candidates=int(len(pool) + len(extra)),
         n_mc=int(len(mc)),
     )
+
+
+def _mc_positions(region: JammerRegion, settings: EvaluationParams) -> np.ndarray:
+    """The Monte Carlo jammer positions of the reported evaluation, (M, 3): uniform in the admissible volume."""
+    if region.radius_m == 0.0:
+        return region.center_m[None, :]
+    return region.sample_volume(settings.mc_samples, np.random.default_rng([settings.seed, 1]), include_center=False)
+
+
+def evaluate(solution: Solution, system: System, settings: EvaluationParams,
+             tolerance_bps_hz: float | None = None) -> Evaluation:
+    """All reported rates of one solution: certified worst cases (no seed), nominal and Monte Carlo.
+
+    tolerance_bps_hz: the bracket each certified worst case must reach (default
+    ``settings.certify_tolerance_bps_hz``). Evaluating the same solution twice gives the same numbers.
+    """
+    solution.validate(system)
+    uav, theta, p = solution.uav_m, solution.theta, solution.p_w
+    tol = settings.certify_tolerance_bps_hz if tolerance_bps_hz is None else float(tolerance_bps_hz)
+    region = JammerRegion.from_system(system)
+    g0 = signal_gain(system, uav, theta)
+    cert = certify_worst_case(system, uav, theta, p, g0, tol, max_boxes_per_slot=settings.certify_max_boxes_per_slot,
+                              max_boxes=settings.certify_max_boxes_static)
+    ps, st = cert.per_slot, cert.static
+    gm_nominal = channel_gain(system, uav, theta, region.center_m[None, :])[:, 0]
+    rate_nominal_slots = slot_rates_bps_hz(p, g0, gm_nominal, system.jammer_power_w, system.noise_w)
+    mc = _mc_positions(region, settings)
+    avg_mc = np.mean(slot_rates_bps_hz(p[:, None], g0[:, None], channel_gain(system, uav, theta, mc),
+                                       system.jammer_power_w, system.noise_w), axis=0)          # (M,)
+    stderr = float(np.std(avg_mc, ddof=1) / np.sqrt(len(avg_mc))) if len(avg_mc) > 1 else 0.0
+    return Evaluation(
+        rate_nominal_bps_hz=float(np.mean(rate_nominal_slots)),
+        rate_per_slot_worst_bps_hz=float(ps.mean_worst_rate_bps_hz),
+        rate_per_slot_worst_lower_bound_bps_hz=float(ps.mean_rate_lower_bound_bps_hz),
+        rate_static_worst_bps_hz=float(st.worst_rate_bps_hz),
+        rate_mc_mean_bps_hz=float(np.mean(avg_mc)),
+        rate_mc_p05_bps_hz=float(np.percentile(avg_mc, 5)),
+        static_worst_jammer_m=st.jammer_m,
+        slot_signal_gain=g0,
+        slot_nominal_jamming_gain=gm_nominal,
+        slot_worst_jamming_gain=ps.worst_gain,
+        slot_jamming_gain_upper_bound=ps.gain_upper_bound,
+        slot_worst_jammer_m=ps.worst_jammer_m,
+        slot_nominal_rate_bps_hz=rate_nominal_slots,
+        slot_worst_rate_bps_hz=ps.worst_rate_bps_hz,
+        n_candidates=0,
+        n_mc=int(len(mc)),
+        rate_static_worst_lower_bound_bps_hz=float(st.rate_lower_bound_bps_hz),
+        rate_mc_mean_stderr_bps_hz=stderr,
+        method="certified",
+        certify_tolerance_bps_hz=tol,
+        certify_converged=bool(ps.converged and st.converged),
+        certify_boxes=int(np.sum(ps.boxes_explored) + st.boxes_explored),
+    )
+
+
+def slot_worst_case(solution: Solution, system: System, settings: EvaluationParams, slot: int,
+                    tolerance_bps_hz: float | None = None) -> dict:
+    """The certified worst jammer position of one slot (0-based) with its bracket, as a JSON-ready dict:
+    slot, uav_m, jammer_m, worst rate, certified lower bound, bracket, jamming gain (dB), converged."""
+    solution.validate(system)
+    if not 0 <= slot < system.n_slots:
+        raise ConfigError(f"--slot {slot}: must lie in [0, {system.n_slots - 1}] (0-based slot index)")
+    tol = settings.certify_tolerance_bps_hz if tolerance_bps_hz is None else float(tolerance_bps_hz)
+    sl = slice(slot, slot + 1)
+    uav, theta, p = solution.uav_m[sl], solution.theta[sl], solution.p_w[sl]
+    g0 = signal_gain(system, uav, theta)
+    ps = certify_per_slot(system, uav, theta, p, g0, tol, max_boxes_per_slot=settings.certify_max_boxes_per_slot)
+    return {
+        "slot": slot,
+        "uav_m": [float(x) for x in uav[0]],
+        "worst_jammer_m": [float(x) for x in ps.worst_jammer_m[0]],
+        "rate_worst_bps_hz": float(ps.worst_rate_bps_hz[0]),
+        "rate_lower_bound_bps_hz": float(ps.rate_lower_bound_bps_hz[0]),
+        "bracket_bps_hz": float(ps.bracket_bps_hz[0]),
+        "jamming_gain_worst_db": float(linear_to_db(ps.worst_gain[0])),
+        "tolerance_bps_hz": tol,
+        "converged": bool(ps.converged),
+        "boxes": int(ps.boxes_explored[0]),
+    }

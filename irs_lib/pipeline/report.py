@@ -81,6 +81,9 @@ def assumptions_table(params_dir: str | Path) -> pd.DataFrame:
 
 
 def runs_table(results_dir: Path) -> pd.DataFrame:
+    """One row per run: status, iterations, the design-side objective (what Algorithm 2 selected on)
+    beside the certified per-slot worst rate and their difference, the certified brackets, wall time,
+    P3 statuses, the largest SDR gap and any events."""
     rows = []
     for sweep in SWEEPS:
         csv = results_dir / f"{sweep}.csv"
@@ -98,6 +101,12 @@ def runs_table(results_dir: Path) -> pd.DataFrame:
             rows.append({
                 "sweep": sweep, "point": r["point"], "status": r.get("status"),
                 "iterations": r.get("ao_iterations"), "accepted": r.get("ao_accepted_iterations"),
+                "design-side objective": r.get("design_objective_bps_hz"),
+                "certified per-slot worst": r.get("rate_per_slot_worst_bps_hz"),
+                "design-side minus certified": r.get("design_minus_certified_bps_hz"),
+                "per-slot bracket": r.get("per_slot_bracket_width_bps_hz"),
+                "static bracket": r.get("static_bracket_width_bps_hz"),
+                "certified": r.get("certify_converged"),
                 "wall time (s)": wall, "P3 statuses": p3, "max SDR gap (dB)": r.get("sdr_gap_db_max"),
                 "events / failure": r.get("events") if isinstance(r.get("events"), str) else r.get("failure", ""),
             })
@@ -210,9 +219,10 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee;text-align:left}"
         "img{max-width:100%;border:1px solid #ddd}figure{margin:1.5em 0}.missing{color:#b00}</style></head><body>",
         "<h1>Robust trajectory and communication design in IRS-assisted UAV communication under jamming: reproduction report</h1>",
-        "<p>Every number on this page was computed by the pipeline from the result files: rates are the evaluator's, "
-        "recomputed from each final design (q, p, theta) with the true channel model. Unless an axis says otherwise the "
-        "rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer position.</p>",
+        "<p>Every number on this page was computed by the pipeline from the result files: rates are the certified "
+        "evaluator's, recomputed from each final design (q, p, theta) with the true channel model. Unless an axis says "
+        "otherwise the rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer position, "
+        "found by branch and bound and certified to within the stated tolerance (the lower bound beside it).</p>",
         "<table class='provenance'>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
                                                for k, v in provenance(Path(params_dir).resolve().parent).items()) + "</table>",
         "<h2>The paper's claims</h2>",
@@ -248,7 +258,11 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
             parts += ["<h3>Worst cases versus the minimum admissible jammer-IRS distance</h3>", _table(md[cols])]
     parts += ["<h2>Assumptions (values the paper leaves open)</h2>", _table(assumptions_table(params_dir))]
     rt = runs_table(results_dir)
-    parts += ["<h2>Runs: solver statuses, iterations, wall time, SDR gap</h2>", _table(rt) if len(rt) else "<p>no runs</p>"]
+    parts += ["<h2>Runs: solver statuses, iterations, design-side against certified rates, wall time, SDR gap</h2>",
+              "<p>The design-side objective is the sampled search Algorithm 2 accepted its steps on (its own seed, on "
+              "the system it designed for: D_m = 0 for the non-robust scheme); every rate reported elsewhere is the "
+              "certified evaluator's, whose per-slot and static brackets are shown.</p>",
+              _table(rt) if len(rt) else "<p>no runs</p>"]
     dev = Path(deviations)
     if dev.is_file():
         parts += ["<h2>Deviations from the printed paper</h2>", _md_table_to_html(dev.read_text())]

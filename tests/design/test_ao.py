@@ -28,13 +28,35 @@ def test_objective_never_decreases_and_the_result_is_feasible():
             assert row["best_objective_bps_hz"] == prev["best_objective_bps_hz"]
 
 
-def test_reported_objective_is_the_evaluators_on_a_consistent_triple():
-    from irs_lib.evaluation.evaluate import evaluate
+def test_the_design_side_objective_is_the_sampled_evaluators_on_the_final_triple():
+    """Algorithm 2's objective is the design-side (sampled, own seed) evaluation of the accepted triple;
+    the certified evaluator brackets the true worst case below that in-sample figure."""
+    from irs_lib.evaluation.evaluate import evaluate, sampled_evaluation
 
     params, s = system_for("smoke.yaml")
     res = run_design(params, s)
-    again = evaluate(res.solution, s, params.evaluation)
-    assert again.rate_per_slot_worst_bps_hz == res.evaluation.rate_per_slot_worst_bps_hz
+    again = sampled_evaluation(res.solution, s, params.evaluation, params.design.acceptance_seed)
+    assert again.rate_per_slot_worst_bps_hz == res.evaluation.rate_per_slot_worst_bps_hz == res.history[-1]["best_objective_bps_hz"]
+    certified = evaluate(res.solution, s, params.evaluation)
+    assert certified.method == "certified" and res.evaluation.method == "sampled"
+    # the sampled search's worst is a real position's rate, so it is never below the certified lower bound
+    assert certified.rate_per_slot_worst_lower_bound_bps_hz <= res.evaluation.rate_per_slot_worst_bps_hz + 1e-12
+    assert np.all(certified.slot_worst_rate_bps_hz - 1e-3 - 1e-12 <= res.evaluation.slot_worst_rate_bps_hz)
+
+
+def test_the_acceptance_seed_changes_the_design_not_the_reported_evaluation(tmp_path):
+    """Held out: another design-side seed gives another design; the certified evaluation of a fixed
+    solution does not depend on it, and evaluating the same solution twice gives identical bytes."""
+    from irs_lib.evaluation.evaluate import evaluate
+    from irs_lib.io.atomic import to_json_text
+
+    params_a, s = system_for("smoke.yaml")
+    params_b, _ = system_for("smoke.yaml", "design.acceptance_seed=12345")
+    res_a, res_b = run_design(params_a, s), run_design(params_b, s)
+    assert [h["objective_bps_hz"] for h in res_a.history] != [h["objective_bps_hz"] for h in res_b.history]
+    ev_a = to_json_text(evaluate(res_a.solution, s, params_a.evaluation).metrics())
+    ev_b = to_json_text(evaluate(res_a.solution, s, params_b.evaluation).metrics())
+    assert ev_a == ev_b == to_json_text(evaluate(res_a.solution, s, params_a.evaluation).metrics())
 
 
 @pytest.mark.parametrize("step", ["P1", "P2", "P3", "evaluate"])

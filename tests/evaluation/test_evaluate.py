@@ -2,7 +2,12 @@ import numpy as np
 import pytest
 
 from irs_lib.design.baseline import baseline_solution
-from irs_lib.evaluation.evaluate import evaluate, jamming_gain_upper_bound
+from irs_lib.evaluation.evaluate import (
+    evaluate,
+    jamming_gain_upper_bound,
+    sampled_evaluation,
+)
+from irs_lib.io.atomic import to_json_text
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
@@ -24,7 +29,10 @@ def test_ordering_of_the_four_rates(irs, d):
     tol = 1e-12
     assert ev.rate_per_slot_worst_lower_bound_bps_hz <= ev.rate_per_slot_worst_bps_hz + tol
     assert ev.rate_per_slot_worst_bps_hz <= ev.rate_static_worst_bps_hz + tol
-    assert ev.rate_static_worst_bps_hz <= ev.rate_mc_p05_bps_hz + tol
+    # the found static worst is within the certified tolerance of the true minimum of the average rate,
+    # which no Monte Carlo position can undercut
+    assert ev.rate_static_worst_lower_bound_bps_hz <= ev.rate_mc_p05_bps_hz + tol
+    assert ev.rate_static_worst_bps_hz <= ev.rate_mc_p05_bps_hz + params.evaluation.certify_tolerance_bps_hz + tol
     assert ev.rate_mc_p05_bps_hz <= ev.rate_mc_mean_bps_hz + tol
     assert ev.rate_static_worst_bps_hz <= ev.rate_nominal_bps_hz + tol
     assert np.all(ev.slot_worst_jamming_gain <= ev.slot_jamming_gain_upper_bound * (1 + 1e-12))
@@ -48,17 +56,21 @@ def test_static_worst_is_no_higher_than_any_sampled_position():
     g0 = signal_gain(s, sol.uav_m, sol.theta)
     gm = channel_gain(s, sol.uav_m, sol.theta, pts)
     avg = slot_rates_bps_hz(sol.p_w[:, None], g0[:, None], gm, s.jammer_power_w, s.noise_w).mean(axis=0)
-    # unseen positions are (almost surely) no worse than the refined static worst
-    assert ev.rate_static_worst_bps_hz <= avg.min() + 1e-9
-    # and the per-slot worst is no higher than any unseen position's per-slot rates
+    tol = params.evaluation.certify_tolerance_bps_hz
+    # no unseen position is below the certified lower bounds; the found values are within the tolerance
+    assert ev.rate_static_worst_lower_bound_bps_hz <= avg.min() + 1e-12
+    assert ev.rate_static_worst_bps_hz <= avg.min() + tol + 1e-12
     slot_min = slot_rates_bps_hz(sol.p_w[:, None], g0[:, None], gm, s.jammer_power_w, s.noise_w).min(axis=1)
-    assert ev.rate_per_slot_worst_bps_hz <= slot_min.mean() + 1e-9
+    slot_lb = slot_rates_bps_hz(sol.p_w, g0, ev.slot_jamming_gain_upper_bound, s.jammer_power_w, s.noise_w)
+    assert np.all(slot_lb <= slot_min + 1e-12)
+    assert np.all(ev.slot_worst_rate_bps_hz <= slot_min + tol + 1e-12)
 
 
 def test_refinement_finds_worse_positions_than_the_samples_alone():
+    """The design-side sampled search: its compass refinement only improves on its samples."""
     params, s, sol = _setup(IRS_M, 20.0)
-    ref = evaluate(sol, s, params.evaluation)
-    raw = evaluate(sol, s, params.evaluation.model_copy(update={"refine_iterations": 0}))
+    ref = sampled_evaluation(sol, s, params.evaluation, 5)
+    raw = sampled_evaluation(sol, s, params.evaluation.model_copy(update={"refine_iterations": 0}), 5)
     assert ref.rate_per_slot_worst_bps_hz <= raw.rate_per_slot_worst_bps_hz + 1e-12
     assert ref.rate_static_worst_bps_hz <= raw.rate_static_worst_bps_hz + 1e-12
 
@@ -83,7 +95,38 @@ def test_upper_bound_holds_on_random_phases_and_positions(rng):
 
 def test_evaluation_is_deterministic():
     params, s, sol = _setup(IRS_G, 20.0)
-    assert evaluate(sol, s, params.evaluation).metrics() == evaluate(sol, s, params.evaluation).metrics()
+    assert to_json_text(evaluate(sol, s, params.evaluation).metrics()) == to_json_text(evaluate(sol, s, params.evaluation).metrics())
+
+
+@pytest.mark.parametrize("irs,d", CASES)
+def test_certified_brackets_are_within_the_tolerance(irs, d):
+    """Every slot's bracket and the static one are at most the tolerance; with D_m = 0 exactly zero."""
+    params, s, sol = _setup(irs, d)
+    ev = evaluate(sol, s, params.evaluation)
+    tol = params.evaluation.certify_tolerance_bps_hz
+    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w, s.noise_w)
+    assert ev.certify_converged
+    assert np.all(ev.slot_worst_rate_bps_hz - slot_lb <= tol + 1e-12) and np.all(slot_lb <= ev.slot_worst_rate_bps_hz + 1e-12)
+    assert 0.0 <= ev.static_bracket_width_bps_hz <= tol + 1e-12
+    if d == 0.0:
+        assert ev.per_slot_bracket_width_bps_hz == 0.0 and ev.static_bracket_width_bps_hz == 0.0
+    # the reported positions are admissible
+    reg = JammerRegion.from_system(s)
+    assert np.all(reg.admissible(ev.slot_worst_jammer_m)) and reg.admissible(ev.static_worst_jammer_m)
+
+
+def test_independent_searches_never_beat_the_certified_bound():
+    """Denser sampled searches with other seeds (the kind that found worse positions than the old
+    evaluator's) land inside the certified bracket: never below the certified lower bound."""
+    params, s, sol = _setup(IRS_M, 20.0)
+    ev = evaluate(sol, s, params.evaluation)
+    dense = params.evaluation.model_copy(update={"volume_samples": 3000, "surface_samples": 1000, "refine_iterations": 30,
+                                                 "refine_candidates": 4})
+    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w, s.noise_w)
+    for seed in (1, 2, 3):
+        other = sampled_evaluation(sol, s, dense, seed)
+        assert np.all(other.slot_worst_rate_bps_hz >= slot_lb - 1e-12)
+        assert other.rate_static_worst_bps_hz >= ev.rate_static_worst_lower_bound_bps_hz - 1e-12
 
 
 def test_more_power_helps_and_more_jamming_hurts():

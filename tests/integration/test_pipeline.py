@@ -73,6 +73,20 @@ def test_every_output_exists(repo):
     assert len(list((dst / "results" / "fig2").glob("*/run.rrd"))) == 6
 
 
+def test_every_point_is_certified_within_the_tolerance(repo):
+    """The bracket of every point of every figure, per slot (averaged) and static, is at most the
+    tolerance; with D_m = 0 it is exactly zero."""
+    import pandas as pd
+
+    dst, _ = repo
+    for name in ("fig2", "fig3", "fig4", "robustness"):
+        df = pd.read_csv(dst / "results" / f"{name}.csv")
+        assert (df["status"] != "failed").all() and df["certify_converged"].all(), name
+        for col in ("per_slot_bracket_width_bps_hz", "static_bracket_width_bps_hz"):
+            assert (df[col] >= 0).all() and (df[col] <= df["certify_tolerance_bps_hz"] + 1e-12).all(), (name, col)
+            assert (df.loc[df["jammer_radius_m"] == 0, col] == 0).all(), (name, col)
+
+
 def test_second_repro_runs_nothing(repo):
     dst, _ = repo
     log = _run(["dvc", "repro"], dst)
