@@ -1,16 +1,37 @@
-"""rerun recordings of a design run (``run.rrd``, open with ``rerun run.rrd``).
+"""rerun recordings of a design run (``run.rrd``; open one with ``python -m irs_lib view RUN_DIR``).
 
-Entity tree
-- ``world/scene/...`` (static): ground node, IRS, jammer centre and its uncertainty hemisphere (mesh),
-  start and end points, a ground grid;
-- ``world/trajectory/accepted`` and ``world/trajectory/proposed`` on the timeline ``ao_iteration``: the
-  accepted trajectory after each Algorithm-2 iteration and the one P3 proposed;
-- ``world/uav`` on the timeline ``flight_time``: the UAV along the final trajectory; ``world/trajectory/final``
-  (static) the final path;
-- ``plots/slot/{power_w, sinr_nominal_db, sinr_worst_db, jamming_gain_nominal_db, jamming_gain_worst_db}``
-  on ``flight_time``;
-- ``plots/ao/{objective, nominal, static_worst, mc_mean}`` on ``ao_iteration`` (bit/s/Hz).
-A blueprint opens the 3-D scene beside the two plot panels.
+Timelines
+- ``ao_iteration`` (sequence): 0 is the initial design, k the state after Algorithm-2 iteration k;
+- ``flight_time`` (duration, seconds): slot n (0-based) at (n + 1) dt, when the UAV reaches q[n + 1].
+There is no wall-clock timeline (``log_time`` is off), so the recording holds only these two.
+
+Entity tree (positions in metres, z up; rates in bit/s/Hz, SINR and gains in dB, power in W)
+- ``world/scene/{gn, irs, jammer/center, jammer/uncertainty, start, end, ground}`` (static): ground
+  node, IRS, nominal jammer centre and its uncertainty hemisphere (mesh), q[0], q[N] and a ground
+  grid (50 m squares) sized to the scene;
+- ``world/trajectory/iterations/<k>`` (static): the accepted trajectory after iteration k, coloured on
+  a ramp from blue (iteration 0) to red (the last), all visible at once (an iteration P3 failed or
+  whose step was rejected repeats the previous path); ``world/trajectory/final`` (static): the final
+  trajectory, highlighted (gold, thicker);
+- ``world/trajectory/accepted`` and ``world/trajectory/proposed`` on ``ao_iteration``: the accepted
+  trajectory at the time cursor's iteration (white) and the one P3 proposed in it (grey);
+- ``world/uav`` on ``flight_time``: the UAV along the final trajectory;
+- ``plots/rates/{objective, nominal, static_worst, mc_mean}`` on ``ao_iteration`` (bit/s/Hz): the best
+  evaluated objective so far (per-slot worst case) and the evaluator's rates after each iteration;
+- ``plots/sinr_db/{nominal, worst}`` on ``flight_time`` (dB): each slot's SINR with the jammer at its
+  nominal centre and at the slot's worst admissible position;
+- ``plots/gain_db/{signal, jamming_nominal, jamming_worst}`` on ``flight_time`` (dB): the power gains
+  of the GN link and of the jamming link (nominal centre, worst position);
+- ``plots/power_w/{p, p_avg, p_max}`` on ``flight_time`` (W): the transmit power and its two limits.
+Every series' legend name ends with its unit in parentheses.
+
+Blueprint (:func:`build_blueprint`): the 3-D scene, framed by a default camera computed from the
+scene's bounding box (:func:`eye_for`), beside one time-series view per unit. A time-series view
+plots against the active timeline only (rerun 0.41 has no per-view timeline, and a view's time range
+does not change that), so the blueprint makes ``ao_iteration`` the active timeline: the rates per
+iteration show when the recording opens, and the trajectories of every iteration are static, so the
+scene is complete on either timeline. The per-slot views sit in tabs below, named with their
+timeline; selecting ``flight_time`` in the time panel fills them and flies the UAV.
 """
 
 from __future__ import annotations
@@ -27,17 +48,56 @@ from irs_lib.core.units import linear_to_db
 from irs_lib.model.rate import sinr_from_rate
 
 APP_ID = "irs_uav_jamming"
+AO_TIMELINE = "ao_iteration"
+FLIGHT_TIMELINE = "flight_time"
+GRID_STEP_M = 50.0
+FOV_Y_DEG = 55.0
+"""The 3-D view's vertical field of view (rerun's default eye); the framing assumes the view is at least as wide as tall."""
+
+PLOTS = {
+    # entity root: (view title, unit, timeline)
+    "plots/rates": ("rates per AO iteration", "bit/s/Hz", AO_TIMELINE),
+    "plots/sinr_db": ("SINR per slot", "dB", FLIGHT_TIMELINE),
+    "plots/gain_db": ("link power gains per slot", "dB", FLIGHT_TIMELINE),
+    "plots/power_w": ("transmit power per slot", "W", FLIGHT_TIMELINE),
+}
 
 COLORS = {
     "gn": (40, 160, 40),
     "irs": (30, 90, 220),
     "jammer": (220, 40, 40),
-    "start": (120, 120, 120),
-    "end": (0, 0, 0),
-    "accepted": (255, 140, 0),
-    "proposed": (180, 180, 180),
+    "start": (160, 160, 160),
+    "end": (230, 230, 230),
+    "ramp_first": (70, 150, 255),
+    "ramp_last": (255, 60, 90),
+    "final": (255, 200, 0),
+    "accepted": (255, 255, 255),
+    "proposed": (150, 150, 150),
     "uav": (250, 200, 0),
+    "ground": (90, 90, 90),
 }
+
+SERIES = {
+    # entity path: (legend name, colour); the unit is appended from PLOTS
+    "plots/rates/objective": ("objective: per-slot worst, best so far", (255, 140, 0)),
+    "plots/rates/nominal": ("nominal jammer", (80, 200, 120)),
+    "plots/rates/static_worst": ("static worst jammer", (230, 60, 60)),
+    "plots/rates/mc_mean": ("Monte-Carlo mean", (90, 150, 255)),
+    "plots/sinr_db/nominal": ("SINR, nominal jammer", (80, 200, 120)),
+    "plots/sinr_db/worst": ("SINR, worst jammer of the slot", (230, 60, 60)),
+    "plots/gain_db/signal": ("GN link gain", (80, 200, 120)),
+    "plots/gain_db/jamming_nominal": ("jamming gain, nominal jammer", (255, 140, 0)),
+    "plots/gain_db/jamming_worst": ("jamming gain, worst jammer of the slot", (230, 60, 60)),
+    "plots/power_w/p": ("transmit power p", (250, 200, 0)),
+    "plots/power_w/p_avg": ("average-power limit", (150, 150, 150)),
+    "plots/power_w/p_max": ("peak-power limit", (230, 60, 60)),
+}
+
+
+def series_name(path: str) -> str:
+    """The legend name of a plotted series: its label followed by the unit of its plot, e.g. ``"... (dB)"``."""
+    root = path.rsplit("/", 1)[0]
+    return f"{SERIES[path][0]} ({PLOTS[root][1]})"
 
 
 def hemisphere_mesh(center_m: np.ndarray, radius_m: float, n_lat: int = 8, n_lon: int = 24):
@@ -60,92 +120,194 @@ def hemisphere_mesh(center_m: np.ndarray, radius_m: float, n_lat: int = 8, n_lon
     return verts, np.array(tris, dtype=np.uint32)
 
 
+def ramp_colors(n: int) -> list[tuple[int, int, int]]:
+    """n colours from ``COLORS["ramp_first"]`` (iteration 0) to ``COLORS["ramp_last"]`` (iteration n - 1)."""
+    a, b = np.array(COLORS["ramp_first"], dtype=float), np.array(COLORS["ramp_last"], dtype=float)
+    t = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
+    return [tuple(int(round(c)) for c in a + (b - a) * ti) for ti in t]
+
+
+def ground_grid(lo_m: np.ndarray, hi_m: np.ndarray, step_m: float = GRID_STEP_M) -> list[np.ndarray]:
+    """Line segments (each (2, 3), metres, z = 0) of a grid with ``step_m`` squares covering [lo, hi] in x and y
+    with at least half a square of margin."""
+    x0, y0 = np.floor((np.asarray(lo_m[:2]) - step_m / 2) / step_m) * step_m
+    x1, y1 = np.ceil((np.asarray(hi_m[:2]) + step_m / 2) / step_m) * step_m
+    xs, ys = np.arange(x0, x1 + step_m / 2, step_m), np.arange(y0, y1 + step_m / 2, step_m)
+    return ([np.array([[x, y0, 0.0], [x, y1, 0.0]]) for x in xs]
+            + [np.array([[x0, y, 0.0], [x1, y, 0.0]]) for y in ys])
+
+
+def scene_geometry(system, result) -> dict:
+    """Everything the 3-D view draws, in metres: the scene points, the hemisphere mesh, every trajectory and the grid.
+
+    Keys: ``points`` (name -> (3,)), ``hemisphere`` ((V, 3), (F, 3)) or None without uncertainty,
+    ``trajectories`` (the accepted (N+1, 3) path after each iteration), ``candidates`` (each
+    iteration's P3 proposal or None), ``final`` ((N+1, 3)), ``grid`` (line segments (2, 3)).
+    """
+    points = {"gn": system.gn_m, "jammer": system.jammer_center_m, "start": system.q_start_m, "end": system.q_end_m}
+    if system.irs_m is not None:
+        points["irs"] = system.irs_m
+    hemisphere = hemisphere_mesh(system.jammer_center_m, system.jammer_radius_m) if system.jammer_radius_m > 0 else None
+    trajectories = [np.asarray(q, dtype=float) for q in result.trajectories]
+    candidates = [None if c is None else np.asarray(c, dtype=float) for c in result.candidate_trajectories]
+    geometry = {"points": points, "hemisphere": hemisphere, "trajectories": trajectories, "candidates": candidates,
+                "final": np.asarray(result.solution.q_m, dtype=float)}
+    pts = geometry_points(geometry)
+    geometry["grid"] = ground_grid(pts.min(axis=0), pts.max(axis=0))
+    return geometry
+
+
+def geometry_points(geometry: dict) -> np.ndarray:
+    """All vertices of :func:`scene_geometry` (the grid's too, once it has one) as one (K, 3) array (metres)."""
+    parts = [np.array(list(geometry["points"].values()), dtype=float), geometry["final"], *geometry["trajectories"],
+             *(c for c in geometry["candidates"] if c is not None), *geometry.get("grid", [])]
+    if geometry["hemisphere"] is not None:
+        parts.append(geometry["hemisphere"][0])
+    return np.vstack(parts)
+
+
+def eye_for(points_m: np.ndarray, direction=(-0.45, -1.0, 0.75), fov_y_deg: float = FOV_Y_DEG,
+            margin: float = 1.05) -> tuple[np.ndarray, np.ndarray]:
+    """A camera (eye position, look target; metres) that sees every point, looking at their bounding box's centre.
+
+    The eye sits along ``direction`` from the target (south-west of the scene and above it) at the
+    smallest distance that puts every point inside a ``fov_y_deg`` frustum, vertically and (for a
+    view at least as wide as tall) horizontally, times ``margin``.
+    """
+    pts = np.asarray(points_m, dtype=float)
+    target = (pts.min(axis=0) + pts.max(axis=0)) / 2
+    u = np.asarray(direction, dtype=float)
+    u = u / np.linalg.norm(u)                     # from the target to the eye; the eye looks along -u
+    right = np.cross(-u, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, -u)
+    v = pts - target
+    # v is inside when |v.right| and |v.up| <= tan(fov/2) * (d - v.u), its depth in front of the eye
+    need = v @ u + np.maximum(np.abs(v @ right), np.abs(v @ up)) / np.tan(np.radians(fov_y_deg) / 2)
+    return target + margin * float(need.max()) * u, target
+
+
+def build_blueprint(eye_position_m, look_target_m) -> rrb.Blueprint:
+    """The layout a recording opens with: the 3-D scene (camera at ``eye_position_m`` looking at
+    ``look_target_m``, z up) beside the rates per AO iteration and, in tabs, the per-slot SINR, gains and
+    power; one unit per time-series view; ``ao_iteration`` the active timeline (see the module docstring)."""
+    scene = rrb.Spatial3DView(
+        origin="world", name="scene (m)",
+        contents=["+ world/scene/**", "+ world/trajectory/**", "+ world/uav"],
+        eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[float(v) for v in eye_position_m],
+                                       look_target=[float(v) for v in look_target_m], eye_up=[0.0, 0.0, 1.0]),
+        line_grid=rrb.LineGrid3D(visible=False),           # the logged ground grid (50 m squares) instead
+    )
+    views = {root: rrb.TimeSeriesView(origin=root, name=f"{title} ({unit}) · timeline {timeline}",
+                                      plot_legend=rrb.PlotLegend(rrb.Corner2D.RightBottom))
+             for root, (title, unit, timeline) in PLOTS.items()}
+    per_slot = [views[root] for root, (_, _, timeline) in PLOTS.items() if timeline == FLIGHT_TIMELINE]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            scene,
+            rrb.Vertical(views["plots/rates"], rrb.Tabs(*per_slot, name="per slot (timeline flight_time)")),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline=AO_TIMELINE, fps=2.0),
+        collapse_panels=False,
+    )
+
+
 def _db(x):
     """dB of a linear ratio, with 1e-300 as the floor so a zero logs as a finite value."""
     return linear_to_db(np.maximum(np.asarray(x, dtype=float), 1e-300))
 
 
 def record_run(path: str | Path, run) -> Path:
-    """Write the recording of a :class:`irs_lib.design.schemes.SchemeRun` to ``path`` (atomically)."""
-
-
+    """Write the recording of a :class:`irs_lib.design.schemes.SchemeRun` to ``path`` (atomically:
+    a temporary name in the same folder, renamed into place; removed if writing fails)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     os.chmod(tmp, 0o644)
     system, result, ev = run.system, run.result, run.evaluation
+    geometry = scene_geometry(system, result)
     rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}")
     try:
+        rec.set_log_time_enabled(False)                 # no wall-clock timeline: only ao_iteration and flight_time
         rec.save(tmp)
-        rec.send_blueprint(rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial3DView(origin="world", name="scene"),
-                rrb.Vertical(
-                    rrb.TimeSeriesView(origin="plots/ao", name="rates per AO iteration (bit/s/Hz)"),
-                    rrb.TimeSeriesView(origin="plots/slot", name="per slot along the flight"),
-                ),
-                column_shares=[2, 1],
-            ),
-            collapse_panels=False,
-        ))
-        _log_scene(rec, rr, system)
-        _log_iterations(rec, rr, result)
-        _log_flight(rec, rr, system, result.solution, ev)
-    finally:
+        rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
+        _log_scene(rec, system, geometry)
+        _log_iterations(rec, result, geometry)
+        _log_flight(rec, system, result.solution, ev)
         rec.flush()
         rec.disconnect()
-    os.replace(tmp, path)
+        os.replace(tmp, path)
+    except BaseException:
+        rec.disconnect()
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path
 
 
-def _log_scene(rec, rr, system) -> None:
+def _log_scene(rec, system, geometry) -> None:
+    """The static scene and the legend name and colour of every plotted series."""
     rec.reset_time()
-    rec.log("world/scene/gn", rr.Points3D([system.gn_m], colors=[COLORS["gn"]], radii=[3.0], labels=["GN"]), static=True)
-    rec.log("world/scene/jammer/center", rr.Points3D([system.jammer_center_m], colors=[COLORS["jammer"]], radii=[3.0], labels=["jammer"]), static=True)
-    if system.jammer_radius_m > 0:
-        v, t = hemisphere_mesh(system.jammer_center_m, system.jammer_radius_m)
+    pts = geometry["points"]
+    radius = rr.components.Radius.ui_points(6.0)
+    rec.log("world/scene/gn", rr.Points3D([pts["gn"]], colors=[COLORS["gn"]], radii=radius, labels=["GN"]), static=True)
+    rec.log("world/scene/jammer/center", rr.Points3D([pts["jammer"]], colors=[COLORS["jammer"]], radii=radius,
+                                                     labels=[f"jammer (D = {system.jammer_radius_m:g} m)"]), static=True)
+    if geometry["hemisphere"] is not None:
+        v, t = geometry["hemisphere"]
         rec.log("world/scene/jammer/uncertainty", rr.Mesh3D(vertex_positions=v, triangle_indices=t,
                                                             albedo_factor=(220, 40, 40, 90)), static=True)
-    if system.irs_m is not None:
-        rec.log("world/scene/irs", rr.Points3D([system.irs_m], colors=[COLORS["irs"]], radii=[3.0],
+    if "irs" in pts:
+        rec.log("world/scene/irs", rr.Points3D([pts["irs"]], colors=[COLORS["irs"]], radii=radius,
                                                labels=[f"IRS {system.irs_lx}x{system.irs_lz}"]), static=True)
-    rec.log("world/scene/start", rr.Points3D([system.q_start_m], colors=[COLORS["start"]], radii=[3.0], labels=["q0"]), static=True)
-    rec.log("world/scene/end", rr.Points3D([system.q_end_m], colors=[COLORS["end"]], radii=[3.0], labels=["qN"]), static=True)
-    lines = [[[x, -50.0, 0.0], [x, 250.0, 0.0]] for x in range(-50, 451, 50)]
-    lines += [[[-50.0, y, 0.0], [450.0, y, 0.0]] for y in range(-50, 251, 50)]
-    rec.log("world/scene/ground", rr.LineStrips3D(lines, colors=[(200, 200, 200)], radii=[0.3]), static=True)
+    rec.log("world/scene/start", rr.Points3D([pts["start"]], colors=[COLORS["start"]], radii=radius, labels=["q0"]), static=True)
+    rec.log("world/scene/end", rr.Points3D([pts["end"]], colors=[COLORS["end"]], radii=radius, labels=["qN"]), static=True)
+    rec.log("world/scene/ground", rr.LineStrips3D(geometry["grid"], colors=[COLORS["ground"]],
+                                                  radii=rr.components.Radius.ui_points(0.5)), static=True)
+    for path, (_, color) in SERIES.items():
+        rec.log(path, rr.SeriesLines(names=[series_name(path)], colors=[color], widths=[2.0]), static=True)
 
 
-def _log_iterations(rec, rr, result) -> None:
-    rec.log("plots/ao/objective", rr.SeriesLines(names=["objective (per-slot worst)"], colors=[COLORS["accepted"]]), static=True)
-    for name in ("nominal", "static_worst", "mc_mean"):
-        rec.log(f"plots/ao/{name}", rr.SeriesLines(names=[name.replace("_", " ")]), static=True)
-    for row, q, cand in zip(result.history, result.trajectories, result.candidate_trajectories):
-        rec.set_time("ao_iteration", sequence=int(row["iteration"]))
-        rec.log("world/trajectory/accepted", rr.LineStrips3D([q], colors=[COLORS["accepted"]], radii=[1.0]))
+def _log_iterations(rec, result, geometry) -> None:
+    trajectories = geometry["trajectories"]
+    width = len(str(len(trajectories) - 1))
+    for k, (q, color) in enumerate(zip(trajectories, ramp_colors(len(trajectories)))):
+        rec.log(f"world/trajectory/iterations/{k:0{width}d}",
+                rr.LineStrips3D([q], colors=[color], radii=rr.components.Radius.ui_points(1.0), labels=[f"iteration {k}"],
+                                show_labels=False), static=True)
+    rec.log("world/trajectory/final", rr.LineStrips3D([geometry["final"]], colors=[COLORS["final"]],
+                                                      radii=rr.components.Radius.ui_points(2.5), labels=["final"]), static=True)
+    for row, q, cand in zip(result.history, trajectories, geometry["candidates"]):
+        rec.set_time(AO_TIMELINE, sequence=int(row["iteration"]))
+        rec.log("world/trajectory/accepted", rr.LineStrips3D([q], colors=[COLORS["accepted"]],
+                                                             radii=rr.components.Radius.ui_points(1.5)))
         if cand is not None:
-            rec.log("world/trajectory/proposed", rr.LineStrips3D([cand], colors=[COLORS["proposed"]], radii=[0.5]))
-        rec.log("plots/ao/objective", rr.Scalars([row["best_objective_bps_hz"]]))
-        rec.log("plots/ao/nominal", rr.Scalars([row["rate_nominal_bps_hz"]]))
-        rec.log("plots/ao/static_worst", rr.Scalars([row["rate_static_worst_bps_hz"]]))
-        rec.log("plots/ao/mc_mean", rr.Scalars([row["rate_mc_mean_bps_hz"]]))
+            rec.log("world/trajectory/proposed", rr.LineStrips3D([cand], colors=[COLORS["proposed"]],
+                                                                 radii=rr.components.Radius.ui_points(1.0)))
+        rec.log("plots/rates/objective", rr.Scalars([row["best_objective_bps_hz"]]))
+        rec.log("plots/rates/nominal", rr.Scalars([row["rate_nominal_bps_hz"]]))
+        rec.log("plots/rates/static_worst", rr.Scalars([row["rate_static_worst_bps_hz"]]))
+        rec.log("plots/rates/mc_mean", rr.Scalars([row["rate_mc_mean_bps_hz"]]))
     rec.reset_time()
 
 
-def _log_flight(rec, rr, system, sol, ev) -> None:
+def _log_flight(rec, system, sol, ev) -> None:
     rec.reset_time()
-    rec.log("world/trajectory/final", rr.LineStrips3D([sol.q_m], colors=[COLORS["uav"]], radii=[0.8]), static=True)
-    sinr_nom = sinr_from_rate(ev.slot_nominal_rate_bps_hz)
-    sinr_worst = sinr_from_rate(ev.slot_worst_rate_bps_hz)
-    for name in ("power_w", "sinr_nominal_db", "sinr_worst_db", "jamming_gain_nominal_db", "jamming_gain_worst_db"):
-        rec.log(f"plots/slot/{name}", rr.SeriesLines(names=[name]), static=True)
+    values = {
+        "plots/sinr_db/nominal": _db(sinr_from_rate(ev.slot_nominal_rate_bps_hz)),
+        "plots/sinr_db/worst": _db(sinr_from_rate(ev.slot_worst_rate_bps_hz)),
+        "plots/gain_db/signal": _db(ev.slot_signal_gain),
+        "plots/gain_db/jamming_nominal": _db(ev.slot_nominal_jamming_gain),
+        "plots/gain_db/jamming_worst": _db(ev.slot_worst_jamming_gain),
+        "plots/power_w/p": np.asarray(sol.p_w, dtype=float),
+        "plots/power_w/p_avg": np.full(system.n_slots, system.p_avg_w),
+        "plots/power_w/p_max": np.full(system.n_slots, system.p_max_w),
+    }
     for n in range(system.n_slots):
-        rec.set_time("flight_time", duration=(n + 1) * system.dt_s)
-        rec.log("world/uav", rr.Points3D([sol.q_m[n + 1]], colors=[COLORS["uav"]], radii=[4.0], labels=["UAV"]))
-        rec.log("plots/slot/power_w", rr.Scalars([sol.p_w[n]]))
-        rec.log("plots/slot/sinr_nominal_db", rr.Scalars([_db(sinr_nom[n])]))
-        rec.log("plots/slot/sinr_worst_db", rr.Scalars([_db(sinr_worst[n])]))
-        rec.log("plots/slot/jamming_gain_nominal_db", rr.Scalars([_db(ev.slot_nominal_jamming_gain[n])]))
-        rec.log("plots/slot/jamming_gain_worst_db", rr.Scalars([_db(ev.slot_worst_jamming_gain[n])]))
+        rec.set_time(FLIGHT_TIMELINE, duration=(n + 1) * system.dt_s)
+        rec.log("world/uav", rr.Points3D([sol.q_m[n + 1]], colors=[COLORS["uav"]],
+                                         radii=rr.components.Radius.ui_points(8.0), labels=["UAV"]))
+        for path, v in values.items():
+            rec.log(path, rr.Scalars([v[n]]))
     rec.reset_time()
