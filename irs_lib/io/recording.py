@@ -3,7 +3,8 @@
 Timelines
 - ``ao_iteration`` (sequence): 0 is the initial design, k the state after Algorithm-2 iteration k;
 - ``flight_time`` (duration, seconds): slot n (0-based) at (n + 1) dt, when the UAV reaches q[n + 1].
-There is no wall-clock timeline (``log_time`` is off), so the recording holds only these two.
+There is no wall clock in the file (no ``log_time`` timeline, no start-time property): the
+recording holds only these two timelines, and the same run records the same content.
 
 Entity tree (positions in metres, z up; rates in bit/s/Hz, SINR and gains in dB, power in W)
 - ``world/scene/{gn, irs, jammer/center, jammer/uncertainty, start, end, ground}`` (static): ground
@@ -228,10 +229,12 @@ def record_run(path: str | Path, run) -> Path:
     os.chmod(tmp, 0o644)
     system, result, ev = run.system, run.result, run.evaluation
     geometry = scene_geometry(system, result)
-    rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}")
+    # no wall clock anywhere (no log_time timeline, no start-time property): the same run records the same content
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}", send_properties=False)
     try:
-        rec.set_log_time_enabled(False)                 # no wall-clock timeline: only ao_iteration and flight_time
+        rec.set_log_time_enabled(False)
         rec.save(tmp)
+        rec.send_recording_name(f"{run.params.name} {run.params.design.scheme}")
         rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
         _log_scene(rec, system, geometry)
         _log_iterations(rec, result, geometry)
