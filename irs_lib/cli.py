@@ -6,7 +6,11 @@ Commands
 - ``evaluate DIR``: recompute the metrics of a solution directory and print them as JSON;
 - ``check DIR``: check every constraint; exit status 1 naming each violation;
 - ``sweep PARAMS --out DIR --summary CSV``: compute (or reuse) every point of a figure's sweep;
-- ``report --out HTML``: the self-contained report from the result files.
+- ``report --out HTML``: the self-contained report from the result files;
+- ``view DIR [--web]``: open the run's recording ``DIR/run.rrd`` in the rerun viewer of this environment
+  (the ``rerun`` executable beside the Python running this); ``--web`` serves the web viewer instead
+  (for a machine without a display) and prints its URL. A directory without ``run.rrd`` exits with
+  status 2.
 Parameters take ``--set key.path=value`` overrides. Every error a user can cause (bad parameters,
 missing or damaged files, an empty admissible region) prints one line and exits with status 2,
 without a traceback.
@@ -15,21 +19,24 @@ without a traceback.
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 import time
+from pathlib import Path
+from urllib.parse import quote
 
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
-from irs_lib.core.errors import IrsLibError
+from irs_lib.core.errors import IrsLibError, SolutionError
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
-from irs_lib.io.run import write_run
+from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
 from irs_lib.pipeline.report import write_report
 from irs_lib.pipeline.sweeps import (
@@ -107,6 +114,43 @@ def cmd_report(args) -> int:
     return 0
 
 
+WEB_VIEWER_PORT = 9090      # rerun's defaults
+GRPC_PORT = 9876
+
+
+def viewer_argv(run_dir, web: bool = False, web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT) -> list[str]:
+    """The command line that shows ``run_dir/run.rrd``: this environment's ``rerun`` executable on the file,
+    with ``web`` plus ``--serve-web`` (a web viewer over HTTP on ``web_port``, fed by a gRPC server on
+    ``grpc_port``; no display needed). Raises SolutionError when the directory has no recording."""
+    rrd = Path(run_dir) / RECORDING_FILE
+    if not rrd.is_file():
+        raise SolutionError(f"{rrd}: no recording here (not a run directory, or it was written with --no-rrd)")
+    rerun = Path(sys.executable).parent / "rerun"
+    if not rerun.is_file():
+        raise IrsLibError(f"{rerun}: the rerun viewer is missing (install the environment from environment.lock)")
+    argv = [str(rerun), str(rrd)]
+    if web:
+        argv += ["--serve-web", "--web-viewer-port", str(web_port), "--port", str(grpc_port)]
+    return argv
+
+
+def web_viewer_url(web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT, host: str = "localhost") -> str:
+    """The address of the web viewer that ``viewer_argv(..., web=True)`` serves (the page connects to the gRPC port)."""
+    return f"http://{host}:{web_port}/?url={quote(f'rerun+http://{host}:{grpc_port}/proxy', safe='')}"
+
+
+def cmd_view(args) -> int:
+    argv = viewer_argv(args.dir, args.web, args.web_port, args.grpc_port)
+    if args.web:
+        print(f"web viewer: {web_viewer_url(args.web_port, args.grpc_port)}\n"
+              f"  from another machine, forward both ports first: ssh -L {args.web_port}:localhost:{args.web_port} "
+              f"-L {args.grpc_port}:localhost:{args.grpc_port} THIS_HOST; Ctrl-C stops the server", flush=True)
+    try:
+        return subprocess.run(argv).returncode
+    except KeyboardInterrupt:
+        return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m irs_lib", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -150,6 +194,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", default="params")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("view", help="open a run's recording (DIR/run.rrd) in the rerun viewer")
+    p.add_argument("dir", help="run directory (written by solve, or a Fig. 2 point)")
+    p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed) and print its URL")
+    p.add_argument("--web-port", type=int, default=WEB_VIEWER_PORT, help="HTTP port of the web viewer (with --web)")
+    p.add_argument("--grpc-port", type=int, default=GRPC_PORT, help="port of the gRPC server the web viewer reads from (with --web)")
+    p.set_defaults(func=cmd_view)
     return parser
 
 

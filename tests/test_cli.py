@@ -37,3 +37,36 @@ def test_bad_parameter_exits_2_without_traceback_and_writes_nothing(tmp_path):
     assert r.returncode == 2
     assert "scenario.jammer_radius_m" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_view_without_recording_exits_2_with_one_line(tmp_path, capsys):
+    from irs_lib.cli import main
+
+    assert main(["view", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "run.rrd" in err and "Traceback" not in err
+    r = _run("view", str(tmp_path / "missing"))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "run.rrd" in r.stderr
+
+
+def test_view_command_lines(tmp_path, monkeypatch, capsys):
+    """The viewer is this environment's rerun on DIR/run.rrd; --web serves it (flags the installed rerun has) and prints the URL."""
+    from pathlib import Path
+
+    import irs_lib.cli as cli
+
+    (tmp_path / "run.rrd").write_bytes(b"")
+    rerun = str(Path(sys.executable).parent / "rerun")
+    assert cli.viewer_argv(tmp_path) == [rerun, str(tmp_path / "run.rrd")]
+    web = cli.viewer_argv(tmp_path, web=True, web_port=9100, grpc_port=9200)
+    assert web == [rerun, str(tmp_path / "run.rrd"), "--serve-web", "--web-viewer-port", "9100", "--port", "9200"]
+    help_text = subprocess.run([rerun, "--help"], capture_output=True, text=True).stdout
+    assert all(flag in help_text for flag in ("--serve-web", "--web-viewer-port", "--port"))
+    assert cli.web_viewer_url(9100, 9200) == "http://localhost:9100/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9200%2Fproxy"
+    # the command runs exactly that command line (here recorded instead of launched)
+    launched = []
+    monkeypatch.setattr(cli.subprocess, "run", lambda argv: launched.append(argv) or subprocess.CompletedProcess(argv, 0))
+    assert cli.main(["view", str(tmp_path), "--web", "--web-port", "9100", "--grpc-port", "9200"]) == 0
+    assert launched == [web]
+    assert cli.web_viewer_url(9100, 9200) in capsys.readouterr().out
+    assert cli.main(["view", str(tmp_path)]) == 0 and launched[-1] == cli.viewer_argv(tmp_path)
