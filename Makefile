@@ -1,9 +1,15 @@
 # Two entry points for a fresh machine with Python 3.11 and make:
 #   make reproduce   build .venv from environment.lock (if missing), then run the pipeline
 #   make test        build .venv from environment.lock (if missing), then run the tests
+# and one for changing a figure by hand:
+#   make lab         JupyterLab from .venv on the repository, with the notebooks' kernel (irs-lib)
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
+# the Jupyter kernel the notebooks name (their metadata) and papermill runs (dvc.yaml): .venv's python,
+# registered inside .venv so that nothing outside the repository is touched
+KERNEL := irs-lib
+KERNEL_INSTALL = $(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "irs_lib (.venv)"
 export DVC_NO_ANALYTICS := 1
 export MPLBACKEND := Agg
 export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
@@ -17,7 +23,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: reproduce test venv bench clean-venv
+.PHONY: reproduce test venv kernel lab bench clean-venv
 
 $(VENV)/.installed: environment.lock pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run make PYTHON=/path/to/python3.11"; exit 1; }
@@ -25,10 +31,18 @@ $(VENV)/.installed: environment.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --no-deps --require-hashes -r environment.lock
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(KERNEL_INSTALL)
 	$(PY) -m compileall -q $(VENV)/lib >/dev/null 2>&1 || true
 	touch $@
 
 venv: $(VENV)/.installed
+
+# (re-)register the kernel in an existing .venv; a fresh .venv has it already
+kernel: venv
+	$(KERNEL_INSTALL)
+
+lab: kernel
+	$(VENV)/bin/jupyter lab --notebook-dir=.
 
 reproduce: venv
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" dvc repro

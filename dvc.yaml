@@ -74,7 +74,7 @@ stages:
   fig2_trajectories:
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k python3 --no-progress-bar notebooks/fig2_trajectories.ipynb reports/notebooks/fig2_trajectories.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/fig2_trajectories.ipynb reports/notebooks/fig2_trajectories.ipynb
       -p results_dir results/fig2 -p summary_csv results/fig2.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig2_trajectories.ipynb
@@ -90,7 +90,7 @@ stages:
   fig3_rate_vs_pm:
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k python3 --no-progress-bar notebooks/fig3_rate_vs_pm.ipynb reports/notebooks/fig3_rate_vs_pm.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/fig3_rate_vs_pm.ipynb reports/notebooks/fig3_rate_vs_pm.ipynb
       -p summary_csv results/fig3.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig3_rate_vs_pm.ipynb
@@ -105,7 +105,7 @@ stages:
   fig4_rate_vs_L:
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k python3 --no-progress-bar notebooks/fig4_rate_vs_L.ipynb reports/notebooks/fig4_rate_vs_L.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/fig4_rate_vs_L.ipynb reports/notebooks/fig4_rate_vs_L.ipynb
       -p summary_csv results/fig4.csv -p figures_dir reports/figures
     deps:
       - notebooks/fig4_rate_vs_L.ipynb
@@ -120,7 +120,7 @@ stages:
   convergence:
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k python3 --no-progress-bar notebooks/convergence.ipynb reports/notebooks/convergence.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/convergence.ipynb reports/notebooks/convergence.ipynb
       -p results_dir results/fig2 -p summary_csv results/fig2.csv -p figures_dir reports/figures
     deps:
       - notebooks/convergence.ipynb
@@ -136,7 +136,7 @@ stages:
   robustness:
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k python3 --no-progress-bar notebooks/robustness.ipynb reports/notebooks/robustness.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/robustness.ipynb reports/notebooks/robustness.ipynb
       -p summary_csv results/robustness.csv -p min_distance_csv results/robustness_min_distance.csv -p figures_dir reports/figures
     deps:
       - notebooks/robustness.ipynb
