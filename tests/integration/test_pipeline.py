@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import ROOT
+from tests.helpers.jupyter import provide_kernel
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness"]
@@ -28,7 +29,8 @@ def _env(repo: Path) -> dict:
                XDG_CACHE_HOME=str(repo / ".cache"), XDG_CONFIG_HOME=str(repo / ".cache" / "config"),
                MPLCONFIGDIR=str(repo / ".cache" / "mpl"), GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@localhost",
                GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@localhost")
-    return env
+    # papermill runs the kernel the notebooks name; outside `make test` this environment may not have it
+    return provide_kernel(env, repo / ".cache" / "jupyter")
 
 
 def _run(cmd, repo, timeout=900):
