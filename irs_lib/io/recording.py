@@ -26,8 +26,9 @@ Entity tree (positions in metres, z up; rates in bit/s/Hz, SINR and gains in dB,
 - ``plots/power_w/{p, p_avg, p_max}`` on ``flight_time`` (W): the transmit power and its two limits.
 Every series' legend name ends with its unit in parentheses.
 
-Blueprint (:func:`build_blueprint`): the 3-D scene, framed by a default camera computed from the
-scene's bounding box (:func:`eye_for`), beside one time-series view per unit. A time-series view
+Blueprint (:func:`build_blueprint`): the 3-D scene, framed by a default camera computed from every
+vertex it draws (:func:`eye_for`: aimed at their bounding box's centre, far enough back that none is
+cut off), beside one time-series view per quantity, each in one unit. A time-series view
 plots against the active timeline only (rerun 0.41 has no per-view timeline, and a view's time range
 does not change that), so the blueprint makes ``ao_iteration`` the active timeline: the rates per
 iteration show when the recording opens, and the trajectories of every iteration are static, so the
