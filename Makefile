@@ -41,8 +41,10 @@ venv: $(VENV)/.installed
 kernel: venv
 	$(KERNEL_INSTALL)
 
+# Jupyter refuses to run as root unless told (containers often are root); LAB_ARGS adds options, e.g. --no-browser
+LAB_ARGS ?=
 lab: kernel
-	$(VENV)/bin/jupyter lab --notebook-dir=.
+	$(VENV)/bin/jupyter lab --notebook-dir=. $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 reproduce: venv
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" dvc repro
