@@ -57,11 +57,11 @@ FOV_Y_DEG = 55.0
 """The 3-D view's vertical field of view (rerun's default eye); the framing assumes the view is at least as wide as tall."""
 
 PLOTS = {
-    # entity root: (view title, unit, timeline)
+    # entity root: (view title, unit, timeline); the per-slot titles are short enough for their tabs
     "plots/rates": ("rates per AO iteration", "bit/s/Hz", AO_TIMELINE),
-    "plots/sinr_db": ("SINR per slot", "dB", FLIGHT_TIMELINE),
-    "plots/gain_db": ("link power gains per slot", "dB", FLIGHT_TIMELINE),
-    "plots/power_w": ("transmit power per slot", "W", FLIGHT_TIMELINE),
+    "plots/sinr_db": ("SINR", "dB", FLIGHT_TIMELINE),
+    "plots/gain_db": ("link gains", "dB", FLIGHT_TIMELINE),
+    "plots/power_w": ("power", "W", FLIGHT_TIMELINE),
 }
 
 COLORS = {
@@ -200,7 +200,7 @@ def build_blueprint(eye_position_m, look_target_m) -> rrb.Blueprint:
                                        look_target=[float(v) for v in look_target_m], eye_up=[0.0, 0.0, 1.0]),
         line_grid=rrb.LineGrid3D(visible=False),           # the logged ground grid (50 m squares) instead
     )
-    views = {root: rrb.TimeSeriesView(origin=root, name=f"{title} ({unit}) · timeline {timeline}",
+    views = {root: rrb.TimeSeriesView(origin=root, name=f"{title} ({unit}) · {timeline}",
                                       plot_legend=rrb.PlotLegend(rrb.Corner2D.RightBottom))
              for root, (title, unit, timeline) in PLOTS.items()}
     per_slot = [views[root] for root, (_, _, timeline) in PLOTS.items() if timeline == FLIGHT_TIMELINE]
