@@ -69,7 +69,7 @@ stages:
     do:
       cmd: >-
         mkdir -p reports/notebooks reports/figures &&
-        papermill --cwd . -k python3 --no-progress-bar notebooks/${key}.ipynb reports/notebooks/${key}.ipynb
+        papermill --cwd . -k irs-lib --no-progress-bar notebooks/${key}.ipynb reports/notebooks/${key}.ipynb
         -p summary_csv results/${item.sweep}.csv -p figures_dir reports/figures ${item.args}
       deps:
         - notebooks/${key}.ipynb

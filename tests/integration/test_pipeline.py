@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import ROOT
+from tests.helpers.jupyter import provide_kernel
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness"]
@@ -30,7 +31,8 @@ def _env(repo: Path) -> dict:
                XDG_CACHE_HOME=str(repo / ".cache"), XDG_CONFIG_HOME=str(repo / ".cache" / "config"),
                MPLCONFIGDIR=str(repo / ".cache" / "mpl"), GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@localhost",
                GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@localhost")
-    return env
+    # papermill runs the kernel the notebooks name; outside `make test` this environment may not have it
+    return provide_kernel(env, repo / ".cache" / "jupyter")
 
 
 def _run(cmd, repo, timeout=900):
@@ -140,7 +142,7 @@ def test_a_damaged_summary_is_named_by_the_notebook(repo, tmp_path):
     bad = tmp_path / "results" / "fig3.csv"
     bad.parent.mkdir(parents=True)
     bad.write_bytes(b"\x00\x01garbage")
-    cmd = ["papermill", "--cwd", str(dst), "-k", "python3", "--no-progress-bar", "notebooks/fig3_rate_vs_pm.ipynb",
+    cmd = ["papermill", "--cwd", str(dst), "-k", "irs-lib", "--no-progress-bar", "notebooks/fig3_rate_vs_pm.ipynb",
            str(tmp_path / "out.ipynb"), "-p", "summary_csv", str(bad), "-p", "figures_dir", str(tmp_path)]
     r = subprocess.run(cmd, cwd=dst, env=_env(dst), capture_output=True, text=True, timeout=300)
     assert r.returncode != 0
