@@ -40,7 +40,11 @@ from irs_lib.model.jammer import design_samples
 from irs_lib.model.rate import sinr_gap_db, sinr_per_w
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
-from irs_lib.solvers.phases.algorithm1 import design_phases, sdr_bounds_bps_hz
+from irs_lib.solvers.phases.algorithm1 import (
+    design_phases,
+    maxmin_sdr_bounds_bps_hz,
+    sdr_bounds_bps_hz,
+)
 from irs_lib.solvers.power import water_filling
 from irs_lib.solvers.trajectory.frozen import frozen_coefficients
 from irs_lib.solvers.trajectory.sca import solve_p3
@@ -140,15 +144,21 @@ class Designer:
 
     def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, pd) -> float:
         """Largest gap (dB of SINR) between a phase design and the SDR bound (P2.5, by sdr_fast) on
-        ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS."""
+        ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS.
+        For p2_method "maxmin": the gap of the worst-sample SINR to the max-min SDR bound."""
 
         k = min(self.params.design.sdr_check_slots, self.system.n_slots)
         if pd is None or k == 0:
             return float("nan")
         slots = np.linspace(0, self.system.n_slots - 1, k).round().astype(int)
         a, b = self._p2_data(uav_m, p2_power_w)
-        bound = sdr_bounds_bps_hz(a, b, np.full(self.system.n_slots, self.system.noise_w), pd.alpha, slots)
-        got = np.asarray(pd.objective_bps_hz)[slots]
+        noise = np.full(self.system.n_slots, self.system.noise_w)
+        if self.p2_method == "maxmin":
+            bound = maxmin_sdr_bounds_bps_hz(a, b, noise, pd.s, slots)
+            got = np.asarray(pd.worst_sample_bps_hz)[slots]
+        else:
+            bound = sdr_bounds_bps_hz(a, b, noise, pd.alpha, slots)
+            got = np.asarray(pd.objective_bps_hz)[slots]
         return float(np.max(sinr_gap_db(bound, got)))
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):

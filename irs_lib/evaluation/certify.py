@@ -677,6 +677,15 @@ class _SlotIncumbents:
         self.threshold = np.where(have, thr, -np.inf)
 
 
+def _prepare(system, uav_m, theta, p_w, g0, tolerance_bps_hz, budget_name, budget, max_depth, chunk_pairs):
+    """Validated inputs of a search: (uav (N, 3), model, rates, chunk size, slot indices (N,))."""
+    uav, theta, p, g0 = _check_inputs(system, uav_m, theta, p_w, g0, tolerance_bps_hz, budget_name, budget, max_depth,
+                                      chunk_pairs)
+    model = _build_model(system, uav, theta)
+    rates = _Rates(p * g0, float(system.jammer_power_w), float(system.noise_w))
+    return uav, model, rates, _chunk_pairs(model, chunk_pairs), np.arange(len(uav))
+
+
 def certify_per_slot(system: "System", uav_m, theta, p_w, g0, tolerance_bps_hz: float = 1e-3, *,
                      seed_points_m=None, max_boxes_per_slot: int = 500_000, max_depth: int = 40,
                      chunk_pairs: int | None = None) -> PerSlotCertificate:
@@ -692,13 +701,9 @@ def certify_per_slot(system: "System", uav_m, theta, p_w, g0, tolerance_bps_hz: 
     reported with slot_converged False (never a silent claim). chunk_pairs: (slot, box) pairs bounded
     at once (default: CHUNK_ELEMENTS / L), which caps the memory.
     """
-    uav, theta, p, g0 = _check_inputs(system, uav_m, theta, p_w, g0, tolerance_bps_hz, "max_boxes_per_slot",
-                                      max_boxes_per_slot, max_depth, chunk_pairs)
+    uav, model, rates, chunk, slots = _prepare(system, uav_m, theta, p_w, g0, tolerance_bps_hz, "max_boxes_per_slot",
+                                               max_boxes_per_slot, max_depth, chunk_pairs)
     n = len(uav)
-    model = _build_model(system, uav, theta)
-    rates = _Rates(p * g0, float(system.jammer_power_w), float(system.noise_w))
-    chunk = _chunk_pairs(model, chunk_pairs)
-    slots = np.arange(n)
     inc = _SlotIncumbents(n, rates, tolerance_bps_hz)
     boxes = np.zeros(n, dtype=np.int64)
     iterations = np.zeros(n, dtype=np.int64)
@@ -813,14 +818,10 @@ def certify_static(system: "System", uav_m, theta, p_w, g0, tolerance_bps_hz: fl
     the lower bound is <= tolerance_bps_hz, or reports converged False when max_boxes or max_depth
     runs out first.
     """
-    uav, theta, p, g0 = _check_inputs(system, uav_m, theta, p_w, g0, tolerance_bps_hz, "max_boxes",
-                                      max_boxes, max_depth, chunk_pairs)
+    uav, model, rates, chunk, slots = _prepare(system, uav_m, theta, p_w, g0, tolerance_bps_hz, "max_boxes",
+                                               max_boxes, max_depth, chunk_pairs)
     n = len(uav)
-    model = _build_model(system, uav, theta)
-    rates = _Rates(p * g0, float(system.jammer_power_w), float(system.noise_w))
-    chunk = _chunk_pairs(model, chunk_pairs)
     boxes_per_chunk = max(1, chunk // n)
-    slots = np.arange(n)
 
     def average_rates(g_pairs):                                    # (B * N,) box-major -> (B,)
         return np.mean(rates.rate(np.tile(slots, len(g_pairs) // n), g_pairs).reshape(-1, n), axis=1)

@@ -113,15 +113,20 @@ def runs_table(results_dir: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def regime_note(results_dir: Path) -> str:
-    """Where the received jamming equals the noise, from the fig3 points' own parameters."""
-
-    csv = results_dir / "fig3.csv"
+def _finished_points(results_dir: Path, sweep: str) -> pd.DataFrame | None:
+    """The summary rows of a sweep's points that did not fail (None if there are none)."""
+    csv = results_dir / f"{sweep}.csv"
     if not csv.is_file():
-        return ""
+        return None
     df = read_summary(csv)
     ok = df[df["status"] != "failed"]
-    if ok.empty:
+    return None if ok.empty else ok
+
+
+def regime_note(results_dir: Path) -> str:
+    """Where the received jamming equals the noise, from the fig3 points' own parameters."""
+    ok = _finished_points(results_dir, "fig3")
+    if ok is None:
         return ""
     _, _, s = read_point(results_dir / "fig3" / ok.iloc[0]["point"])
     above_gn = np.array([s.gn_m[0], s.gn_m[1], s.uav_height_m])
@@ -183,12 +188,8 @@ def _link(href: str, text: str) -> str:
 
 def reproduce_one_number(results_dir: Path) -> str:
     """A worked example: the command that recomputes the Fig. 2 rates of one saved design, and what it gives."""
-    csv = results_dir / "fig2.csv"
-    if not csv.is_file():
-        return ""
-    df = read_summary(csv)
-    ok = df[df["status"] != "failed"]
-    if ok.empty:
+    ok = _finished_points(results_dir, "fig2")
+    if ok is None:
         return ""
     row = ok.iloc[0]
     point = results_dir.name + "/fig2/" + str(row["point"])

@@ -17,7 +17,7 @@ P2.3 methods (``method``, the list :data:`irs_lib.solvers.phases.methods.P2_METH
 (exact coordinate ascent, :mod:`irs_lib.solvers.phases.bcd`), "sdr" (the paper's SDR P2.5 through
 cvxpy, :mod:`irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by :mod:`irs_lib.solvers.phases.ipm`);
 closed-form and benchmark schemes "align" and "random"; and "maxmin" (beyond the paper: the worst
-sampled position maximised directly, started from Algorithm 1 with "bcd").
+sampled position maximised directly by :mod:`irs_lib.solvers.phases.maxmin`, started from Algorithm 1 with "bcd").
 
 Every solver sees noise-normalised data (a / sqrt(noise), b / sqrt(noise), noise = 1: SINR units);
 the SDR solvers rescale further themselves. Rates are log2(1 + SINR) in bit/s/Hz.
@@ -31,7 +31,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.jamming_samples import FactoredJamming
@@ -45,6 +44,7 @@ from irs_lib.solvers.phases.bcd import (
     unit_modulus_vector,
 )
 from irs_lib.solvers.phases.ipm import solve_p25_ipm
+from irs_lib.solvers.phases.maxmin import design_maxmin_batched, maxmin_sdr_bound
 from irs_lib.solvers.phases.methods import P2_METHODS
 from irs_lib.solvers.phases.sdr import solve_p23_sdr, solve_p25_cvxpy
 
@@ -63,7 +63,8 @@ class PhaseDesign:
     alpha_iterations: (N,) Algorithm-1 iterations (0 for "align", "random", L = 0).
     sdr_bound_bps_hz: (N,) log2(1 + SDR value of P2.5 with the same alpha) where an SDR was solved
         for the slot ("sdr", "sdr_fast", or the slots in sdr_slots), NaN elsewhere. It bounds
-        objective_bps_hz from above.
+        objective_bps_hz from above. For "maxmin" it is the max-min SDR bound instead
+        (:func:`irs_lib.solvers.phases.maxmin.maxmin_sdr_bound`), which bounds worst_sample_bps_hz from above.
     status: per slot "converged" (|dR| <= mu1), "iteration_cap", or "closed_form" / "random" /
         "no_irs" for the methods without iterations; "maxmin" adds "+maxmin_improved" when the
         worst-sample refinement improved the slot.
@@ -170,7 +171,7 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
                   max_alpha_iterations: int = 50, n_randomisations: int = 100,
                   rng: np.random.Generator | None = None, sdr_solver: str = "CLARABEL",
                   sdr_slots=None, bound_method: str = "sdr", bcd_tol: float = 1e-9,
-                  bcd_max_sweeps: int = 500) -> PhaseDesign:
+                  bcd_max_sweeps: int = 500, maxmin_extra_starts: int = 0) -> PhaseDesign:
     """Design the IRS phases of N slots, (P2) / Algorithm 1.
 
     a: (N, L+1), b: (N, T, L+1) complex (W^0.5, powers included); noise_w: (N,) W.
@@ -225,11 +226,14 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
         if sdr_results is not None:
             bounds = _bound_bps_hz(sdr_results)
         if method == "maxmin":
-            s, improved = maxmin_refine(a_n, b_n.dense() if isinstance(b_n, FactoredJamming) else b_n, s)
+            refined = design_maxmin_batched(a_n, b_n, phases_of(s), n_extra_starts=maxmin_extra_starts)
+            s, improved = refined.s, refined.improved
             alpha = jamming_weights(b_n, s)
             statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
 
-    if idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
+    if idx_sdr is not None and m > 1 and method == "maxmin":
+        bounds[idx_sdr] = _maxmin_bounds(a_n, b_n, s, idx_sdr, bound_method)
+    elif idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
         bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, bound_method, sdr_solver)
 
     objective, worst = _rates(a_n, b_n, s, alpha)
@@ -255,6 +259,28 @@ def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast
     a_n, b_n = _normalise(a, b, noise_w)
     idx = np.asarray(list(slots), dtype=int).reshape(-1)
     return _normalised_sdr_bounds(a_n, b_n, np.asarray(alpha, dtype=float), idx, bound_method, sdr_solver)
+
+
+def _maxmin_bounds(a_n, b_n, s, idx, bound_method) -> np.ndarray:
+    """log2(1 + max-min SDR bound) of the slots idx at the phases s, noise-normalised data:
+    "sdr_fast" the dual bound through the structured IPM, "sdr" the Charnes-Cooper SDP (cvxpy, SCS)."""
+    method = "dual" if bound_method == "sdr_fast" else "charnes_cooper"
+    return rate_from_sinr_bps_hz([maxmin_sdr_bound(a_n[n], b_n[n:n + 1] if isinstance(b_n, FactoredJamming) else b_n[n],
+                                                   s[n], method=method).value for n in idx])
+
+
+def maxmin_sdr_bounds_bps_hz(a, b, noise_w, s, slots, bound_method: str = "sdr_fast") -> np.ndarray:
+    """The max-min SDR bound log2(1 + value) on the worst-sample rate, on the given slots.
+
+    a, b, noise_w as in :func:`design_phases`; s (N, L+1) the phases whose worst samples the
+    relaxation keeps (any s gives a valid bound; the design's own gives a tight subset);
+    bound_method "sdr_fast" (dual bound by the IPM) or "sdr" (cvxpy). Returns (len(slots),)
+    bit/s/Hz, >= the worst_sample_bps_hz of every design on those slots.
+    """
+    a, b, noise_w = _check(a, b, noise_w)
+    a_n, b_n = _normalise(a, b, noise_w)
+    idx = np.asarray(list(slots), dtype=int).reshape(-1)
+    return _maxmin_bounds(a_n, b_n, np.asarray(s, dtype=complex), idx, bound_method)
 
 
 def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_solver, bcd_tol,
@@ -295,78 +321,3 @@ def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_so
     statuses = ["iteration_cap" if act else "converged" for act in active]
     return s, alpha, iterations, statuses, sdr_results
 
-
-def _smooth_worst_log_sinr(theta, a, b, beta):
-    """-(log |a@s|^2 - smax_beta_t log(|b_t@s|^2 + 1)) and its gradient in theta (L,).
-
-    smax_beta(x) = (1/beta) log sum_t exp(beta x_t) >= max_t x_t, within log(T)/beta of it, so the
-    objective is a smooth lower bound of the worst-sample log-SINR, tight as beta grows.
-    """
-    s = unit_modulus_vector(theta)
-    u = a @ s
-    w = b @ s
-    signal = abs(u) ** 2
-    log_den = np.log(np.abs(w) ** 2 + 1.0)
-    shifted = beta * (log_den - log_den.max())
-    weights = np.exp(shifted)
-    total = weights.sum()
-    smax = log_den.max() + np.log(total) / beta
-    weights /= total
-    # d|c@s|^2 / d theta_l = -2 Im(conj(c@s) c_l s_l)
-    d_signal = -2.0 * np.imag(np.conj(u) * a[:-1] * s[:-1]) / signal
-    d_den = -2.0 * np.imag((weights / np.exp(log_den) * np.conj(w)) @ b[:, :-1] * s[:-1])
-    value = np.log(signal) - smax
-    return -value, -(d_signal - d_den)
-
-
-def maxmin_refine(a, b, s0, n_extra_starts: int = 4, betas=(4.0, 16.0, 64.0, 256.0, 1024.0),
-                  max_iter: int = 300):
-    """Maximise the worst sampled SINR, min_t |a@s|^2 / (|b_t@s|^2 + 1), from s0 (beyond the paper).
-
-    a: (N, M), b: (N, T, M) noise-normalised; s0: (N, M) the incumbent (Algorithm 1's solution).
-    Starts: s0, and the P2.3 solutions (by BCD) against each of the n_extra_starts samples that
-    jam hardest at s0 alone (max-min problems have local maxima; on i.i.d. L = 2 instances s0
-    alone missed the grid optimum in 3 of 48 slots, these starts recovered all three). From each
-    start, L-BFGS on a log-sum-exp smooth minimum of the log-SINRs (`_smooth_worst_log_sinr`) with a
-    growing sharpness beta, each stage starting where the previous stopped. After every stage the
-    true worst-sample SINR is evaluated and the point replaces the incumbent only if it is better,
-    so the result is never worse than s0 on the worst sample.
-    Returns (s (N, M), improved (N,) bool).
-    """
-    s = np.array(s0, dtype=complex)
-    improved = np.zeros(len(s), dtype=bool)
-    if b.shape[1] == 0 or s.shape[1] == 1:
-        return s, improved
-    starts = s[:, None, :]
-    if n_extra_starts > 0:
-        starts = np.concatenate([starts, _harmful_sample_starts(a, b, s, n_extra_starts)], axis=1)
-    for n in range(len(s)):
-        best = _worst_sinr(a[n], b[n], s[n])
-        if not best > 0:           # no signal in this slot: nothing to improve
-            continue
-        for start in starts[n]:
-            theta = phases_of(start)
-            for beta in betas:
-                result = minimize(_smooth_worst_log_sinr, theta, args=(a[n], b[n], beta), jac=True,
-                                  method="L-BFGS-B", options={"maxiter": max_iter})
-                theta = result.x
-                candidate = unit_modulus_vector(theta)
-                value = _worst_sinr(a[n], b[n], candidate)
-                if value > best:
-                    best, s[n], improved[n] = value, candidate, True
-    return s, improved
-
-
-def _harmful_sample_starts(a, b, s, count):
-    """(N, K, M): for the K = min(count, T) samples with the most jamming power at s, the P2.3
-    solution (BCD) against that sample alone (B = conj(b_t) b_t^T)."""
-    n_slots, n_samples, m = b.shape
-    k = min(count, n_samples)
-    top = np.argsort(-sample_powers(b, s), axis=1, kind="stable")[:, :k]
-    b_top = b[np.arange(n_slots)[:, None], top].reshape(n_slots * k, m)
-    B = np.conj(b_top)[:, :, None] * b_top[:, None, :]
-    return solve_p23_bcd(np.repeat(a, k, axis=0), B, 1.0).s.reshape(n_slots, k, m)
-
-
-def _worst_sinr(a, b, s):
-    return abs(a @ s) ** 2 / (np.max(np.abs(b @ s) ** 2) + 1.0)

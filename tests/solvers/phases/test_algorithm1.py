@@ -152,7 +152,8 @@ def test_maxmin_is_never_worse_than_algorithm1_on_the_worst_sample():
 def test_maxmin_reaches_the_brute_force_max_min_for_two_elements():
     rng = np.random.default_rng(8)
     a, b, noise = rayleigh_instance(rng, 4, 2, 4, jam_scale=0.8)
-    design = design_phases(a, b, noise, method="maxmin")
+    # (P2-mm) has local maxima on i.i.d. channels: the extra starts find the global one here
+    design = design_phases(a, b, noise, method="maxmin", maxmin_extra_starts=4)
     grid = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
     s = unit_modulus_vector(np.stack(np.meshgrid(grid, grid, indexing="ij"), -1).reshape(-1, 2))
     for n in range(len(a)):
@@ -186,7 +187,7 @@ def test_no_irs_calls_no_solver(monkeypatch):
         raise AssertionError("no solver may run without an IRS")
     monkeypatch.setattr(phases, "solve_p23_bcd", forbidden)
     monkeypatch.setattr(phases, "solve_p23_sdr", forbidden)
-    monkeypatch.setattr(phases, "maxmin_refine", forbidden)
+    monkeypatch.setattr(phases, "design_maxmin_batched", forbidden)
     rng = np.random.default_rng(11)
     a, b, noise = rayleigh_instance(rng, 3, 0, 5)
     for method in phases.METHODS:
