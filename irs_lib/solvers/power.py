@@ -143,7 +143,7 @@ def power_cvxpy(gain_per_w, p_avg_w: float, p_max_w: float, solver: str = "CLARA
     cap.value = p_max_w / p_avg_w
     budget.value = float(gain.size)
     try:
-        problem.solve(solver=solver)
+        problem.solve(solver=solver, warm_start=False)
     except cp.SolverError as exc:
         raise SolverError("P1", "solver_error", str(exc)) from exc
     if problem.status != cp.OPTIMAL:

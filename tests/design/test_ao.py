@@ -119,3 +119,17 @@ def test_irs_near_a_known_jammer_suppresses_the_jamming():
     deepest_db = 20 * np.log10(np.abs(1 - ratio))
     assert np.all(ratio < 1)
     assert np.median(gain_db) < 0.5 * np.median(deepest_db) < -3.0
+
+
+def test_a_design_does_not_depend_on_what_ran_before_it_in_the_process():
+    """The cached convex problems are re-solved from scratch (no solver warm start), so a design gives the
+    same bytes whether it runs first in a process or after others (as sweep workers run them)."""
+    pa, sa = system_for("smoke.yaml", "radio.jammer_power_dbm=-20", "scenario.jammer_radius_m=0",
+                        "design.scheme=no_irs", "scenario.irs=null")
+    pb, sb = system_for("smoke.yaml", "radio.jammer_power_dbm=-60", "scenario.jammer_radius_m=0",
+                        "design.scheme=no_irs", "scenario.irs=null")
+    first = run_design(pa, sa).solution
+    run_design(pb, sb)                      # shares the cached P3 problem of the same size and case
+    again = run_design(pa, sa).solution
+    for name in ("q_m", "p_w", "theta"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name

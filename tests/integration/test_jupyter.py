@@ -28,8 +28,12 @@ def registered_kernel():
 
 def test_notebooks_papermill_and_make_name_one_kernel():
     name = notebook_kernel()
-    kernels = re.findall(r"papermill\b.*?\s-k\s+(\S+)", (ROOT / "dvc.yaml").read_text())
-    assert len(kernels) == len(list((ROOT / "notebooks").glob("*.ipynb"))) and set(kernels) == {name}, kernels
+    dvc_yaml = (ROOT / "dvc.yaml").read_text()
+    kernels = re.findall(r"papermill\b.*?\s-k\s+(\S+)", dvc_yaml)
+    assert set(kernels) == {name}, kernels
+    # one papermill stage (a foreach entry) per notebook
+    for nb in (ROOT / "notebooks").glob("*.ipynb"):
+        assert re.search(rf"^\s+{re.escape(nb.stem)}:\s*$", dvc_yaml, re.M), nb.name
     assert re.search(rf"^KERNEL := {re.escape(name)}$", (ROOT / "Makefile").read_text(), re.M)
 
 

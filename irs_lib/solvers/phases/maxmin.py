@@ -565,7 +565,7 @@ def _traces(B_re, B_im, X):
 
 def _solve(problem, solver: str, options: dict) -> str:
     try:
-        problem.solve(solver=solver, **options)
+        problem.solve(solver=solver, warm_start=False, **options)
     except cp.SolverError as exc:
         raise SolverError("P2", "solver_error", f"{solver}: {exc}") from exc
     if problem.status != cp.OPTIMAL:

@@ -116,7 +116,7 @@ def solve_p25_cvxpy_any_status(A: np.ndarray, B: np.ndarray, noise: float, solve
     try:
         with warnings.catch_warnings():       # "solution may be inaccurate": the status says so
             warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=solver, **options)
+            problem.solve(solver=solver, warm_start=False, **options)
     except cp.SolverError as exc:
         return None, f"solver_error: {exc}"
     elapsed = time.perf_counter() - start

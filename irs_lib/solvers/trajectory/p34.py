@@ -56,14 +56,18 @@ CLARABEL_ATTEMPTS = ({}, {"equilibrate_max_iter": 50}, {"static_regularization_c
 
 
 def _solve(problem: cp.Problem) -> int:
-    """Solve with Clarabel; returns the number of retries used. Raises SolverError("P3", status) unless optimal."""
+    """Solve with Clarabel; returns the number of retries used. Raises SolverError("P3", status) unless optimal.
+
+    warm_start=False: cvxpy's default re-uses the previous Clarabel solver object (its update path),
+    which changed results at 1e-12 and, through the accept/reject decisions, a design's numbers at
+    1e-6 depending on which designs had run before in the same process. Every solve starts afresh."""
     status = "not_run"
     for attempt, options in enumerate(CLARABEL_ATTEMPTS):
         try:
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message=".*dimension greater than 2.*")
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate.*")
-                problem.solve(solver=cp.CLARABEL, canon_backend=cp.SCIPY_CANON_BACKEND, **options)
+                problem.solve(solver=cp.CLARABEL, warm_start=False, canon_backend=cp.SCIPY_CANON_BACKEND, **options)
         except (cp.SolverError, ArithmeticError, ValueError) as exc:
             raise SolverError("P3", "solver_error", str(exc)) from exc
         status = str(problem.status)
