@@ -1,13 +1,29 @@
 """The paper's claims (Section IV), each decided by numbers from the result files.
 
-Every claim returns the numbers that decide it and a verdict computed from them: ``holds``,
-``partly`` (it holds for some of the compared points), ``does not hold``, or ``no data``. Nothing here is
-typed by hand: change a result file and the verdict follows. The rate used throughout is the
-evaluator's per-slot worst-case rate (with D_m = 0 it equals the rate at the known position).
+Each claim is defined once (:data:`CLAIMS`), as the comparisons it needs at one point of a sweep
+(one p_m, one L): a list of :class:`Condition` (``lhs relation rhs``) built from a
+:class:`SweepTable`. :func:`fig2_claims`, :func:`fig3_claims` and :func:`fig4_claims` decide a claim
+over the paper's points; :mod:`irs_lib.pipeline.claims_map` decides the same conditions at every
+point of a sweep. Nothing here is typed by hand: change a result file and the verdict follows. The
+rate used throughout is the evaluator's per-slot worst-case rate (with D_m = 0 it equals the rate at
+the known position).
+
+Verdicts (:data:`VERDICTS`), from the conditions of a claim:
+
+- ``holds, certified``: every condition holds, and each rate comparison is decided by the
+  evaluator's certified bracket: for ``A > B``, A's lower bound (``rate_*_lower_bound_bps_hz``)
+  exceeds B's found value, so the true values are ordered whatever the worst-case search missed;
+- ``holds within the bracket``: every condition holds on the found values, but for at least one
+  comparison the brackets [lower bound, found] overlap;
+- ``holds``: every condition holds and no bracket applies (trajectory descriptors are exact; a
+  rate without a lower-bound column has no bracket);
+- ``partly``: some conditions hold; ``does not hold``: none; ``no data``: no condition could be formed.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,9 +34,148 @@ from irs_lib.pipeline.results import read_point, read_summary
 
 METRIC = "rate_per_slot_worst_bps_hz"
 G, M, W = "proposed@irs_g", "proposed@irs_m", "no_irs"
+NAMES = {G: "IRS-G", M: "IRS-M", W: "w/o IRS"}
+D_KNOWN, D_ROBUST = 0.0, 20.0      # the paper's two uncertainty radii D_m, metres
+PM_AXIS, L_AXIS = "jammer_power_dbm", "n_elements"
+AXIS_SYMBOL = {PM_AXIS: ("p_m", "dBm"), L_AXIS: ("L", "")}     # the regime axes: symbol, unit
 HOVER_RADIUS_M = 10.0      # "hovers above the GN": horizontal distance <= this
+HOVER_SHARE = 0.3          # ... for at least this share of the slots
 STRAIGHT_RATIO = 1.10      # "almost straight": path length <= this x |qN - q0|
 SATURATION_SHARE = 0.25    # "saturates": the last L step gives < this share of the whole gain
+RATE_UNIT = "bit/s/Hz"
+
+HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS = "holds, certified", "holds within the bracket", "holds"
+PARTLY, FAILS, NO_DATA = "partly", "does not hold", "no data"
+VERDICTS = (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS, PARTLY, FAILS, NO_DATA)
+VERDICT_COLOR = {HOLDS_CERTIFIED: "#8fd18f", HOLDS_BRACKET: "#c4e8c4", HOLDS: "#d8f0d8", PARTLY: "#fff3c4",
+                 FAILS: "#f6d0d0", NO_DATA: "#eeeeee"}
+
+# how a claim's per-point conditions decide the claim over the whole axis
+EVERYWHERE = "everywhere"    # at every point
+CROSSOVER = "crossover"      # at the lowest point, and not at the highest (3b: a change of leader)
+AT_TOP = "at the top"        # at the highest point (4a: "then saturates")
+
+
+def lower_bound_column(metric: str) -> str:
+    """The summary column of a rate's certified lower bound: rate_X_bps_hz -> rate_X_lower_bound_bps_hz."""
+    return metric.replace("_bps_hz", "_lower_bound_bps_hz")
+
+
+def is_holding(verdict: str) -> bool:
+    """True for the three "holds" verdicts."""
+    return verdict in (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A number a claim compares: ``value`` (a rate found by the evaluator's worst-case search, a
+    trajectory length, ...) and ``lower``, a certified lower bound of the true value (NaN: none);
+    ``exact``: the value is exact (a descriptor of the design, not the result of a search)."""
+
+    value: float
+    lower: float = math.nan
+    exact: bool = False
+
+
+def exact(value: float) -> Quantity:
+    return Quantity(float(value), float(value), True)
+
+
+def larger(*qs: Quantity) -> Quantity:
+    """max of several quantities (the lower bound of a max is the max of the lower bounds)."""
+    return Quantity(max(q.value for q in qs), max(q.lower for q in qs), all(q.exact for q in qs))
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One comparison ``lhs relation rhs`` a claim needs at one point.
+
+    relation: ">", ">=", "<" or "<="; ``unit`` names the unit of both sides (bit/s/Hz, m, or "" for
+    a share). A found worst-case rate is an upper bound on the true worst case, so each side's true
+    value lies in [lower, value]: the comparison is *decided* when the brackets cannot overlap the
+    wrong way, e.g. ``A > B`` with A.lower > B.value.
+    """
+
+    name: str
+    lhs: Quantity
+    relation: str
+    rhs: Quantity
+    unit: str = ""
+
+    def _big_small(self) -> tuple[Quantity, Quantity, bool]:
+        """(the side that must be larger, the other side, strict)."""
+        if self.relation in (">", ">="):
+            return self.lhs, self.rhs, self.relation == ">"
+        return self.rhs, self.lhs, self.relation == "<"
+
+    @property
+    def holds(self) -> bool:
+        big, small, strict = self._big_small()
+        return bool(big.value > small.value) if strict else bool(big.value >= small.value)
+
+    @property
+    def margin(self) -> float:
+        """Larger side minus smaller side as the claim needs them (positive when it holds), in ``unit``."""
+        big, small, _ = self._big_small()
+        return float(big.value - small.value)
+
+    @property
+    def decided(self) -> bool | None:
+        """True when the outcome is certain (exact values, or the certified bounds exclude the other
+        outcome), False when only the found values decide it, None when a side has no bound."""
+        big, small, strict = self._big_small()
+        if big.exact and small.exact:
+            return True
+        if any(not q.exact and math.isnan(q.lower) for q in (big, small)):
+            return None
+        if self.holds:
+            return bool(big.lower > small.value) if strict else bool(big.lower >= small.value)
+        return bool(small.lower >= big.value) if strict else bool(small.lower > big.value)
+
+    @property
+    def bracketed(self) -> bool:
+        """Whether a certified bracket takes part (some side is a searched value with a lower bound)."""
+        return any(not q.exact and not math.isnan(q.lower) for q in (self.lhs, self.rhs))
+
+    def negated(self) -> "Condition":
+        flip = {">": "<=", ">=": "<", "<": ">=", "<=": ">"}
+        return Condition(f"not ({self.name})", self.lhs, flip[self.relation], self.rhs, self.unit)
+
+    def describe(self) -> str:
+        """``lhs vs rhs`` with the certified lower bounds where there are any."""
+        def side(q: Quantity) -> str:
+            s = _num(q.value, self.unit)
+            return s if q.exact or math.isnan(q.lower) else f"{s} (>= {_num(q.lower, self.unit)})"
+        return f"{side(self.lhs)} {self.relation} {side(self.rhs)}" if self.holds else f"{side(self.lhs)} vs {side(self.rhs)}"
+
+
+def _num(v: float, unit: str) -> str:
+    if unit == "m":
+        return f"{v:.1f}"
+    return f"{v:.3f}" if unit == RATE_UNIT else f"{v:.2f}"
+
+
+def verdict(conditions: list[Condition]) -> str:
+    """The verdict of a claim from its conditions (see the module docstring)."""
+    if not conditions:
+        return NO_DATA
+    flags = [c.holds for c in conditions]
+    if not all(flags):
+        return PARTLY if any(flags) else FAILS
+    decided = [c.decided for c in conditions]
+    if any(d is None for d in decided) or not any(c.bracketed for c in conditions):
+        return HOLDS
+    return HOLDS_CERTIFIED if all(decided) else HOLDS_BRACKET
+
+
+def certified(conditions: list[Condition]) -> bool | None:
+    """The "certified" marker of a verdict: True when every outcome is certain and a bracket takes
+    part, False when some bracketed outcome rests on the found values only, None when no bracket
+    applies (exact descriptors only, a missing bound, or no conditions)."""
+    decided = [c.decided for c in conditions]
+    if not conditions or any(d is None for d in decided) or not any(c.bracketed for c in conditions):
+        return None
+    return all(decided)
 
 
 @dataclass(frozen=True)
@@ -35,27 +190,297 @@ class Claim:
     verdict: str
 
 
-def _verdict(flags: list[bool]) -> str:
-    """holds (every compared point agrees), partly (some do), does not hold (none), no data (no point)."""
-    if not flags:
-        return "no data"
-    if all(flags):
-        return "holds"
-    return "partly" if any(flags) else "does not hold"
-
-
+# -- looking up the points of a sweep -------------------------------------------------------------
 def _ok(df: pd.DataFrame) -> pd.DataFrame:
     return df[df["status"] != "failed"] if "status" in df else df
 
 
-def _series(df: pd.DataFrame, label: str, radius: float, x: str) -> pd.Series:
-    rows = _ok(df)
-    rows = rows[(rows["label"] == label) & (np.isclose(rows["jammer_radius_m"], radius))]
-    return rows.set_index(x)[METRIC].sort_index()
+class SweepTable:
+    """The points of a sweep, looked up by scheme label, D_m and the value of the sweep axis.
+
+    df: one row per point (a sweep summary, or :func:`fig2_stats`'s table) with columns ``label``,
+    ``jammer_radius_m``, the axis column and the metric; failed points (``status`` = failed) count
+    as absent. axis: "jammer_power_dbm" (dBm) or "n_elements" (L).
+    """
+
+    def __init__(self, df: pd.DataFrame, axis: str, metric: str = METRIC):
+        self.all_rows, self.rows, self.axis, self.metric = df, _ok(df), axis, metric
+
+    def _select(self, rows: pd.DataFrame, label: str, radius: float) -> pd.DataFrame:
+        return rows[(rows["label"] == label) & np.isclose(rows["jammer_radius_m"].astype(float), radius)]
+
+    def row(self, label: str, radius: float, x: float | None = None) -> pd.Series | None:
+        """The point of ``label`` at D_m = radius and axis value x; x None: the label's only point at
+        that radius (the scheme without IRS on the L axis). None when there is no such point."""
+        rows = self._select(self.rows, label, radius)
+        if x is not None:
+            rows = rows[np.isclose(rows[self.axis].astype(float), x)]
+        return rows.iloc[0] if len(rows) == 1 else None
+
+    def rate(self, label: str, radius: float, x: float | None = None) -> Quantity | None:
+        """The metric of one point with its certified lower bound (NaN when the summary has none)."""
+        r = self.row(label, radius, x)
+        if r is None or pd.isna(r.get(self.metric)):
+            return None
+        lb = r.get(lower_bound_column(self.metric), math.nan)
+        return Quantity(float(r[self.metric]), math.nan if pd.isna(lb) else float(lb))
+
+    def axis_values(self, labels, radius: float | None = None) -> list[float]:
+        """Sorted axis values of the points (failed ones included) of ``labels`` (at D_m = radius, or any)."""
+        rows = self.all_rows[self.all_rows["label"].isin(labels)]
+        if radius is not None:
+            rows = rows[np.isclose(rows["jammer_radius_m"].astype(float), radius)]
+        return sorted({float(v) for v in rows[self.axis]})
+
+    def radii(self) -> list[float]:
+        return sorted({float(v) for v in self.all_rows["jammer_radius_m"]})
 
 
-def _fmt(s: pd.Series) -> str:
-    return ", ".join(f"{k:g}: {v:.3f}" for k, v in s.items())
+# -- the claims, each defined once as its conditions at one point ---------------------------------
+ConditionsFn = Callable[[SweepTable, float, "float | None"], "list[Condition] | None"]
+
+
+@dataclass(frozen=True)
+class ClaimSpec:
+    """One claim: the paper's words and how to decide it at one point.
+
+    axis: the sweep axis of its points; radius_m: the D_m the paper states it at (None: it compares
+    D_m = 0 with D_m = 20); labels: the schemes whose points are its points on the axis;
+    conditions(table, x, radius): its conditions at axis value x ([] when a point is missing, None
+    where the claim is not defined, e.g. a step in L at the first L); pattern: how the per-point
+    conditions decide the claim (EVERYWHERE, CROSSOVER, AT_TOP); at_point: what one point decides,
+    where it differs from the claim's words; trajectory: whether it needs the points' trajectories.
+    """
+
+    claim_id: str
+    figure: str
+    text: str
+    axis: str
+    radius_m: float | None
+    labels: tuple[str, ...]
+    conditions: ConditionsFn
+    pattern: str = EVERYWHERE
+    at_point: str = ""
+    trajectory: bool = False
+
+
+def _rates(t: SweepTable, x, r, *labels):
+    """The rates of several schemes at one point, None for each that is missing."""
+    return [t.rate(lbl, r, x) for lbl in labels]
+
+
+def _rate_gt(a: str, b: str) -> ConditionsFn:
+    def conds(t, x, r):
+        qa, qb = _rates(t, x, r, a, b)
+        return [] if qa is None or qb is None else [Condition(f"{NAMES[a]} > {NAMES[b]}", qa, ">", qb, RATE_UNIT)]
+    return conds
+
+
+def _c2a(t, x, r):
+    g = t.row(G, r, x)
+    return [] if g is None else [Condition(f"IRS-G's share of slots within {HOVER_RADIUS_M:g} m of the GN >= {HOVER_SHARE:g}",
+                                           exact(g["hover_share"]), ">=", exact(HOVER_SHARE))]
+
+
+def _c2b(t, x, r):
+    m = t.row(M, r, x)
+    return [] if m is None else [Condition(f"IRS-M's path / straight line <= {STRAIGHT_RATIO:g}",
+                                           exact(m["path_length_m"] / m["straight_length_m"]), "<=", exact(STRAIGHT_RATIO))]
+
+
+def _c2c(t, x, r):
+    g, m, w = (t.row(lbl, r, x) for lbl in (G, M, W))
+    if g is None or m is None or w is None:
+        return []
+    d = {lbl: exact(row["mean_jammer_distance_m"]) for lbl, row in ((G, g), (M, m), (W, w))}
+    return [Condition("w/o IRS's mean distance to the jammer >= the IRS schemes' largest", d[W], ">=", larger(d[G], d[M]), "m")]
+
+
+def _c2d(t, x, r):
+    g, m, w = (t.row(lbl, r, x) for lbl in (G, M, W))
+    if g is None or m is None or w is None:
+        return []
+    length = {lbl: exact(row["path_length_m"]) for lbl, row in ((G, g), (M, m), (W, w))}
+    return [Condition(f"{NAMES[lbl]}'s path < w/o IRS's", length[lbl], "<", length[W], "m") for lbl in (G, M)]
+
+
+def path_gap_m(q_a: np.ndarray, q_b: np.ndarray) -> float:
+    """Mean horizontal distance between two (N+1, 3) trajectories, slot by slot, metres."""
+    return float(np.mean(np.linalg.norm(np.asarray(q_a)[:, :2] - np.asarray(q_b)[:, :2], axis=1)))
+
+
+def _c2e(t, x, r):
+    rows = [t.row(lbl, rad, x) for rad in (D_KNOWN, D_ROBUST) for lbl in (M, W)]
+    if any(row is None for row in rows):
+        return []
+    m0, w0, m20, w20 = rows
+    return [Condition(f"IRS-M-w/o IRS path gap at D_m = {D_ROBUST:g} < at D_m = {D_KNOWN:g}",
+                      exact(path_gap_m(m20["q"], w20["q"])), "<", exact(path_gap_m(m0["q"], w0["q"])), "m")]
+
+
+def _c3b(t, x, r):
+    return _rate_gt(G, M)(t, x, r)
+
+
+def _c3c(t, x, r):
+    out = []
+    for lbl in (G, M, W):
+        q0, q20 = t.rate(lbl, D_KNOWN, x), t.rate(lbl, D_ROBUST, x)
+        if q0 is None or q20 is None:
+            return []
+        out.append(Condition(f"{NAMES[lbl]} at D_m = {D_ROBUST:g} < at D_m = {D_KNOWN:g}", q20, "<", q0, RATE_UNIT))
+    return out
+
+
+def _c3d(t, x, r):
+    qm, qw = _rates(t, x, r, M, W)
+    return [] if qm is None or qw is None else [Condition("IRS-M < w/o IRS", qm, "<", qw, RATE_UNIT)]
+
+
+def _c3e(t, x, r):
+    qg, qm, qw = _rates(t, x, r, G, M, W)
+    if qg is None or qm is None or qw is None:
+        return []
+    return [Condition("IRS-G >= both others", qg, ">=", larger(qm, qw), RATE_UNIT)]
+
+
+def _neighbours(t: SweepTable, label: str, r: float, x: float):
+    """(first axis value, previous axis value) of ``label``'s points before x, or None at the first."""
+    xs = [v for v in t.axis_values([label], r) if v <= x + 1e-9]
+    return None if len(xs) < 2 else (xs[0], xs[-2])
+
+
+def _c4a(t, x, r):
+    nb = _neighbours(t, M, r, x)
+    if nb is None:
+        return None
+    q, q_first, q_prev = t.rate(M, r, x), t.rate(M, r, nb[0]), t.rate(M, r, nb[1])
+    if q is None or q_first is None or q_prev is None:
+        return []
+    rise = q.value - q_first.value
+    share = (q.value - q_prev.value) / rise if rise > 0 else math.nan
+    return [Condition("IRS-M above its rate at the smallest L", q, ">", q_first, RATE_UNIT),
+            Condition(f"last step's share of the rise since the smallest L < {SATURATION_SHARE:g}", Quantity(share), "<",
+                      exact(SATURATION_SHARE))]
+
+
+def _c4b(t, x, r):
+    nb = _neighbours(t, G, r, x)
+    if nb is None:
+        return None
+    q, q_prev = t.rate(G, r, x), t.rate(G, r, nb[1])
+    return [] if q is None or q_prev is None else [Condition("IRS-G above its rate at the previous L", q, ">", q_prev, RATE_UNIT)]
+
+
+def _c4c(t, x, r):
+    qg, qm, qw = t.rate(G, r, x), t.rate(M, r, x), t.rate(W, r)
+    if qg is None or qm is None or qw is None:
+        return []
+    out = [Condition("IRS-G > both others", qg, ">", larger(qm, qw), RATE_UNIT)]
+    nb = _neighbours(t, G, r, x)
+    if nb is not None:
+        first = t.rate(G, r, nb[0])
+        if first is None:
+            return []
+        out.append(Condition("IRS-G above its rate at the smallest L", qg, ">", first, RATE_UNIT))
+    return out
+
+
+def _c4d(t, x, r):
+    qm, qw = t.rate(M, r, x), t.rate(W, r)
+    if qm is None or qw is None:
+        return []
+    out = [Condition("IRS-M < w/o IRS", qm, "<", qw, RATE_UNIT)]
+    nb = _neighbours(t, M, r, x)
+    if nb is not None:
+        first = t.rate(M, r, nb[0])
+        if first is None:
+            return []
+        out.append(Condition("IRS-M below its rate at the smallest L", qm, "<", first, RATE_UNIT))
+    return out
+
+
+_F2A, _F2B = "Fig. 2(a)", "Fig. 2(b)"
+CLAIMS: tuple[ClaimSpec, ...] = (
+    ClaimSpec("2a", _F2A, "D_m = 0: IRS-G finally hovers directly above the GN.", PM_AXIS, D_KNOWN, (G,), _c2a, trajectory=True),
+    ClaimSpec("2b", _F2A, "D_m = 0: IRS-M flies almost along the straight line q0 -> qN.", PM_AXIS, D_KNOWN, (M,), _c2b,
+              trajectory=True),
+    ClaimSpec("2c", _F2A, "D_m = 0: w/o IRS keeps farthest from the jammer.", PM_AXIS, D_KNOWN, (G, M, W), _c2c, trajectory=True),
+    ClaimSpec("2d", _F2A, "D_m = 0: both IRS schemes shorten the flying path compared with w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W),
+              _c2d, trajectory=True),
+    ClaimSpec("2e", _F2B, "D_m = 20: IRS-M's trajectory becomes similar to w/o IRS's.", PM_AXIS, None, (M, W), _c2e,
+              trajectory=True),
+    ClaimSpec("2f", _F2B, "D_m = 20: deploying the IRS near the GN is still helpful.", PM_AXIS, D_ROBUST, (G, W), _rate_gt(G, W),
+              trajectory=True),
+    ClaimSpec("3a", "Fig. 3", "D_m = 0: IRS-G and IRS-M both beat w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W),
+              lambda t, x, r: _rate_gt(G, W)(t, x, r) + _rate_gt(M, W)(t, x, r)),
+    ClaimSpec("3b", "Fig. 3", "D_m = 0: IRS-G is ahead at low p_m, IRS-M at high p_m (a crossover).", PM_AXIS, D_KNOWN, (G, M),
+              _c3b, pattern=CROSSOVER, at_point="IRS-G ahead of IRS-M"),
+    ClaimSpec("3c", "Fig. 3", "D_m = 20: the rates of all three schemes decrease compared with D_m = 0.", PM_AXIS, None, (G, M, W),
+              _c3c),
+    ClaimSpec("3d", "Fig. 3", "D_m = 20: IRS-M becomes lower than w/o IRS.", PM_AXIS, D_ROBUST, (M, W), _c3d),
+    ClaimSpec("3e", "Fig. 3", "D_m = 20: IRS-G stays the best scheme.", PM_AXIS, D_ROBUST, (G, M, W), _c3e),
+    ClaimSpec("4a", "Fig. 4", "D_m = 0: IRS-M increases at first, then saturates in L.", L_AXIS, D_KNOWN, (M,), _c4a,
+              pattern=AT_TOP, at_point="IRS-M has risen and saturated"),
+    ClaimSpec("4b", "Fig. 4", "D_m = 0: IRS-G keeps a steady growth in L.", L_AXIS, D_KNOWN, (G,), _c4b),
+    ClaimSpec("4c", "Fig. 4", "D_m = 20: IRS-G is far above the other two and still benefits from larger L.", L_AXIS, D_ROBUST,
+              (G, M), _c4c),
+    ClaimSpec("4d", "Fig. 4", "D_m = 20: IRS-M is below w/o IRS and even decreases as L grows.", L_AXIS, D_ROBUST, (M,), _c4d),
+)
+CLAIM_BY_ID = {c.claim_id: c for c in CLAIMS}
+
+
+def conditions_at(spec: ClaimSpec, table: SweepTable, x: float, radius: float | None = None) -> list[Condition] | None:
+    """The claim's conditions at axis value x, at D_m = radius (default: the paper's D_m of the claim)."""
+    return spec.conditions(table, x, spec.radius_m if radius is None else radius)
+
+
+def claim_points(spec: ClaimSpec, table: SweepTable, radius: float | None = None) -> list[tuple[float, list[Condition]]]:
+    """(x, conditions) at every axis value where the claim is defined, in axis order."""
+    r = spec.radius_m if radius is None else radius
+    out = []
+    for x in table.axis_values(spec.labels, r):
+        conds = conditions_at(spec, table, x, r)
+        if conds is not None:
+            out.append((x, conds))
+    return out
+
+
+def _aggregate(spec: ClaimSpec, points: list[tuple[float, list[Condition]]]) -> list[tuple[float, list[Condition]]]:
+    """The points and conditions that decide the claim over the whole axis (its pattern)."""
+    pts = [(x, c) for x, c in points if c]
+    if spec.pattern == EVERYWHERE or not pts:
+        return pts
+    if spec.pattern == AT_TOP:
+        return pts[-1:]
+    if len(pts) < 2:
+        return []
+    (lo, c_lo), (hi, c_hi) = pts[0], pts[-1]
+    return [(lo, c_lo), (hi, [c.negated() for c in c_hi])]
+
+
+def evidence(points: list[tuple[float, list[Condition]]], axis: str) -> str:
+    """The numbers behind a verdict: per condition, its two sides at each point (``x: lhs vs rhs``)."""
+    sym, unit = AXIS_SYMBOL[axis]
+    by_name: dict[str, list[str]] = {}
+    for x, conds in points:
+        for c in conds:
+            by_name.setdefault(c.name, []).append(f"{x:g}: {c.describe()}" + (f" {c.unit}" if c.unit else ""))
+    if not by_name:
+        return "no point with the schemes this claim compares"
+    return "; ".join(f"{name}: " + ", ".join(vals) for name, vals in by_name.items()) + f" (by {sym}{' in ' + unit if unit else ''})"
+
+
+
+def decide(spec: ClaimSpec, table: SweepTable) -> Claim:
+    """The claim over every point of the table, at the paper's D_m (the report's verdict)."""
+    pts = _aggregate(spec, claim_points(spec, table))
+    conds = [c for _, c in pts for c in c]
+    ev = evidence(pts, spec.axis)
+    if spec.at_point:
+        ev = f"{spec.at_point}, at the first and (negated) at the last point: {ev}" if spec.pattern == CROSSOVER else \
+            f"{spec.at_point}, at the last point: {ev}"
+    return Claim(spec.claim_id, spec.figure, spec.text, ev, verdict(conds))
 
 
 # -- trajectory descriptors (Fig. 2) --------------------------------------------------------------
@@ -73,61 +498,31 @@ def trajectory_stats(q_m: np.ndarray, gn_m: np.ndarray, jammer_m: np.ndarray) ->
 
 
 def fig2_stats(summary: pd.DataFrame, results_dir: str | Path) -> pd.DataFrame:
-
+    """The summary's finished points with their trajectory descriptors (:func:`trajectory_stats`) and
+    trajectories (column ``q``, (N+1, 3) arrays), one row per point."""
     rows = []
     for _, r in _ok(summary).iterrows():
         sol, _, system = read_point(Path(results_dir) / r["point"])
         st = trajectory_stats(sol.q_m, system.gn_m, system.jammer_center_m)
-        rows.append({"label": r["label"], "jammer_radius_m": r["jammer_radius_m"], "point": r["point"], METRIC: r[METRIC], **st,
-                     "q": sol.q_m})
+        rows.append({**r.to_dict(), **st, "q": sol.q_m})
     return pd.DataFrame(rows)
 
 
-def _traj(stats: pd.DataFrame, label: str, radius: float):
-    rows = stats[(stats["label"] == label) & np.isclose(stats["jammer_radius_m"], radius)]
-    return None if rows.empty else rows.iloc[0]
+def _figure_claims(prefix: str, table: SweepTable) -> list[Claim]:
+    return [decide(spec, table) for spec in CLAIMS if spec.claim_id.startswith(prefix)]
 
 
 def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
     """Claims 2a-2f of Fig. 2 (L = 100, p_m = 30 dBm) from the trajectory descriptors of :func:`fig2_stats`.
 
-    2a: with D_m = 0 IRS-G hovers above the GN (at least 30 % of the slots within HOVER_RADIUS_M of it);
-    2b: IRS-M's path is at most STRAIGHT_RATIO x the straight line; 2c: w/o IRS keeps the largest mean
-    distance to the jammer; 2d: both IRS paths are shorter than w/o IRS's; 2e: with D_m = 20 the IRS-M
-    path comes closer to w/o IRS's than with D_m = 0; 2f: with D_m = 20 IRS-G's rate exceeds w/o IRS's.
+    2a: with D_m = 0 IRS-G hovers above the GN (at least HOVER_SHARE of the slots within HOVER_RADIUS_M
+    of it); 2b: IRS-M's path is at most STRAIGHT_RATIO x the straight line; 2c: w/o IRS keeps the largest
+    mean distance to the jammer; 2d: both IRS paths are shorter than w/o IRS's; 2e: with D_m = 20 the
+    IRS-M path comes closer to w/o IRS's than with D_m = 0; 2f: with D_m = 20 IRS-G's rate exceeds w/o IRS's.
     """
-    out = []
-    g0, m0, w0 = (_traj(stats, lbl, 0.0) for lbl in (G, M, W))
-    g20, m20, w20 = (_traj(stats, lbl, 20.0) for lbl in (G, M, W))
-    if g0 is not None:
-        out.append(Claim("2a", "Fig. 2(a)", "D_m = 0: IRS-G finally hovers directly above the GN.",
-                         f"share of slots within {HOVER_RADIUS_M:g} m of the GN: {g0.hover_share:.2f}",
-                         _verdict([g0.hover_share >= 0.3])))
-    if m0 is not None:
-        ratio = m0.path_length_m / m0.straight_length_m
-        out.append(Claim("2b", "Fig. 2(a)", "D_m = 0: IRS-M flies almost along the straight line q0 -> qN.",
-                         f"path length {m0.path_length_m:.0f} m = {ratio:.2f} x the straight {m0.straight_length_m:.0f} m",
-                         _verdict([ratio <= STRAIGHT_RATIO])))
-    if all(x is not None for x in (g0, m0, w0)):
-        d = {lbl: r.mean_jammer_distance_m for lbl, r in ((G, g0), (M, m0), (W, w0))}
-        out.append(Claim("2c", "Fig. 2(a)", "D_m = 0: w/o IRS keeps farthest from the jammer.",
-                         "mean distance to the jammer: " + ", ".join(f"{k}: {v:.0f} m" for k, v in d.items()),
-                         _verdict([d[W] >= max(d[G], d[M])])))
-        out.append(Claim("2d", "Fig. 2(a)", "D_m = 0: both IRS schemes shorten the flying path compared with w/o IRS.",
-                         f"path length IRS-G {g0.path_length_m:.0f} m, IRS-M {m0.path_length_m:.0f} m, w/o IRS {w0.path_length_m:.0f} m",
-                         _verdict([g0.path_length_m < w0.path_length_m, m0.path_length_m < w0.path_length_m])))
-    if all(x is not None for x in (m0, w0, m20, w20)):
-        def gap(a, b):
-            return float(np.mean(np.linalg.norm(a.q[:, :2] - b.q[:, :2], axis=1)))
-        g_0, g_20 = gap(m0, w0), gap(m20, w20)
-        out.append(Claim("2e", "Fig. 2(b)", "D_m = 20: IRS-M's trajectory becomes similar to w/o IRS's.",
-                         f"mean distance between the IRS-M and w/o IRS paths: {g_0:.1f} m at D_m = 0, {g_20:.1f} m at D_m = 20",
-                         _verdict([g_20 < g_0])))
-    if all(x is not None for x in (g20, w20)):
-        out.append(Claim("2f", "Fig. 2(b)", "D_m = 20: deploying the IRS near the GN is still helpful.",
-                         f"per-slot worst rate IRS-G {g20[METRIC]:.3f} vs w/o IRS {w20[METRIC]:.3f} bit/s/Hz",
-                         _verdict([g20[METRIC] > w20[METRIC]])))
-    return out
+    if PM_AXIS not in stats:
+        return [Claim(s.claim_id, s.figure, s.text, "no trajectories", NO_DATA) for s in CLAIMS if s.claim_id.startswith("2")]
+    return _figure_claims("2", SweepTable(stats, PM_AXIS))
 
 
 def fig3_claims(df: pd.DataFrame) -> list[Claim]:
@@ -137,69 +532,18 @@ def fig3_claims(df: pd.DataFrame) -> list[Claim]:
     highest (a crossover); 3c: every scheme's rate is lower at D_m = 20 than at D_m = 0; 3d: with
     D_m = 20 IRS-M is below w/o IRS; 3e: with D_m = 20 IRS-G is the best of the three.
     """
-    x = "jammer_power_dbm"
-    g0, m0, w0 = (_series(df, lbl, 0.0, x) for lbl in (G, M, W))
-    g20, m20, w20 = (_series(df, lbl, 20.0, x) for lbl in (G, M, W))
-    out = []
-    common = g0.index.intersection(m0.index).intersection(w0.index)
-    out.append(Claim("3a", "Fig. 3", "D_m = 0: IRS-G and IRS-M both beat w/o IRS.",
-                     f"IRS-G {_fmt(g0)}; IRS-M {_fmt(m0)}; w/o IRS {_fmt(w0)} (p_m dBm: bit/s/Hz)",
-                     _verdict([g0[p] > w0[p] for p in common] + [m0[p] > w0[p] for p in common])))
-    if len(common) >= 2:
-        lo, hi = common.min(), common.max()
-        out.append(Claim("3b", "Fig. 3", "D_m = 0: IRS-G is ahead at low p_m, IRS-M at high p_m (a crossover).",
-                         f"at {lo:g} dBm IRS-G {g0[lo]:.3f} vs IRS-M {m0[lo]:.3f}; at {hi:g} dBm IRS-G {g0[hi]:.3f} vs IRS-M {m0[hi]:.3f}",
-                         _verdict([g0[lo] > m0[lo], m0[hi] > g0[hi]])))
-    flags, ev = [], []
-    for lbl, s0, s20 in ((G, g0, g20), (M, m0, m20), (W, w0, w20)):
-        both = s0.index.intersection(s20.index)
-        flags += [s20[p] < s0[p] for p in both]
-        ev.append(f"{lbl}: {sum(s20[p] < s0[p] for p in both)}/{len(both)} points lower")
-    out.append(Claim("3c", "Fig. 3", "D_m = 20: the rates of all three schemes decrease compared with D_m = 0.", "; ".join(ev), _verdict(flags)))
-    common20 = g20.index.intersection(m20.index).intersection(w20.index)
-    out.append(Claim("3d", "Fig. 3", "D_m = 20: IRS-M becomes lower than w/o IRS.",
-                     f"IRS-M {_fmt(m20)}; w/o IRS {_fmt(w20)}", _verdict([m20[p] < w20[p] for p in common20])))
-    out.append(Claim("3e", "Fig. 3", "D_m = 20: IRS-G stays the best scheme.",
-                     f"IRS-G {_fmt(g20)}", _verdict([g20[p] >= max(m20[p], w20[p]) for p in common20])))
-    return out
+    return _figure_claims("3", SweepTable(df, PM_AXIS))
 
 
 def fig4_claims(df: pd.DataFrame) -> list[Claim]:
     """Claims 4a-4d of Fig. 4 (rate versus L) from the sweep summary.
 
-    4a: with D_m = 0 IRS-M rises and saturates (the last L step gives less than SATURATION_SHARE of
-    the whole gain); 4b: IRS-G rises at every step; 4c: with D_m = 20 IRS-G is above both others at
-    every L and rises from the first to the last L; 4d: with D_m = 20 IRS-M is below w/o IRS at every
-    L and falls from the first to the last L.
+    4a: with D_m = 0 IRS-M rises and saturates (at the largest L, the last L step gives less than
+    SATURATION_SHARE of the rise since the smallest L); 4b: IRS-G rises at every step; 4c: with
+    D_m = 20 IRS-G is above both others at every L and above its rate at the smallest L; 4d: with
+    D_m = 20 IRS-M is below w/o IRS at every L and below its rate at the smallest L.
     """
-    x = "n_elements"
-    g0, m0 = _series(df, G, 0.0, x), _series(df, M, 0.0, x)
-    g20, m20 = _series(df, G, 20.0, x), _series(df, M, 20.0, x)
-    w0, w20 = _series(df, W, 0.0, x), _series(df, W, 20.0, x)
-    out = []
-    if len(m0) >= 3:
-        total = m0.iloc[-1] - m0.iloc[0]
-        last = m0.iloc[-1] - m0.iloc[-2]
-        share = last / total if total > 0 else float("nan")
-        out.append(Claim("4a", "Fig. 4", "D_m = 0: IRS-M increases at first, then saturates in L.",
-                         f"IRS-M {_fmt(m0)} (L: bit/s/Hz); last step gives {share:.2f} of the total gain",
-                         _verdict([total > 0, bool(share < SATURATION_SHARE)])))
-    if len(g0) >= 2:
-        out.append(Claim("4b", "Fig. 4", "D_m = 0: IRS-G keeps a steady growth in L.",
-                         f"IRS-G {_fmt(g0)}", _verdict([bool(d > 0) for d in np.diff(g0.values)])))
-    if len(g20) >= 2 and len(w20):
-        wv = float(w20.iloc[0])
-        common = g20.index.intersection(m20.index)
-        out.append(Claim("4c", "Fig. 4", "D_m = 20: IRS-G is far above the other two and still benefits from larger L.",
-                         f"IRS-G {_fmt(g20)}; IRS-M {_fmt(m20)}; w/o IRS {wv:.3f}",
-                         _verdict([g20[p] > max(m20[p], wv) for p in common] + [bool(g20.iloc[-1] > g20.iloc[0])])))
-    if len(m20) >= 2 and len(w20):
-        wv = float(w20.iloc[0])
-        out.append(Claim("4d", "Fig. 4", "D_m = 20: IRS-M is below w/o IRS and even decreases as L grows.",
-                         f"IRS-M {_fmt(m20)}; w/o IRS {wv:.3f}",
-                         _verdict([bool(v < wv) for v in m20.values] + [bool(m20.iloc[-1] < m20.iloc[0])])))
-    del w0
-    return out
+    return _figure_claims("4", SweepTable(df, L_AXIS))
 
 
 def all_claims(results_dir: str | Path) -> list[Claim]:

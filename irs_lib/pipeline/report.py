@@ -26,7 +26,7 @@ import pandas as pd
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
-from irs_lib.pipeline.claims import all_claims
+from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
 from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
@@ -40,7 +40,6 @@ SWEEPS = ["fig2", "fig3", "fig4", "robustness"]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc", "rerun-sdk", "dask", "distributed"]
-VERDICT_COLOR = {"holds": "#d8f0d8", "partly": "#fff3c4", "does not hold": "#f6d0d0", "no data": "#eeeeee"}
 
 
 def _table(df: pd.DataFrame, cls: str = "") -> str:

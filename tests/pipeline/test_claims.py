@@ -62,3 +62,45 @@ def test_trajectory_stats():
     st = trajectory_stats(q, np.array([200.0, 100.0, 0.0]), np.array([250.0, 50.0, 0.0]))
     assert np.isclose(st["path_length_m"], 100 + np.hypot(100, 100) + 0 + np.hypot(200, 100))
     assert st["hover_share"] == 0.5
+
+
+def test_verdict_vocabulary_from_the_certified_bracket():
+    from irs_lib.pipeline.claims import (
+        FAILS,
+        HOLDS,
+        HOLDS_BRACKET,
+        HOLDS_CERTIFIED,
+        Condition,
+        Quantity,
+        certified,
+        exact,
+        verdict,
+    )
+
+    def gt(a_found, a_lb, b_found, b_lb):
+        return Condition("A > B", Quantity(a_found, a_lb), ">", Quantity(b_found, b_lb), "bit/s/Hz")
+
+    # A's lower bound above B's found value: the true values are ordered whatever the search missed
+    assert verdict([gt(2.0, 1.6, 1.5, 1.4)]) == HOLDS_CERTIFIED and certified([gt(2.0, 1.6, 1.5, 1.4)]) is True
+    # the lower bound crosses B's found value: only the found values order them
+    assert verdict([gt(2.0, 1.45, 1.5, 1.4)]) == HOLDS_BRACKET and certified([gt(2.0, 1.45, 1.5, 1.4)]) is False
+    # no bound column: no bracket
+    nan = float("nan")
+    assert verdict([gt(2.0, nan, 1.5, nan)]) == HOLDS and certified([gt(2.0, nan, 1.5, nan)]) is None
+    # exact descriptors: holds, no bracket involved
+    assert verdict([Condition("x <= 1.1", exact(1.05), "<=", exact(1.1))]) == HOLDS
+    # a failure decided by the bounds, and the negation of a certified "holds"
+    fail = gt(1.0, 0.9, 1.5, 1.2)
+    assert verdict([fail]) == FAILS and fail.decided is True
+    assert fail.negated().holds and verdict([fail.negated()]) == HOLDS_CERTIFIED
+    assert not gt(1.0, 0.9, 1.5, 0.95).decided
+
+
+def test_certified_verdict_follows_the_lower_bound_column():
+    df = _fig3([5, 3, 2], [4, 3.5, 3], [3, 1, 0.5], [4, 2, 1], [2, 0.5, 0.2], [2.5, 0.8, 0.4])
+    df["rate_per_slot_worst_lower_bound_bps_hz"] = df[METRIC] - 0.01
+    assert _verdicts(fig3_claims(df))["3e"] == "holds, certified"
+    # IRS-G's bound at one p_m drops below IRS-M's found value: 3e holds only within the bracket
+    sel = (df.label == G) & (df.jammer_radius_m == 20) & (df.jammer_power_dbm == 0)
+    df.loc[sel, "rate_per_slot_worst_lower_bound_bps_hz"] = 0.6
+    assert _verdicts(fig3_claims(df))["3e"] == "holds within the bracket"
