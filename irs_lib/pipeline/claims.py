@@ -47,7 +47,7 @@ RATE_UNIT = "bit/s/Hz"
 HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS = "holds, certified", "holds within the bracket", "holds"
 PARTLY, FAILS, NO_DATA = "partly", "does not hold", "no data"
 VERDICTS = (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS, PARTLY, FAILS, NO_DATA)
-VERDICT_COLOR = {HOLDS_CERTIFIED: "#8fd18f", HOLDS_BRACKET: "#c4e8c4", HOLDS: "#d8f0d8", PARTLY: "#fff3c4",
+VERDICT_COLOR = {HOLDS_CERTIFIED: "#7cc47c", HOLDS_BRACKET: "#cde8a4", HOLDS: "#cfe8e3", PARTLY: "#fff3c4",
                  FAILS: "#f6d0d0", NO_DATA: "#eeeeee"}
 
 # how a claim's per-point conditions decide the claim over the whole axis
