@@ -12,6 +12,7 @@ scenario:
     position_m: [201.0, 100.0, 5.0]     # paper: IRS-G; IRS-M is (251, 50, 5)
     lx: 10
     lz: 10                              # paper: L = 100
+  cascade_convention: paper             # paper: h_gr^H Gamma h_ru as printed (eq. 9-10)
 radio:
   p_avg_dbm: 30.0                       # paper: p_bar
   p_max_dbm: 31.76                      # paper: p_max (1.5 W)
@@ -48,7 +49,14 @@ evaluation:
   refine_candidates: 4
   refine_iterations: 40
   seed: 7
+  channel_model: far_field              # paper: eq. (7)-(8); spherical is the exact-distance ablation
 assumptions:
+  scenario.cascade_convention: >-
+    The paper prints the reflected amplitude as h_xr^H Gamma h_ru, i.e. conj(h_xr,l) h_ru,l per element,
+    while the physical wave accumulates both path phases (h_xr,l h_ru,l). For the GN alone the phases
+    absorb the difference (the same optimum), but with a jammer it rotates each element's reflected
+    jamming differently, so the designs differ (docs/model.md). The printed form is kept; `physical`
+    is the ablation.
   mobility.flight_time_s: >-
     The paper gives no flight time. 50 s (N = 100 slots of 0.5 s) lets the UAV cover the ~447 m path
     q0 -> above the GN -> qN (15 slots at 30 m a slot) and still hover for most of the flight.

@@ -34,4 +34,5 @@ def resolve(params: Params) -> System:
         q_end_m=np.asarray(sc.q_end_m, dtype=float),
         uav_height_m=float(sc.uav_height_m),
         jammer_irs_min_distance_m=float(ev.jammer_irs_min_distance_m),
+        cascade_convention=str(sc.cascade_convention),
     )

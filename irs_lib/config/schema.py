@@ -20,6 +20,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from irs_lib.model.gains import CASCADE_CONVENTIONS, CHANNEL_MODELS
 from irs_lib.model.jammer import admissible_fraction
 from irs_lib.solvers.phases.methods import P2_METHODS
 
@@ -83,6 +84,9 @@ class ScenarioParams(_Strict):
     jammer_center_m: Vec3 = Field(description="centre of the jammer's uncertainty hemisphere, metres")
     jammer_radius_m: NonNegativeFloat = Field(description="hemisphere radius D_m, metres (0: location known)")
     irs: IrsParams | None = Field(default=None, description="the IRS, or null for schemes without one")
+    cascade_convention: Literal[CASCADE_CONVENTIONS] = Field(
+        default="paper", description="reflected coefficient of element l: paper = conj(h_xr,l) h_ru,l (the printed "
+                                     "h_xr^H Gamma h_ru), physical = h_xr,l h_ru,l (the two path phases add)")
 
 
 class RadioParams(_Strict):
@@ -157,6 +161,9 @@ class EvaluationParams(_Strict):
     refine_candidates: int = Field(ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
     refine_iterations: int = Field(ge=0, le=10_000, description="compass-search iterations of the local refinement")
     seed: int = Field(ge=0, le=2**32 - 1, description="seed of the evaluator's samples (independent of the design's)")
+    channel_model: Literal[CHANNEL_MODELS] = Field(
+        default="far_field", description="IRS channel of the evaluator: far_field (eq. 7-8, as the designs) | spherical "
+                                         "(each element at its own distance, irs_lib.model.spherical)")
 
 
 def _unique_non_empty(name: str, values: list) -> list:

@@ -16,7 +16,9 @@ From a solution (q, p, theta) and the true channel model it computes, each under
 
 By construction per-slot worst <= static worst <= the average rate at every sampled position (the
 nominal one and the Monte Carlo ones included). The evaluator draws its own samples (its own seed),
-never the design's.
+never the design's. Every gain is computed under ``settings.channel_model`` (far_field: eq. 7-8, as
+the designs; spherical: each element at its own distance, :mod:`irs_lib.model.spherical`), the one
+switch passed to the gain functions and to :func:`jamming_gain_upper_bound`.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from irs_lib.config.schema import EvaluationParams
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
+from irs_lib.model.spherical import spherical_jamming_gain_upper_bound
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
 
@@ -76,7 +79,7 @@ class Evaluation:
         }
 
 
-def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
+def jamming_gain_upper_bound(system: System, uav_m: np.ndarray, channel_model: str = "far_field") -> np.ndarray:
     """Certified upper bound on g_m[n] over all admissible jammer positions, (N,).
 
     |h_mu + h_mr^H Gamma h_ru| <= |h_mu| + sum_l |h_mr,l| |h_ru,l|
@@ -84,9 +87,13 @@ def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
     with d_mu,min the distance from the UAV to the hemisphere and d_mr,min the closest admissible
     jammer-IRS distance (triangle inequality; holds for any phases). With D_m = 0 the region is one
     point and the bound is the exact gain there (no IRS) or the constructive sum (with one).
+    Under the spherical channel model each element has its own distances
+    (:func:`irs_lib.model.spherical.spherical_jamming_gain_upper_bound`).
     """
     region = JammerRegion.from_system(system)
     uav = np.asarray(uav_m, dtype=float)
+    if channel_model == "spherical":
+        return spherical_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
     d_mu = np.maximum(region.closest_distance_m(uav), 1e-12)
     amp = np.sqrt(system.rho) / d_mu
     if system.n_elements:
@@ -124,10 +131,11 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
     region = JammerRegion.from_system(system)
-    g0 = signal_gain(system, uav, theta)                                   # (N,)
+    model = settings.channel_model
+    g0 = signal_gain(system, uav, theta, model)                            # (N,)
 
     def gains_shared(pts):                                                 # (M, 3) -> (N, M)
-        return channel_gain(system, uav, theta, pts)
+        return channel_gain(system, uav, theta, pts, model)
 
     def rates_from_gain(gm):                                               # (N, ...) -> (N, ...)
         shape = (n,) + (1,) * (gm.ndim - 1)
@@ -188,7 +196,7 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
         def slot_gain(pts):                                                # (N*c, K, 3) -> (N*c, K)
             k = pts.shape[1]
             per_slot = pts.reshape(n, c * k, 3)
-            return channel_gain(system, uav, theta, per_slot).reshape(n * c, k)
+            return channel_gain(system, uav, theta, per_slot, model).reshape(n * c, k)
 
         xr, fr = _compass_maximise(slot_gain, x0.reshape(n * c, 3), region, step0, settings.refine_iterations)
         x0, f0 = xr.reshape(n, c, 3), fr.reshape(n, c)
@@ -199,7 +207,7 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
     gm_worst = np.maximum(gm_worst, gains_shared(static_pos[None, :])[:, 0])
     rate_worst_slots = rates_from_gain(gm_worst)
 
-    gm_ub = jamming_gain_upper_bound(system, uav)
+    gm_ub = jamming_gain_upper_bound(system, uav, model)
     rate_lb = float(np.mean(rates_from_gain(gm_ub)))
 
     return Evaluation(

@@ -3,13 +3,21 @@
 For a transmitter at position x (the GN or a jammer) and the UAV at q[n] the received amplitude is
     h_xu[n] + h_xr^H Gamma[n] h_ru[n] = sum_l conj(h_xr,l) h_ru,l[n] e^{j theta_l[n]} + h_xu[n]
                                       = w[n] @ s[n],
-with the link vector w = [conj(h_xr) * h_ru, h_xu] in C^{L+1} and s = [e^{j theta}, 1] (the direct
-path is the last entry). The gain is |w @ s|^2 (eq. 9 for the GN, eq. 10 for the jammer). The
-conjugate on h_xr is the paper's printed form (h_gr^H Gamma h_ru); it fixes the sign convention of
-the phases. For the GN alone the phases absorb it (the same optimum), but not with a jammer: it
-rotates each element's reflected jamming by 2 (arg h_mr,l - arg h_gr,l), which varies with the
-element and the jammer's position, so it changes the relative phase of direct and reflected jamming
-(docs/model.md).
+with the link vector w = [c(h_xr) * h_ru, h_xu] in C^{L+1} and s = [e^{j theta}, 1] (the direct
+path is the last entry). The gain is |w @ s|^2 (eq. 9 for the GN, eq. 10 for the jammer).
+
+c(h_xr) is the transmitter-IRS factor of the cascade, :func:`cascade_factor`, set by
+``System.cascade_convention``: ``paper`` (the default) is the printed form h_gr^H Gamma h_ru,
+c = conj(h_xr), which fixes the sign convention of the phases; ``physical`` is c = h_xr, the two
+path phases add (the wave accumulates -k0 (d_xr,l + d_ru,l)). For the GN alone the phases absorb
+the difference (theta_phys = theta - 2 arg h_gr: the same achievable gains, the same optimum), but
+not with a jammer: it rotates each element's reflected jamming by 2 (arg h_mr,l - arg h_gr,l), which
+varies with the element and the jammer's position, so it changes the relative phase of direct and
+reflected jamming (docs/model.md).
+
+Every gain takes ``channel_model``: ``far_field`` (eq. 7-8, :func:`irs_lib.model.channels.irs_channel`,
+what the designs use) or ``spherical`` (each element at its own distance,
+:func:`irs_lib.model.spherical.spherical_irs_channel`, for evaluation).
 """
 
 from __future__ import annotations
@@ -19,7 +27,30 @@ import numpy as np
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.channels import irs_channel, los_channel
 from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.model.spherical import spherical_irs_channel
 from irs_lib.model.system import System
+
+CASCADE_CONVENTIONS = ("paper", "physical")
+IRS_CHANNEL_MODELS = {"far_field": irs_channel, "spherical": spherical_irs_channel}
+CHANNEL_MODELS = tuple(IRS_CHANNEL_MODELS)
+FAR_FIELD = "far_field"
+
+
+def cascade_factor(system: System, h_xr: np.ndarray) -> np.ndarray:
+    """c(h_xr), the transmitter-IRS factor of each element's cascaded coefficient c_l h_ru,l e^{j theta_l}:
+    conj(h_xr) for ``paper`` (eq. 9-10 as printed), h_xr for ``physical``; (..., L) -> (..., L)."""
+    if system.cascade_convention == "paper":
+        return np.conj(h_xr)
+    if system.cascade_convention == "physical":
+        return h_xr
+    raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, got {system.cascade_convention!r}")
+
+
+def _irs_channel(channel_model: str):
+    try:
+        return IRS_CHANNEL_MODELS[channel_model]
+    except KeyError:
+        raise ConfigError(f"channel_model must be one of {', '.join(CHANNEL_MODELS)}, got {channel_model!r}") from None
 
 
 def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
@@ -29,7 +60,7 @@ def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
     return np.concatenate([np.exp(1j * theta), ones], axis=-1)
 
 
-def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, channel_model: str = FAR_FIELD) -> np.ndarray:
     """Link vectors w of a transmitter towards the UAV at each slot.
 
     uav_m: (N, 3) UAV positions q[1..N]. tx_m: (3,) one transmitter, (M, 3) transmitters shared by
@@ -45,15 +76,17 @@ def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndar
         uav_b, tx_b = uav[:, None, :], tx
     else:
         raise ConfigError(f"tx_m must have shape (3,), (M, 3) or (N, K, 3), got {tx.shape}")
+    channel = _irs_channel(channel_model)
     direct = los_channel(tx_b, uav_b, system.rho, system.wavelength_m)
-    h_ru = irs_channel(uav_b, system)          # (N, [1,] L)
-    h_xr = irs_channel(tx_b, system)           # ([N|1], [M|K], L) or (L,)
-    reflected = np.conj(h_xr) * h_ru
+    h_ru = channel(uav_b, system)              # (N, [1,] L)
+    h_xr = channel(tx_b, system)               # ([N|1], [M|K], L) or (L,)
+    reflected = cascade_factor(system, h_xr) * h_ru
     direct = np.broadcast_to(direct, reflected.shape[:-1])
     return np.concatenate([reflected, direct[..., None]], axis=-1)
 
 
-def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray,
+                       channel_model: str = FAR_FIELD) -> np.ndarray:
     """Complex amplitude w @ s per slot (and per transmitter), same shapes as :func:`link_vectors` less the last axis.
 
     For many transmitters shared by all slots ((M, 3)) the reflected part is one matrix product
@@ -66,25 +99,27 @@ def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_
         direct = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)  # (N, M)
         if system.n_elements == 0:
             return direct
-        c = np.exp(1j * theta) * irs_channel(uav, system)          # (N, L)
-        h_xr = irs_channel(tx, system)                              # (M, L)
-        return direct + (np.conj(h_xr) @ c.T).T
-    w = link_vectors(system, uav, tx)
+        channel = _irs_channel(channel_model)
+        c = np.exp(1j * theta) * channel(uav, system)               # (N, L)
+        h_xr = channel(tx, system)                                  # (M, L)
+        return direct + (cascade_factor(system, h_xr) @ c.T).T
+    w = link_vectors(system, uav, tx, channel_model)
     s = unit_modulus_vector(theta)
     if tx.ndim == 3:
         s = s[:, None, :]
     return np.sum(w * s, axis=-1)
 
 
-def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
+def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray,
+                 channel_model: str = FAR_FIELD) -> np.ndarray:
     """|h_xu + h_xr^H Gamma h_ru|^2, eq. (9)-(10): gain of each slot (and transmitter), linear."""
-    amp = received_amplitude(system, uav_m, theta, tx_m)
+    amp = received_amplitude(system, uav_m, theta, tx_m, channel_model)
     return amp.real**2 + amp.imag**2
 
 
-def signal_gain(system: System, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def signal_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, channel_model: str = FAR_FIELD) -> np.ndarray:
     """g0[n] of eq. (9); uav_m (N, 3), theta (N, L) -> (N,)."""
-    return channel_gain(system, uav_m, theta, system.gn_m)
+    return channel_gain(system, uav_m, theta, system.gn_m, channel_model)
 
 
 def aligned_phases(w: np.ndarray) -> np.ndarray:
@@ -101,9 +136,9 @@ def aligned_phases(w: np.ndarray) -> np.ndarray:
 def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0):
     """The (N, M, L+1) link vectors of M transmitters shared by all slots, times ``scale``, in factored
     form (:class:`irs_lib.model.jamming_samples.FactoredJamming`): equal to scale * link_vectors(system, uav_m, tx_m)
-    without forming the array."""
+    without forming the array (far-field channels, the system's cascade convention)."""
 
     uav = np.asarray(uav_m, dtype=float)
     tx = np.asarray(tx_m, dtype=float)
     h_mu = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)    # (N, M)
-    return FactoredJamming(irs_channel(tx, system), irs_channel(uav, system), h_mu, scale)
+    return FactoredJamming(cascade_factor(system, irs_channel(tx, system)), irs_channel(uav, system), h_mu, scale)

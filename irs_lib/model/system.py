@@ -9,7 +9,7 @@ change.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import MISSING, dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -21,6 +21,8 @@ class System:
 
     Positions are float64 arrays of shape (3,), metres; ``irs_m`` is None without an IRS (then
     ``irs_lx = irs_lz = 0``). Powers in watts, ``rho`` the linear path gain at 1 m, ``n_slots`` = N.
+    ``cascade_convention``: "paper" (the printed h_xr^H Gamma h_ru) or "physical" (the two path
+    phases add), :func:`irs_lib.model.gains.cascade_factor`.
     """
 
     gn_m: np.ndarray
@@ -43,6 +45,7 @@ class System:
     q_end_m: np.ndarray
     uav_height_m: float
     jammer_irs_min_distance_m: float
+    cascade_convention: str = "paper"
 
     @property
     def n_elements(self) -> int:
@@ -69,17 +72,22 @@ class System:
 
     @classmethod
     def from_resolved_dict(cls, d: dict[str, Any]) -> "System":
-        """Inverse of :meth:`resolved_dict` (used when a solution directory is read back)."""
-        return cls(**{f.name: _from_json(f.type, d[f.name]) for f in fields(cls)})
+        """Inverse of :meth:`resolved_dict` (used when a solution directory is read back); a field with
+        a default that the dictionary lacks (written before the field existed) takes its default."""
+        return cls(**{f.name: _from_json(f.type, d[f.name]) for f in fields(cls)
+                      if f.name in d or f.default is MISSING})
+
+
+_SCALARS = {"int": int, "float": float, "str": str}
 
 
 def _to_json(type_name: str, value):
     if "ndarray" in type_name:
         return None if value is None else [float(x) for x in value]
-    return int(value) if type_name == "int" else float(value)
+    return _SCALARS[type_name](value)
 
 
 def _from_json(type_name: str, value):
     if "ndarray" in type_name:
         return None if value is None else np.asarray(value, dtype=float)
-    return int(value) if type_name == "int" else float(value)
+    return _SCALARS[type_name](value)

@@ -26,7 +26,7 @@ def test_resolved_dict_has_exactly_the_documented_keys(paper):
     _, s = paper
     keys = {"gn_m", "jammer_center_m", "jammer_radius_m", "irs_m", "irs_lx", "irs_lz", "wavelength_m", "element_spacing_m",
             "rho", "noise_w", "jammer_power_w", "p_avg_w", "p_max_w", "v_max_mps", "dt_s", "n_slots", "q_start_m",
-            "q_end_m", "uav_height_m", "jammer_irs_min_distance_m"}
+            "q_end_m", "uav_height_m", "jammer_irs_min_distance_m", "cascade_convention"}
     assert set(s.resolved_dict()) == keys
 
 
@@ -74,8 +74,12 @@ def test_resolved_dict_round_trips_through_json(paper):
     _, s = paper
     back = System.from_resolved_dict(json.loads(json.dumps(s.resolved_dict())))
     for f in fields(System):
-        assert np.array_equal(np.asarray(getattr(back, f.name), dtype=float), np.asarray(getattr(s, f.name), dtype=float)), f.name
-        assert type(getattr(back, f.name)) is type(getattr(s, f.name)), f.name
+        a, b = getattr(back, f.name), getattr(s, f.name)
+        assert (a == b) if isinstance(b, str) else np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)), f.name
+        assert type(a) is type(b), f.name
+    # a config.json written before cascade_convention existed reads back with the paper's convention
+    old = {k: v for k, v in s.resolved_dict().items() if k != "cascade_convention"}
+    assert System.from_resolved_dict(old).cascade_convention == "paper"
 
 
 def test_no_irs_system_round_trips(paper):

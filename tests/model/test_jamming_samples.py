@@ -1,4 +1,7 @@
+from dataclasses import replace
+
 import numpy as np
+import pytest
 
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jammer import design_samples
@@ -17,8 +20,10 @@ def _data(rng, n=6, t=30):
     return s, uav, samples
 
 
-def test_factored_form_equals_the_explicit_vectors(rng):
+@pytest.mark.parametrize("convention", ["paper", "physical"])
+def test_factored_form_equals_the_explicit_vectors(rng, convention):
     s, uav, samples = _data(rng)
+    s = replace(s, cascade_convention=convention)
     dense = 3.0 * link_vectors(s, uav, samples)
     fac = factored_link_vectors(s, uav, samples, 3.0)
     assert fac.shape == dense.shape
