@@ -27,6 +27,7 @@ from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
 from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
+from irs_lib.pipeline.mechanisms import above_gn_m, jamming_noise_crossover_dbm
 from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
@@ -114,9 +115,9 @@ def regime_note(results_dir: Path) -> str:
     if ok.empty:
         return ""
     _, _, s = read_point(results_dir / "fig3" / ok.iloc[0]["point"])
-    above_gn = np.array([s.gn_m[0], s.gn_m[1], s.uav_height_m])
+    above_gn = above_gn_m(s)
     d = float(np.linalg.norm(above_gn - s.jammer_center_m))
-    pm_star_dbm = float(w_to_dbm(s.noise_w * d**2 / s.rho))
+    pm_star_dbm = float(jamming_noise_crossover_dbm(s, above_gn))
     return (f"With the UAV above the GN ({d:.0f} m from the jammer's centre) the direct jamming p_m rho / d^2 equals the "
             f"noise power {float(w_to_dbm(s.noise_w)):.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link is "
             f"noise-limited, above it jamming-limited. The Fig. 3 axis spans {ok['jammer_power_dbm'].min():g} to "
