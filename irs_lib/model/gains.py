@@ -46,6 +46,16 @@ def cascade_factor(system: System, h_xr: np.ndarray) -> np.ndarray:
     raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, got {system.cascade_convention!r}")
 
 
+def phases_for_convention(system: System, theta: np.ndarray, convention: str) -> np.ndarray:
+    """The phases that give, under ``convention``, the GN's gains that ``theta`` gives under the system's
+    own convention: theta -/+ 2 arg h_gr (paper -> physical / physical -> paper; far-field h_gr).
+    theta (..., L) radians -> (..., L) in [0, 2 pi). The jammer's gains differ (module docstring)."""
+    if convention not in CASCADE_CONVENTIONS or system.cascade_convention not in CASCADE_CONVENTIONS:
+        raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, got {convention!r}")
+    sign = {("paper", "physical"): -2.0, ("physical", "paper"): 2.0}.get((system.cascade_convention, convention), 0.0)
+    return np.mod(np.asarray(theta, dtype=float) + sign * np.angle(irs_channel(system.gn_m, system)), 2.0 * np.pi)
+
+
 def _irs_channel(channel_model: str):
     try:
         return IRS_CHANNEL_MODELS[channel_model]

@@ -318,8 +318,9 @@ def _c2e(t, x, r):
                       exact(path_gap_m(m20["q"], w20["q"])), "<", exact(path_gap_m(m0["q"], w0["q"])), "m")]
 
 
-def _c3b(t, x, r):
-    return _rate_gt(G, M)(t, x, r)
+def _c3a(t, x, r):
+    both = [_rate_gt(G, W)(t, x, r), _rate_gt(M, W)(t, x, r)]
+    return [] if not all(both) else both[0] + both[1]
 
 
 def _c3c(t, x, r):
@@ -412,10 +413,9 @@ CLAIMS: tuple[ClaimSpec, ...] = (
               trajectory=True),
     ClaimSpec("2f", _F2B, "D_m = 20: deploying the IRS near the GN is still helpful.", PM_AXIS, D_ROBUST, (G, W), _rate_gt(G, W),
               trajectory=True),
-    ClaimSpec("3a", "Fig. 3", "D_m = 0: IRS-G and IRS-M both beat w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W),
-              lambda t, x, r: _rate_gt(G, W)(t, x, r) + _rate_gt(M, W)(t, x, r)),
+    ClaimSpec("3a", "Fig. 3", "D_m = 0: IRS-G and IRS-M both beat w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W), _c3a),
     ClaimSpec("3b", "Fig. 3", "D_m = 0: IRS-G is ahead at low p_m, IRS-M at high p_m (a crossover).", PM_AXIS, D_KNOWN, (G, M),
-              _c3b, pattern=CROSSOVER, at_point="IRS-G ahead of IRS-M"),
+              _rate_gt(G, M), pattern=CROSSOVER, at_point="IRS-G ahead of IRS-M"),
     ClaimSpec("3c", "Fig. 3", "D_m = 20: the rates of all three schemes decrease compared with D_m = 0.", PM_AXIS, None, (G, M, W),
               _c3c),
     ClaimSpec("3d", "Fig. 3", "D_m = 20: IRS-M becomes lower than w/o IRS.", PM_AXIS, D_ROBUST, (M, W), _c3d),

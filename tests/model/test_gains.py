@@ -8,6 +8,7 @@ from irs_lib.model.gains import (
     aligned_phases,
     channel_gain,
     link_vectors,
+    phases_for_convention,
     received_amplitude,
     signal_gain,
     unit_modulus_vector,
@@ -77,6 +78,10 @@ def test_physical_convention_has_the_same_signal_only_optimum(paper, rng):
     h_gr_arg = np.angle(irs_channel(s.gn_m, s))                                     # (L,)
     theta = rng.uniform(0, 2 * np.pi, size=(6, s.n_elements))
     assert np.allclose(signal_gain(phys, uav, theta - 2 * h_gr_arg), signal_gain(s, uav, theta), rtol=1e-12)
+    mapped = phases_for_convention(s, theta, "physical")
+    assert np.allclose(signal_gain(phys, uav, mapped), signal_gain(s, uav, theta), rtol=1e-12)
+    assert np.allclose(np.exp(1j * phases_for_convention(phys, mapped, "paper")), np.exp(1j * theta))
+    assert np.allclose(phases_for_convention(s, theta, "paper"), np.mod(theta, 2 * np.pi))
     w_paper, w_phys = link_vectors(s, uav, s.gn_m), link_vectors(phys, uav, s.gn_m)
     best_paper = signal_gain(s, uav, aligned_phases(w_paper))
     best_phys = signal_gain(phys, uav, aligned_phases(w_phys))
