@@ -19,6 +19,11 @@ true channel model, each under its own name:
 boundary surface, then a compass refinement) with its own seed: Algorithm 2 accepts or rejects its
 steps on it (``design.acceptance_seed``), so the numbers a design was selected on are never the
 numbers that are reported. The admissible region: docs/admissible_region.md.
+Every gain of the sampled search is computed under ``settings.channel_model`` (far_field: eq. 7-8, as
+the designs; spherical: each element at its own distance, :mod:`irs_lib.model.spherical`), the one
+switch passed to the gain functions and to :func:`jamming_gain_upper_bound`. The branch and bound
+is derived for the far-field model only: with ``spherical`` the reported worst cases come from the
+sampled search (seed ``evaluation.seed``) and are marked ``evaluator: sampled`` (not certified).
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
 from irs_lib.model.solution import Solution
+from irs_lib.model.spherical import spherical_jamming_gain_upper_bound
 from irs_lib.model.system import System
 
 _DIRECTIONS = np.concatenate([np.eye(3), -np.eye(3)])  # compass directions, (6, 3)
@@ -98,7 +104,7 @@ class Evaluation:
         }
 
 
-def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
+def jamming_gain_upper_bound(system: System, uav_m: np.ndarray, channel_model: str = "far_field") -> np.ndarray:
     """Certified upper bound on g_m[n] over all admissible jammer positions, (N,).
 
     |h_mu + h_mr^H Gamma h_ru| <= |h_mu| + sum_l |h_mr,l| |h_ru,l|
@@ -106,9 +112,13 @@ def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
     with d_mu,min the distance from the UAV to the hemisphere and d_mr,min the closest admissible
     jammer-IRS distance (triangle inequality; holds for any phases). With D_m = 0 the region is one
     point and the bound is the exact gain there (no IRS) or the constructive sum (with one).
+    Under the spherical channel model each element has its own distances
+    (:func:`irs_lib.model.spherical.spherical_jamming_gain_upper_bound`).
     """
     region = JammerRegion.from_system(system)
     uav = np.asarray(uav_m, dtype=float)
+    if channel_model == "spherical":
+        return spherical_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
     d_mu = np.maximum(region.closest_distance_m(uav), 1e-12)
     amp = np.sqrt(system.rho) / d_mu
     if system.n_elements:
@@ -151,10 +161,11 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
     region = JammerRegion.from_system(system)
-    g0 = signal_gain(system, uav, theta)                                   # (N,)
+    model = settings.channel_model
+    g0 = signal_gain(system, uav, theta, model)                            # (N,)
 
     def gains_shared(pts):                                                 # (M, 3) -> (N, M)
-        return channel_gain(system, uav, theta, pts)
+        return channel_gain(system, uav, theta, pts, model)
 
     def rates_from_gain(gm):                                               # (N, ...) -> (N, ...)
         shape = (n,) + (1,) * (gm.ndim - 1)
@@ -215,7 +226,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
         def slot_gain(pts):                                                # (N*c, K, 3) -> (N*c, K)
             k = pts.shape[1]
             per_slot = pts.reshape(n, c * k, 3)
-            return channel_gain(system, uav, theta, per_slot).reshape(n * c, k)
+            return channel_gain(system, uav, theta, per_slot, model).reshape(n * c, k)
 
         xr, fr = _compass_maximise(slot_gain, x0.reshape(n * c, 3), region, step0, settings.refine_iterations)
         x0, f0 = xr.reshape(n, c, 3), fr.reshape(n, c)
@@ -226,7 +237,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     gm_worst = np.maximum(gm_worst, gains_shared(static_pos[None, :])[:, 0])
     rate_worst_slots = rates_from_gain(gm_worst)
 
-    gm_ub = jamming_gain_upper_bound(system, uav)
+    gm_ub = jamming_gain_upper_bound(system, uav, model)
     rate_lb = float(np.mean(rates_from_gain(gm_ub)))
 
     return Evaluation(
@@ -256,14 +267,26 @@ def _mc_positions(region: JammerRegion, settings: EvaluationParams) -> np.ndarra
     return region.sample_volume(settings.mc_samples, np.random.default_rng([settings.seed, 1]), include_center=False)
 
 
+def certifiable(system: System, settings: EvaluationParams) -> bool:
+    """Whether the branch-and-bound bounds apply: they are derived for the far-field channel with the
+    paper's cascade convention (docs/certified_worst_case.md). The ablations that change either are
+    evaluated by the sampled search instead, and their metrics say ``evaluator: sampled``."""
+    return settings.channel_model == "far_field" and system.cascade_convention == "paper"
+
+
 def evaluate(solution: Solution, system: System, settings: EvaluationParams,
              tolerance_bps_hz: float | None = None) -> Evaluation:
     """All reported rates of one solution: certified worst cases (no seed), nominal and Monte Carlo.
+
+    Outside :func:`certifiable` cases (the spherical-wave channel, the physical cascade convention)
+    the worst cases come from the sampled search, seeded by ``settings.seed``, and are not certified.
 
     tolerance_bps_hz: the bracket each certified worst case must reach (default
     ``settings.certify_tolerance_bps_hz``). Evaluating the same solution twice gives the same numbers.
     """
     solution.validate(system)
+    if not certifiable(system, settings):
+        return sampled_evaluation(solution, system, settings, settings.seed)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     tol = settings.certify_tolerance_bps_hz if tolerance_bps_hz is None else float(tolerance_bps_hz)
     region = JammerRegion.from_system(system)

@@ -190,7 +190,7 @@ class _Jammer:
         self.n_rows = slot_of.size
         self.factored = isinstance(b, FactoredJamming)
         if self.factored:
-            self.h_mr_conj = np.ascontiguousarray(np.conj(b.h_mr))        # (T, L)
+            self.h_mr_conj = np.ascontiguousarray(b.f_mr)        # (T, L): the cascade factors conj(h_mr) of the paper's form
             self.h_mr_conj_t = np.ascontiguousarray(self.h_mr_conj.T)     # (L, T)
             self.h_ru = b.h_ru[slot_of]                                    # (P, L)
             self.h_mu = b.h_mu[slot_of]                                    # (P, T)
@@ -223,7 +223,7 @@ def _amplitudes(b, s: np.ndarray) -> np.ndarray:
 def _sample_vectors(b, slots: np.ndarray, samples: np.ndarray) -> np.ndarray:
     """b[slots[p], samples[p, k]] as a dense (P, K, L+1) array."""
     if isinstance(b, FactoredJamming):
-        refl = np.conj(b.h_mr[samples]) * b.h_ru[slots][:, None, :]
+        refl = b.f_mr[samples] * b.h_ru[slots][:, None, :]
         return np.concatenate([refl, b.h_mu[slots[:, None], samples][..., None]], axis=-1)
     return np.asarray(b)[slots[:, None], samples]
 
