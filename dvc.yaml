@@ -73,7 +73,7 @@ stages:
         -p summary_csv results/${item.sweep}.csv -p figures_dir reports/figures ${item.args}
       deps:
         - notebooks/${key}.ipynb
-        - irs_lib/pipeline/plotting.py
+        - irs_lib/pipeline
         - results/${item.sweep}.csv
         - results/${item.sweep}
       outs:
@@ -81,11 +81,29 @@ stages:
         - reports/figures/${key}.png
         - reports/figures/${key}.pdf
 
+  claims_map:                # every claim over every regime point: reads the Fig. 3 and Fig. 4 sweeps
+    cmd: >-
+      mkdir -p reports/notebooks reports/figures &&
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/claims_map.ipynb reports/notebooks/claims_map.ipynb
+      -p results_dir results -p figures_dir reports/figures
+    deps:
+      - notebooks/claims_map.ipynb
+      - irs_lib/pipeline
+      - results/fig3.csv
+      - results/fig3
+      - results/fig4.csv
+    outs:
+      - reports/notebooks/claims_map.ipynb
+      - reports/figures/claims_map.png
+      - reports/figures/claims_map.pdf
+
   report:
     cmd: python -m irs_lib report --results results --figures reports/figures --notebooks reports/notebooks --out reports/report.html
     deps:
       - irs_lib/pipeline/report.py
       - irs_lib/pipeline/claims.py
+      - irs_lib/pipeline/claims_map.py
+      - irs_lib/pipeline/mechanisms.py
       - params
       - environment.lock
       - DEVIATIONS.md
@@ -99,5 +117,7 @@ stages:
       - reports/figures/fig4_rate_vs_L.png
       - reports/figures/convergence.png
       - reports/figures/robustness.png
+      - reports/figures/claims_map.png
+      - results/fig3
     outs:
       - reports/report.html

@@ -27,7 +27,8 @@ from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
 from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
-from irs_lib.pipeline.mechanisms import above_gn_m, jamming_noise_crossover_dbm
+from irs_lib.pipeline.claims_map import claims_map_from_results, holding_ranges
+from irs_lib.pipeline.mechanisms import above_gn_m, context_from_results, jamming_noise_crossover_dbm, mechanisms
 from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
@@ -36,6 +37,7 @@ FIGURES = [
     ("fig4_rate_vs_L", "Fig. 4: rate versus the number of IRS elements L"),
     ("convergence", "Convergence of Algorithm 2 (Fig. 2 runs)"),
     ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
+    ("claims_map", "The paper's claims over every regime point: verdict per claim and p_m (Fig. 2, 3 claims) or L (Fig. 4)"),
 ]
 SWEEPS = ["fig2", "fig3", "fig4", "robustness"]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
@@ -201,6 +203,27 @@ def reproduce_one_number(results_dir: Path) -> str:
             f"(this page's numbers); <code>python -m irs_lib check {html.escape(point)}</code> checks every constraint.</p>")
 
 
+def claims_map_section(results_dir: Path) -> str:
+    """Every claim over every regime point where it is defined (the claims map), where each holds, and
+    for each claim that fails somewhere the mechanism computed from the numbers."""
+    if not (results_dir / "fig3.csv").is_file():
+        return ""
+    cmap = claims_map_from_results(results_dir)
+    if cmap.empty:
+        return ""
+    ranges = holding_ranges(cmap)
+    why = mechanisms(cmap, context_from_results(results_dir))
+    out = ["<h3>Over every regime (the claims map; figure: claims_map)</h3>",
+           "<p>Each claim is decided at every sweep point where it is defined: the Fig. 2 claims at every p_m of "
+           "the Fig. 3 sweep (its trajectories), the Fig. 3 claims per p_m, the Fig. 4 claims per L. A comparison "
+           "holds <i>certified</i> when one side's certified lower bound exceeds the other's found value, "
+           "<i>within the bracket</i> when only the found values order them.</p>", _table(ranges)]
+    if len(why):
+        out += ["<h3>Why a claim fails where it does (computed from the results)</h3>",
+                "<ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in why["explanation"]) + "</ul>"]
+    return "\n".join(out)
+
+
 def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: str | Path = "params",
                  deviations: str | Path = "DEVIATIONS.md", notebooks_dir: str | Path | None = None,
                  out_path: str | Path | None = None) -> str:
@@ -229,6 +252,7 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         "<h2>The paper's claims</h2>",
         f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}.</p>",
         claims_html,
+        claims_map_section(results_dir),
         "<h2>Figures</h2>",
     ]
     for name, caption in FIGURES:

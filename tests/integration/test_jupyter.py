@@ -31,9 +31,9 @@ def test_notebooks_papermill_and_make_name_one_kernel():
     dvc_yaml = (ROOT / "dvc.yaml").read_text()
     kernels = re.findall(r"papermill\b.*?\s-k\s+(\S+)", dvc_yaml)
     assert set(kernels) == {name}, kernels
-    # one papermill stage (a foreach entry) per notebook
+    # one papermill stage (a foreach entry or a stage of its own) per notebook
     for nb in (ROOT / "notebooks").glob("*.ipynb"):
-        assert re.search(rf"^\s+{re.escape(nb.stem)}:\s*$", dvc_yaml, re.M), nb.name
+        assert f"notebooks/{nb.name}" in dvc_yaml or re.search(rf"^\s+{re.escape(nb.stem)}:\s*$", dvc_yaml, re.M), nb.name
     assert re.search(rf"^KERNEL := {re.escape(name)}$", (ROOT / "Makefile").read_text(), re.M)
 
 

@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 from tests.helpers.jupyter import provide_kernel
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
-FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness"]
+FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map"]
 
 
 def _env(repo: Path) -> dict:
@@ -63,7 +63,8 @@ def repo(tmp_path_factory):
 
 def test_every_output_exists(repo):
     dst, log = repo
-    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report"} | {f"notebook@{f}" for f in FIGS} <= _stages_run(log)
+    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report", "claims_map"} | {
+        f"notebook@{f}" for f in FIGS if f != "claims_map"} <= _stages_run(log)
     for name in ("fig2", "fig3", "fig4", "robustness"):
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
@@ -156,7 +157,7 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     assert "40.0]" in text
     f.write_text(text.replace("40.0]", "35.0]"))
     log = _run(["dvc", "repro"], dst)
-    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "report"}, log
+    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report"}, log
     # six new points (3 schemes x 2 radii at the new p_m), the others reused
     m = re.search(r"fig3: (\d+) points .*?(\d+) computed, (\d+) reused", log)
     assert m and int(m.group(2)) == 6 and int(m.group(3)) == int(m.group(1)) - 6, log
