@@ -11,6 +11,7 @@ import numpy as np
 
 from irs_lib.core.errors import ConfigError, SolverError
 from irs_lib.model.system import System
+from irs_lib.solvers.conic import CLARABEL_LINEAR_FORMAT
 from irs_lib.solvers.trajectory.bounds import (
     LENGTH_UNIT_M,
     SINR_SLACK_MAX,
@@ -56,14 +57,15 @@ CLARABEL_ATTEMPTS = ({}, {"equilibrate_max_iter": 50}, {"static_regularization_c
 
 
 def _solve(problem: cp.Problem) -> int:
-    """Solve with Clarabel; returns the number of retries used. Raises SolverError("P3", status) unless optimal."""
+    """Solve with Clarabel (its cvxpy interface with the linear-cost formatting of
+    :mod:`irs_lib.solvers.conic`); returns the number of retries used. Raises SolverError("P3", status) unless optimal."""
     status = "not_run"
     for attempt, options in enumerate(CLARABEL_ATTEMPTS):
         try:
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message=".*dimension greater than 2.*")
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate.*")
-                problem.solve(solver=cp.CLARABEL, canon_backend=cp.SCIPY_CANON_BACKEND, **options)
+                problem.solve(solver=CLARABEL_LINEAR_FORMAT, canon_backend=cp.COO_CANON_BACKEND, **options)
         except (cp.SolverError, ArithmeticError, ValueError) as exc:
             raise SolverError("P3", "solver_error", str(exc)) from exc
         status = str(problem.status)
