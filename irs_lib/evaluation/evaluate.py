@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from irs_lib.config.schema import EvaluationParams
-from irs_lib.model.gains import channel_gain, signal_gain
+from irs_lib.core.chunks import chunk_size, slot_chunks
+from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
 from irs_lib.model.solution import Solution
@@ -118,27 +119,37 @@ def _compass_maximise(f, x0: np.ndarray, region: JammerRegion, step0_m: float, i
     return x, fx
 
 
-def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> Evaluation:
-    """All reported rates of one solution (see the module docstring)."""
+def _slot_mean(total: np.ndarray, chunk_values: np.ndarray) -> np.ndarray:
+    """total plus the chunk's values (n, ...) summed over its slots (axis 0), added slot by slot in order.
+
+    Accumulated over the chunks this gives the same sum for any chunking, and the same as numpy's
+    sum over axis 0 of the whole (N, M) array (which adds the rows in order when M > 1).
+    """
+    return np.cumsum(np.concatenate([total[None], chunk_values]), axis=0)[-1]
+
+
+def evaluate(solution: Solution, system: System, settings: EvaluationParams, *, chunk_slots: int | None = None) -> Evaluation:
+    """All reported rates of one solution (see the module docstring).
+
+    The slots are processed in chunks (``chunk_slots``, rounded to a multiple of
+    :data:`irs_lib.core.chunks.SLOT_BLOCK`; default: as many as fit
+    :data:`irs_lib.core.chunks.CHUNK_BUDGET_BYTES`): memory is O(chunk x (samples + L)) for the
+    temporaries plus O(N x refine_candidates) for the results, time is linear in N, and every chunk
+    size gives the same numbers (tests/evaluation/test_evaluate.py).
+    """
     solution.validate(system)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
     region = JammerRegion.from_system(system)
     g0 = signal_gain(system, uav, theta)                                   # (N,)
 
-    def gains_shared(pts):                                                 # (M, 3) -> (N, M)
-        return channel_gain(system, uav, theta, pts)
-
-    def rates_from_gain(gm):                                               # (N, ...) -> (N, ...)
-        shape = (n,) + (1,) * (gm.ndim - 1)
-        return slot_rates_bps_hz(p.reshape(shape), g0.reshape(shape), gm, system.jammer_power_w, system.noise_w)
-
-    centre = region.center_m[None, :]
-    gm_nominal = gains_shared(centre)[:, 0]
-    rate_nominal_slots = rates_from_gain(gm_nominal)
+    def rates_from_gain(gm, sl=slice(None)):                               # gains (n, ...) of the slots sl -> rates
+        shape = (gm.shape[0],) + (1,) * (gm.ndim - 1)
+        return slot_rates_bps_hz(p[sl].reshape(shape), g0[sl].reshape(shape), gm, system.jammer_power_w, system.noise_w)
 
     rng = np.random.default_rng(settings.seed)
     rng_mc = np.random.default_rng([settings.seed, 1])
+    centre = region.center_m[None, :]
     if region.radius_m == 0.0:
         candidates = centre
         mc = centre
@@ -151,23 +162,50 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
         ]
         candidates = np.concatenate(parts)
         mc = region.sample_volume(settings.mc_samples, rng_mc, include_center=False)
+    pool = SharedTransmitters(system, np.concatenate([candidates, mc]))
+    k_static = min(settings.refine_candidates, len(pool))
+    c = min(settings.refine_candidates, len(pool) + k_static)              # refined candidates per slot
+    # a chunk's temporaries per slot: a few (P,) complex rows of pool gains, or the c * 6 link
+    # vectors (L + 1 entries) of a compass step
+    per_slot = 16 * 8 * max(len(pool), c * len(_DIRECTIONS) * (system.n_elements + 1))
+    chunks = slot_chunks(n, chunk_size(per_slot, chunk_slots))
 
-    pool = np.concatenate([candidates, mc])
-    gm_pool = gains_shared(pool)                                           # (N, P)
-    avg_pool = np.mean(rates_from_gain(gm_pool), axis=0)                   # (P,)
+    def shared_gains(pts):                                                 # (M, 3) -> (N, M)
+        tx = SharedTransmitters(system, pts)
+        return np.concatenate([tx.gain(uav[sl], theta[sl]) for sl in chunks])
+
+    def mean_rates(tx):                                                    # slot-average rate of each transmitter, (M,)
+        total = np.zeros(len(tx))
+        for sl in chunks:
+            total = _slot_mean(total, rates_from_gain(tx.gain(uav[sl], theta[sl]), sl))
+        return total / n
+
+    gm_nominal = shared_gains(centre)[:, 0]
+    rate_nominal_slots = rates_from_gain(gm_nominal)
+
+    # the pool, one chunk at a time: its slot-average rates and each slot's strongest positions
+    c_pool = min(c, len(pool))
+    total = np.zeros(len(pool))
+    top = np.empty((n, c_pool), dtype=int)                                 # pool indices, ascending
+    top_gain = np.empty((n, c_pool))
+    for sl in chunks:
+        gm = pool.gain(uav[sl], theta[sl])                                 # (n, P)
+        total = _slot_mean(total, rates_from_gain(gm, sl))
+        top[sl] = np.sort(np.argsort(-gm, axis=1, kind="stable")[:, :c_pool], axis=1)
+        top_gain[sl] = np.take_along_axis(gm, top[sl], axis=1)
+    avg_pool = total / n                                                   # (P,)
     avg_mc = avg_pool[len(candidates):]
 
     refine = region.radius_m > 0.0 and settings.refine_iterations > 0
     step0 = max(region.radius_m / 8.0, 1e-3)
 
     # static worst: one position for the whole flight
-    k_static = min(settings.refine_candidates, len(pool))
     order = np.argsort(avg_pool, kind="stable")[:k_static]
-    static_x, static_val = pool[order], avg_pool[order]
+    static_x, static_val = pool.tx_m[order], avg_pool[order]
     if refine:
         def neg_avg(pts):                                                  # (B, K, 3) -> (B, K)
             b, k = pts.shape[:2]
-            return -np.mean(rates_from_gain(gains_shared(pts.reshape(-1, 3))), axis=0).reshape(b, k)
+            return -mean_rates(SharedTransmitters(system, pts.reshape(-1, 3))).reshape(b, k)
 
         static_x, neg = _compass_maximise(neg_avg, static_x, region, step0, settings.refine_iterations)
         static_val = -neg
@@ -175,28 +213,31 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams) -> 
     static_worst = float(static_val[i_best])
     static_pos = static_x[i_best]
 
-    # per-slot worst: each slot's own worst position
+    # per-slot worst: each slot's own worst position, from its c strongest of the pool and the
+    # static candidates (the c strongest of the union are among the pool's c strongest and these;
+    # a stable sort over the indices in ascending order breaks ties as one over all of them would)
     extra = static_x                                                       # static candidates for every slot
-    gm_extra = gains_shared(extra)                                         # (N, k_static)
-    gm_all = np.concatenate([gm_pool, gm_extra], axis=1)
-    pts_all = np.concatenate([pool, extra])
-    c = min(settings.refine_candidates, gm_all.shape[1])
-    top = np.argsort(-gm_all, axis=1, kind="stable")[:, :c]                # (N, c)
-    x0 = pts_all[top]                                                       # (N, c, 3)
-    f0 = np.take_along_axis(gm_all, top, axis=1)
+    gains = np.concatenate([top_gain, shared_gains(extra)], axis=1)       # (N, c_pool + k_static)
+    index = np.concatenate([top, np.broadcast_to(len(pool) + np.arange(len(extra)), (n, len(extra)))], axis=1)
+    best = np.argsort(-gains, axis=1, kind="stable")[:, :c]               # (N, c)
+    pts_all = np.concatenate([pool.tx_m, extra])
+    x0 = pts_all[np.take_along_axis(index, best, axis=1)]                 # (N, c, 3)
+    f0 = np.take_along_axis(gains, best, axis=1)
     if refine:
-        def slot_gain(pts):                                                # (N*c, K, 3) -> (N*c, K)
-            k = pts.shape[1]
-            per_slot = pts.reshape(n, c * k, 3)
-            return channel_gain(system, uav, theta, per_slot).reshape(n * c, k)
+        for sl in chunks:                                                  # the searches of different slots are independent
+            m = x0[sl].shape[0]
 
-        xr, fr = _compass_maximise(slot_gain, x0.reshape(n * c, 3), region, step0, settings.refine_iterations)
-        x0, f0 = xr.reshape(n, c, 3), fr.reshape(n, c)
+            def slot_gain(pts, sl=sl, m=m):                                # (m*c, K, 3) -> (m*c, K)
+                k = pts.shape[1]
+                return channel_gain(system, uav[sl], theta[sl], pts.reshape(m, c * k, 3)).reshape(m * c, k)
+
+            xr, fr = _compass_maximise(slot_gain, x0[sl].reshape(m * c, 3), region, step0, settings.refine_iterations)
+            x0[sl], f0[sl] = xr.reshape(m, c, 3), fr.reshape(m, c)
     j = np.argmax(f0, axis=1)
     gm_worst = f0[np.arange(n), j]
     pos_worst = x0[np.arange(n), j]
     # the static position is a candidate of every slot, so gm_worst >= its gain (kept exactly)
-    gm_worst = np.maximum(gm_worst, gains_shared(static_pos[None, :])[:, 0])
+    gm_worst = np.maximum(gm_worst, shared_gains(static_pos[None, :])[:, 0])
     rate_worst_slots = rates_from_gain(gm_worst)
 
     gm_ub = jamming_gain_upper_bound(system, uav)

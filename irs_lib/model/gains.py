@@ -53,22 +53,49 @@ def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndar
     return np.concatenate([reflected, direct[..., None]], axis=-1)
 
 
+class SharedTransmitters:
+    """M transmitters seen from every slot, with their IRS channels computed once.
+
+    tx_m: (M, 3) positions, metres. :meth:`amplitude` of any subset of slots costs one matrix
+    product (M, L) @ (L, n) for the reflected part, so no (n, M, L) array is formed and the (M, L)
+    channels h_xr are not recomputed per subset.
+    """
+
+    def __init__(self, system: System, tx_m: np.ndarray):
+        self.system = system
+        self.tx_m = np.asarray(tx_m, dtype=float)
+        self.h_xr_conj = np.conj(irs_channel(self.tx_m, system)) if system.n_elements else None     # (M, L)
+
+    def __len__(self) -> int:
+        return self.tx_m.shape[0]
+
+    def amplitude(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """w @ s of every transmitter at each given slot: uav_m (n, 3), theta (n, L) -> (n, M) complex."""
+        s = self.system
+        uav = np.asarray(uav_m, dtype=float)
+        direct = los_channel(self.tx_m[None, :, :], uav[:, None, :], s.rho, s.wavelength_m)     # (n, M)
+        if self.h_xr_conj is None:
+            return direct
+        c = np.exp(1j * np.asarray(theta, dtype=float)) * irs_channel(uav, s)                  # (n, L)
+        return direct + (self.h_xr_conj @ c.T).T
+
+    def gain(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """|w @ s|^2 of every transmitter at each given slot, (n, M), linear."""
+        amp = self.amplitude(uav_m, theta)
+        return amp.real**2 + amp.imag**2
+
+
 def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
     """Complex amplitude w @ s per slot (and per transmitter), same shapes as :func:`link_vectors` less the last axis.
 
     For many transmitters shared by all slots ((M, 3)) the reflected part is one matrix product
-    (M, L) @ (L, N), so no (N, M, L) array is formed.
+    (M, L) @ (L, N) (:class:`SharedTransmitters`), so no (N, M, L) array is formed.
     """
     uav = np.asarray(uav_m, dtype=float)
     tx = np.asarray(tx_m, dtype=float)
     theta = np.asarray(theta, dtype=float)
     if tx.ndim == 2:
-        direct = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)  # (N, M)
-        if system.n_elements == 0:
-            return direct
-        c = np.exp(1j * theta) * irs_channel(uav, system)          # (N, L)
-        h_xr = irs_channel(tx, system)                              # (M, L)
-        return direct + (np.conj(h_xr) @ c.T).T
+        return SharedTransmitters(system, tx).amplitude(uav, theta)
     w = link_vectors(system, uav, tx)
     s = unit_modulus_vector(theta)
     if tx.ndim == 3:

@@ -93,3 +93,15 @@ def test_more_power_helps_and_more_jamming_hurts():
     stronger = evaluate(Solution(sol.q_m, sol.p_w * 1.2, sol.theta), s, params.evaluation)
     for name in ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz"):
         assert getattr(louder, name) < getattr(base, name) < getattr(stronger, name)
+
+
+@pytest.mark.parametrize("irs,d", [(IRS_G, 20.0), (IRS_M, 20.0), (IRS_G, 0.0)])
+def test_chunked_evaluation_equals_the_unchunked_one(irs, d):
+    """N = 150 slots in chunks of 64 (64 + 64 + 22) against one chunk of all of them: every field identical."""
+    params, s, sol = _setup(irs, d, "mobility.flight_time_s=75")
+    rng = np.random.default_rng(3)
+    sol = Solution(sol.q_m, sol.p_w * rng.uniform(0.5, 1.5, s.n_slots), rng.uniform(0, 2 * np.pi, sol.theta.shape))
+    whole = evaluate(sol, s, params.evaluation, chunk_slots=1024)
+    parts = evaluate(sol, s, params.evaluation, chunk_slots=64)
+    for name in whole.__dataclass_fields__:
+        assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
