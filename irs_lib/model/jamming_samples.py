@@ -3,9 +3,20 @@
 For the UAV at q[n] and a sampled jammer at x_t, the jammer's link vector (see :mod:`irs_lib.model.gains`) is
     b[n, t] = c[n] * [conj(h_mr[t]) * h_ru[n], h_mu[n, t]]      (length L+1),
 so the (N, T, L+1) array never needs to be formed: the sample powers |b[n, t] @ s[n]|^2 are one
-(T, L) @ (L, N) product, and the weighted matrix B[n] = sum_t alpha[n, t] conj(b[n, t]) b[n, t]^T of
-P2.3 is a single (N, T) @ (T, L^2) product with the per-sample outer products h_mr[t] h_mr[t]^H,
-which do not depend on the slot (computed once and shared by every subset of slots).
+(T, L) @ (L, N) product. The weighted matrix B[n] = sum_t alpha[n, t] conj(b[n, t]) b[n, t]^T of
+P2.3 is diag(conj(h_ru[n])) G[n] diag(h_ru[n]) bordered by the direct path, with the (L, L) Gram
+matrix G[n] = sum_t alpha[n, t] h_mr[t] h_mr[t]^H. G is computed one of two ways:
+
+- while the per-sample outer products h_mr[t] h_mr[t]^H (a (T, L^2) table, shared by every slot and
+  every subset of slots) fit :data:`irs_lib.core.chunks.CHUNK_BUDGET_BYTES`, as the single product
+  (N, T) @ (T, L^2) (``explicit_fits``; T = 10^3: L <= 128);
+- otherwise per slot, (alpha[n] * h_mr)^T @ conj(h_mr), (L, T) @ (T, L), in chunks of slots: T L^2
+  work per slot but no T x L^2 storage (at L = 1024 the table would take 16 GB).
+
+Where B need not be formed at all (the coordinate ascent of :mod:`irs_lib.solvers.phases.bcd` only
+reads one coordinate of B s at a time), :meth:`FactoredJamming.weighted` gives B as an operator,
+:class:`WeightedJamming`, whose state is the (N, T) sample amplitudes: O(N T) memory and O(N T)
+work per coordinate, against O(N L^2) and O(N T L^2) for the explicit B.
 
 :class:`FactoredJamming` has the array interface that :mod:`irs_lib.solvers.phases.algorithm1` uses for an explicit
 ``b`` (``shape``, slicing by slots, ``dense()``), so either can be passed to ``design_phases``.
@@ -14,6 +25,8 @@ which do not depend on the slot (computed once and shared by every subset of slo
 from __future__ import annotations
 
 import numpy as np
+
+from irs_lib.core.chunks import CHUNK_BUDGET_BYTES, chunk_size, slot_chunks
 
 
 class FactoredJamming:
@@ -67,6 +80,12 @@ class FactoredJamming:
         amp = self.amplitudes(s)
         return amp.real**2 + amp.imag**2
 
+    @property
+    def explicit_fits(self) -> bool:
+        """Whether the (T, L^2) table of sample outer products fits CHUNK_BUDGET_BYTES (see the module docstring)."""
+        t, L = self.h_mr.shape
+        return 16.0 * t * L * L <= CHUNK_BUDGET_BYTES
+
     def _outer_products(self) -> np.ndarray:
         """(T, 2 L^2) real view of h_mr[t, l] conj(h_mr[t, k]), computed once."""
         if not self._outer:
@@ -75,12 +94,25 @@ class FactoredJamming:
             self._outer.append(np.ascontiguousarray(outer.reshape(t, L * L)).view(np.float64))
         return self._outer[0]
 
+    def _gram(self, alpha: np.ndarray) -> np.ndarray:
+        """G[n] = sum_t alpha[n, t] h_mr[t] h_mr[t]^H, (N, L, L): one product with the outer-product
+        table when it fits, else per slot in chunks (module docstring)."""
+        n, t, m = self.shape
+        L = m - 1
+        if self.explicit_fits:
+            return (alpha @ self._outer_products()).view(complex).reshape(n, L, L)
+        G = np.empty((n, L, L), dtype=complex)
+        conj_h = np.conj(self.h_mr)
+        for sl in slot_chunks(n, chunk_size(16 * t * L)):                # (n, L, T) weighted samples per chunk
+            G[sl] = np.matmul(np.swapaxes(alpha[sl, :, None] * self.h_mr[None], 1, 2), conj_h)
+        return G
+
     def weighted_matrix(self, alpha: np.ndarray) -> np.ndarray:
         """B[n] = sum_t alpha[n, t] conj(b[n, t]) b[n, t]^T, (N, L+1, L+1) Hermitian."""
         n, t, m = self.shape
         L = m - 1
         alpha = np.asarray(alpha, dtype=float)
-        C = (alpha @ self._outer_products()).view(complex).reshape(n, L, L)      # sum_t alpha h_mr h_mr^H
+        C = self._gram(alpha)                                                    # sum_t alpha h_mr h_mr^H
         B = np.empty((n, m, m), dtype=complex)
         B[:, :L, :L] = np.conj(self.h_ru)[:, :, None] * C * self.h_ru[:, None, :]
         cross = np.conj(self.h_ru) * ((alpha * self.h_mu) @ self.h_mr)           # (N, L)
@@ -89,7 +121,63 @@ class FactoredJamming:
         B[:, L, L] = np.sum(alpha * (self.h_mu.real**2 + self.h_mu.imag**2), axis=1)
         return B
 
+    def weighted(self, alpha: np.ndarray) -> "WeightedJamming":
+        """The same B as :meth:`weighted_matrix`, as an operator that never forms it."""
+        return WeightedJamming(self, alpha)
+
     def dense(self) -> np.ndarray:
         """The explicit (N, T, L+1) array (for methods that need every vector)."""
         refl = np.conj(self.h_mr)[None, :, :] * self.h_ru[:, None, :]
         return np.concatenate([refl, self.h_mu[:, :, None]], axis=-1)
+
+
+class WeightedJamming:
+    """B[n] = sum_t alpha[n, t] conj(b[n, t]) b[n, t]^T of a :class:`FactoredJamming` b, as an operator.
+
+    The interface of :mod:`irs_lib.solvers.phases.bcd` (``shape``, ``diagonal``,
+    ``quadratic_form``, and the incremental ``start`` / ``coordinate`` / ``move``) in O(N T) memory.
+    With w[n, t] = b[n, t] @ s[n] (the sample amplitudes at the current s) and v = alpha * w,
+    (B s)_l = conj(h_ru[n, l]) sum_t h_mr[t, l] v[n, t] for l < L: one (N, T) @ (T,) product per
+    coordinate, and moving s_l by delta adds alpha * conj(h_mr[:, l]) h_ru[n, l] delta to v.
+    """
+
+    def __init__(self, b: FactoredJamming, alpha: np.ndarray):
+        self.b = b
+        self.alpha = np.asarray(alpha, dtype=float)                              # (N, T)
+        self.h_mr_t = np.ascontiguousarray(b.h_mr.T)                             # (L, T)
+        self.h_mr_conj_t = np.conj(self.h_mr_t)
+        self.v = None
+        self._step = np.empty(self.alpha.shape, dtype=complex)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        n, _, m = self.b.shape
+        return (n, m, m)
+
+    def diagonal(self) -> np.ndarray:
+        """Re(B[n]_ll), (N, L+1)."""
+        b = self.b
+        mr2 = b.h_mr.real**2 + b.h_mr.imag**2                                    # (T, L)
+        ru2 = b.h_ru.real**2 + b.h_ru.imag**2                                    # (N, L)
+        direct = np.sum(self.alpha * (b.h_mu.real**2 + b.h_mu.imag**2), axis=1)
+        return np.concatenate([ru2 * (self.alpha @ mr2), direct[:, None]], axis=1)
+
+    def quadratic_form(self, s: np.ndarray) -> np.ndarray:
+        """s^H B s = sum_t alpha |b_t @ s|^2, (N,)."""
+        return np.sum(self.alpha * self.b.powers(s), axis=1)
+
+    def start(self, s: np.ndarray) -> np.ndarray:
+        """Take s (N, L+1) as the current point; returns s^H B s (N,)."""
+        w = self.b.amplitudes(s)
+        self.v = self.alpha * w
+        return np.real(np.sum(np.conj(w) * self.v, axis=1))
+
+    def coordinate(self, l: int) -> np.ndarray:
+        """conj((B s)_l) at the current point, (N,), for an element l < L."""
+        return self.b.h_ru[:, l] * np.conj(self.v @ self.h_mr_t[l])
+
+    def move(self, l: int, delta: np.ndarray) -> None:
+        """The current point's element l (< L) changes by delta (N,)."""
+        step = np.multiply(self.alpha, self.h_mr_conj_t[l], out=self._step)       # (N, T), no new allocation
+        step *= (self.b.h_ru[:, l] * delta)[:, None]
+        self.v += step

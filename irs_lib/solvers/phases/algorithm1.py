@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.model.rate import rate_from_sinr_bps_hz
@@ -42,6 +43,7 @@ from irs_lib.solvers.phases.bcd import (
     phases_of,
     signal_matrix,
     solve_p23_bcd,
+    solve_p23_bcd_chunked,
     unit_modulus_vector,
 )
 from irs_lib.solvers.phases.ipm import solve_p25_ipm
@@ -274,14 +276,17 @@ def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_so
     solve = _sdr_solver(method, sdr_solver) if sdr_results is not None else None
     for iteration in range(1, max_iterations + 1):
         idx = np.flatnonzero(active)
-        alpha_i = jamming_weights(b[idx], s[idx])
-        B = weighted_jamming_matrix(b[idx], alpha_i)
+        b_i = b[idx]
+        alpha_i = jamming_weights(b_i, s[idx])
         if method == "bcd":
-            s_i = solve_p23_bcd(a[idx], B, 1.0, s_warm=s[idx], tol=bcd_tol, max_sweeps=bcd_max_sweeps).s
+            s_i = _p23_bcd(a[idx], b_i, alpha_i, s[idx], bcd_tol, bcd_max_sweeps)
         else:
-            s_i, results = solve_p23_sdr(a[idx], B, 1.0, n_randomisations, rng, solve=solve)
-            for n, result in zip(idx, results):
-                sdr_results[n] = result
+            s_i = np.empty_like(s[idx])
+            for sl in _explicit_chunks(b_i):
+                s_i[sl], results = solve_p23_sdr(a[idx[sl]], weighted_jamming_matrix(b_i[sl], alpha_i[sl]), 1.0,
+                                                 n_randomisations, rng, solve=solve)
+                for n, result in zip(idx[sl], results):
+                    sdr_results[n] = result
         s[idx] = s_i
         alpha[idx] = alpha_i
         iterations[idx] = iteration
@@ -294,6 +299,26 @@ def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_so
             break
     statuses = ["iteration_cap" if act else "converged" for act in active]
     return s, alpha, iterations, statuses, sdr_results
+
+
+def _explicit_chunks(b) -> list[slice]:
+    """Chunks of the slots of b (n, T, M) whose explicit B (n, M, M) and temporaries fit
+    :data:`irs_lib.core.chunks.CHUNK_BUDGET_BYTES`."""
+    n, _, m = b.shape
+    return slot_chunks(n, chunk_size(3 * 16 * m * m))
+
+
+def _p23_bcd(a, b, alpha, s_warm, tol, max_sweeps) -> np.ndarray:
+    """P2.3 by coordinate ascent for the slots of a (n, M), b (n, T, M) with weights alpha (n, T): s (n, M).
+
+    With a factored b whose explicit B does not pay (``FactoredJamming.explicit_fits``, L > 128 at
+    T = 10^3) B stays an operator (:meth:`FactoredJamming.weighted`, O(n T) memory, no O(M^3)
+    start); otherwise the explicit B, chunk by chunk, with the result of one batch.
+    """
+    if isinstance(b, FactoredJamming) and not b.explicit_fits:
+        return solve_p23_bcd(a, b.weighted(alpha), 1.0, s_warm=s_warm, tol=tol, max_sweeps=max_sweeps).s
+    return solve_p23_bcd_chunked(a, lambda sl: weighted_jamming_matrix(b[sl], alpha[sl]), 1.0, s_warm,
+                                 _explicit_chunks(b), tol=tol, max_sweeps=max_sweeps).s
 
 
 def _smooth_worst_log_sinr(theta, a, b, beta):

@@ -119,70 +119,126 @@ class BcdResult:
     converged: np.ndarray
 
 
+class ExplicitJamming:
+    """An explicit B (N, M, M) behind the operator interface the coordinate ascent reads.
+
+    The interface (also :class:`irs_lib.model.jamming_samples.WeightedJamming`, which never forms
+    B): ``shape``; ``diagonal()`` Re(B_ll) (N, M); ``quadratic_form(s)`` s^H B s (N,);
+    ``start(s)`` takes s (N, M) as the current point and returns s^H B s; ``coordinate(l)``
+    conj((B s)_l) (N,) at the current point; ``move(l, delta)`` the current point's element l
+    changes by delta (N,). Here conj(B s) is kept and updated with one row of B per move: O(N M).
+    """
+
+    def __init__(self, B: np.ndarray):
+        self.B = np.asarray(B, dtype=complex)
+        self.g = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.B.shape
+
+    def diagonal(self) -> np.ndarray:
+        return np.real(np.diagonal(self.B, axis1=1, axis2=2))
+
+    def quadratic_form(self, s: np.ndarray) -> np.ndarray:
+        return quadratic_form(s, self.B)
+
+    def start(self, s: np.ndarray) -> np.ndarray:
+        self.g = np.conj(np.matmul(self.B, s[:, :, None])[:, :, 0])     # conj(B s)
+        return np.real(np.sum(s * self.g, axis=1))
+
+    def coordinate(self, l: int) -> np.ndarray:
+        return self.g[:, l]
+
+    def move(self, l: int, delta: np.ndarray) -> None:
+        self.g += self.B[:, l, :] * np.conj(delta)[:, None]
+
+
+def _jamming_operator(B):
+    """B as the operator interface: an (N, M, M) array is wrapped in :class:`ExplicitJamming`."""
+    return B if hasattr(B, "coordinate") else ExplicitJamming(B)
+
+
 def bcd_maximise_ratio(a, B, noise, s0, tol: float = 1e-9, max_sweeps: int = 1000) -> BcdResult:
     """Element-wise exact coordinate ascent for (P2.3), batched over slots.
 
     Maximises f(s) = s^H A s / (s^H B s + noise) with the rank-one signal matrix A = conj(a) a^T
     (s^H A s = |a @ s|^2, the form of P2.3), over |s_l| = 1, l = 1..L, s_{L+1} = 1.
 
-    a: (N, M) signal vectors; B: (N, M, M) Hermitian PSD; noise: (N,) or scalar > 0;
-    s0: (N, M) start (unit modulus, last entry 1). Sweeps l = 1..L (the last entry is never
-    touched) until every slot's relative improvement over one sweep is below tol, or max_sweeps.
+    a: (N, M) signal vectors; B: (N, M, M) Hermitian PSD, or an operator with the interface of
+    :class:`ExplicitJamming` (e.g. :class:`irs_lib.model.jamming_samples.WeightedJamming`);
+    noise: (N,) or scalar > 0; s0: (N, M) start (unit modulus, last entry 1). Sweeps l = 1..L
+    (the last entry is never touched) until every slot's relative improvement over one sweep is
+    below tol, or max_sweeps. A slot's result depends on how many sweeps the batch ran (slots keep
+    moving after they converge while others have not): :func:`bcd_continue` adds sweeps.
 
     For element l, with u' = a @ s - a_l s_l and g' = (B s)_l - B_ll s_l:
     |a @ s|^2 = (|u'|^2 + |a_l|^2) + Re(2 conj(u') a_l e^{j theta_l}) and
     s^H B s + noise = c2 + Re(2 conj(g') e^{j theta_l}); the element moves to the exact maximiser
-    (`best_phase_of_ratio`), so f never decreases. conj(B s) is kept up to date with one row of B
-    per update: O(N M) per element, O(N M^2) per sweep.
+    (`best_phase_of_ratio`), so f never decreases. Each element costs one ``coordinate`` and one
+    ``move`` of the operator: O(N M) for an explicit B (O(N M^2) per sweep), O(N T) for the
+    factored one.
     """
     a = np.asarray(a, dtype=complex)
-    B = np.asarray(B, dtype=complex)
+    op = _jamming_operator(B)
     s = np.array(s0, dtype=complex)
-    if a.ndim != 2 or B.shape != a.shape + a.shape[-1:] or s.shape != a.shape:
-        raise ConfigError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {B.shape}, {s.shape}")
+    if a.ndim != 2 or tuple(op.shape) != a.shape + a.shape[-1:] or s.shape != a.shape:
+        raise ConfigError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {tuple(op.shape)}, {s.shape}")
+    n_slots = a.shape[0]
+    return _sweep(a, op, noise, s, np.zeros(n_slots, dtype=int), np.zeros(n_slots, dtype=bool), tol, max_sweeps, True)
+
+
+def bcd_continue(a, B, noise, previous: BcdResult, n_sweeps: int, tol: float = 1e-9) -> BcdResult:
+    """Exactly ``n_sweeps`` more sweeps of :func:`bcd_maximise_ratio` from its result ``previous``
+    (same a, B, noise, tol): the slots end where one call that ran that many more sweeps leaves
+    them. Lets a batch solved in chunks of slots give the numbers of one solve of all slots."""
+    a = np.asarray(a, dtype=complex)
+    return _sweep(a, _jamming_operator(B), noise, np.array(previous.s, dtype=complex), previous.sweeps.copy(),
+                  previous.converged.copy(), tol, n_sweeps, False)
+
+
+def _sweep(a, op, noise, s, sweeps, converged, tol, max_sweeps, stop_when_converged) -> BcdResult:
+    """The sweeps of :func:`bcd_maximise_ratio` from s, counting into sweeps and converged."""
     n_slots, m = a.shape
     noise = np.broadcast_to(np.asarray(noise, dtype=float), (n_slots,))
     a_t = np.ascontiguousarray(a.T)                        # a_t[l] = a[:, l]
     a_abs2_t = np.abs(a_t) ** 2
-    b_diag_t = np.ascontiguousarray(np.real(np.diagonal(B, axis1=1, axis2=2)).T)
-    sweeps = np.zeros(n_slots, dtype=int)
-    converged = np.zeros(n_slots, dtype=bool)
-    value = _ratio_rank_one(s, a, B, noise)
+    b_diag_t = np.ascontiguousarray(op.diagonal().T)
+    value = _ratio_rank_one(s, a, op, noise)
     if m == 1:
         converged[:] = True
         return BcdResult(s, value, sweeps, converged)
     for _ in range(max_sweeps):
         start = value
         u = np.sum(a * s, axis=1)                           # a @ s
-        g = np.conj(np.matmul(B, s[:, :, None])[:, :, 0])   # conj(B s)
-        den = np.real(np.sum(s * g, axis=1)) + noise         # s^H B s + noise
+        den = op.start(s) + noise                           # s^H B s + noise
         for l in range(m - 1):
             s_l = s[:, l]
             a_l = a_t[l]
             u_rest = u - a_l * s_l
             z1 = np.conj(u_rest) * a_l                      # half of z1 of the docstring
-            z2 = g[:, l] - b_diag_t[l] * np.conj(s_l)       # conj(g'), half of z2
+            z2 = op.coordinate(l) - b_diag_t[l] * np.conj(s_l)   # conj(g'), half of z2
             c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[l]
             c2 = den - 2.0 * np.real(z2 * s_l)
             e = _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)), s_l)
             u = u_rest + a_l * e
             den = c2 + 2.0 * np.real(z2 * e)
-            g += B[:, l, :] * np.conj(e - s_l)[:, None]
+            op.move(l, e - s_l)
             s[:, l] = e
         s[:, :-1] /= np.abs(s[:, :-1])                     # remove rounding drift of the moduli
-        value = _ratio_rank_one(s, a, B, noise)
+        value = _ratio_rank_one(s, a, op, noise)
         sweeps += ~converged
         gain = (value - start) / np.maximum(np.abs(start), np.finfo(float).tiny)
         converged |= gain < tol
-        if np.all(converged):
+        if stop_when_converged and np.all(converged):
             break
     return BcdResult(s, value, sweeps, converged)
 
 
-def _ratio_rank_one(s, a, B, noise):
-    """|a @ s|^2 / (s^H B s + noise) for s, a (N, M), B (N, M, M)."""
+def _ratio_rank_one(s, a, op, noise):
+    """|a @ s|^2 / (s^H B s + noise) for s, a (N, M) and the operator of B."""
     signal = np.abs(np.sum(a * s, axis=-1)) ** 2
-    return signal / (quadratic_form(s, B) + noise)
+    return signal / (op.quadratic_form(s) + noise)
 
 
 def generalised_eigen_start(a: np.ndarray, B: np.ndarray, noise) -> np.ndarray:
@@ -191,6 +247,7 @@ def generalised_eigen_start(a: np.ndarray, B: np.ndarray, noise) -> np.ndarray:
     On the torus ||s||^2 = M, so s^H B s + noise = s^H (B + (noise / M) I) s and f is a generalised
     Rayleigh quotient; with A = conj(a) a^T rank one its maximiser over C^M is
     x = (B + (noise / M) I)^{-1} conj(a). a (N, M), B (N, M, M), noise (N,) -> s (N, M).
+    O(M^3) per slot: used only with an explicit B (:func:`solve_p23_bcd`).
     """
     a = np.asarray(a, dtype=complex)
     B = np.asarray(B, dtype=complex)
@@ -209,21 +266,45 @@ def signal_matrix(a: np.ndarray) -> np.ndarray:
     return np.conj(a)[..., :, None] * a[..., None, :]
 
 
-def solve_p23_bcd(a: np.ndarray, B: np.ndarray, noise, s_warm: np.ndarray | None = None,
+def solve_p23_bcd(a: np.ndarray, B, noise, s_warm: np.ndarray | None = None,
                   tol: float = 1e-9, max_sweeps: int = 1000) -> BcdResult:
-    """(P2.3) for N slots: the better start of the signal-aligned phases, the projected generalised
-    eigenvector (and s_warm when given), then `bcd_maximise_ratio`.
+    """(P2.3) for N slots: the best start among the signal-aligned phases, the projected generalised
+    eigenvector (for an explicit B only: it costs O(M^3) per slot) and s_warm when given, then
+    `bcd_maximise_ratio`.
 
-    a: (N, M) signal vectors (|a @ s|^2 is the signal power); B: (N, M, M) weighted jamming;
-    noise: (N,) or scalar; s_warm: optional (N, M) previous solution.
+    a: (N, M) signal vectors (|a @ s|^2 is the signal power); B: (N, M, M) weighted jamming or an
+    operator of it (:class:`ExplicitJamming`); noise: (N,) or scalar; s_warm: optional (N, M)
+    previous solution.
     """
     a = np.asarray(a, dtype=complex)
-    B = np.asarray(B, dtype=complex)
     noise = np.broadcast_to(np.asarray(noise, dtype=float), a.shape[:1])
-    candidates = [aligned_unit_modulus(a), generalised_eigen_start(a, B, noise)]
+    op = _jamming_operator(B)
+    candidates = [aligned_unit_modulus(a)]
+    if isinstance(op, ExplicitJamming):
+        candidates.append(generalised_eigen_start(a, op.B, noise))
     if s_warm is not None:
         candidates.append(np.asarray(s_warm, dtype=complex))
-    values = np.stack([_ratio_rank_one(c, a, B, noise) for c in candidates])
+    values = np.stack([_ratio_rank_one(c, a, op, noise) for c in candidates])
     best = np.argmax(values, axis=0)
     s0 = np.stack(candidates)[best, np.arange(a.shape[0])]
-    return bcd_maximise_ratio(a, B, noise, s0, tol=tol, max_sweeps=max_sweeps)
+    return bcd_maximise_ratio(a, op, noise, s0, tol=tol, max_sweeps=max_sweeps)
+
+
+def solve_p23_bcd_chunked(a: np.ndarray, weighted, noise, s_warm: np.ndarray | None, chunks: list,
+                          tol: float = 1e-9, max_sweeps: int = 1000) -> BcdResult:
+    """:func:`solve_p23_bcd` on the slots in chunks, with the same result as on all slots at once.
+
+    weighted(sl) gives the explicit B (n, M, M) of the slots sl, so at most one chunk's B is held.
+    Each chunk runs until its own slots converge; a chunk that stopped before the slowest chunk then
+    gets the missing sweeps (:func:`bcd_continue`, its B formed again), as in one batch every slot
+    sweeps until the last one converges. With one chunk this is :func:`solve_p23_bcd`.
+    """
+    a = np.asarray(a, dtype=complex)
+    noise = np.broadcast_to(np.asarray(noise, dtype=float), a.shape[:1])
+    warm = (lambda sl: None) if s_warm is None else (lambda sl: s_warm[sl])
+    results = [solve_p23_bcd(a[sl], weighted(sl), noise[sl], warm(sl), tol, max_sweeps) for sl in chunks]
+    ran = [int(r.sweeps.max(initial=0)) for r in results]    # sweeps a chunk ran = those of its slowest slot
+    for k, sl in enumerate(chunks):
+        if ran[k] < max(ran):
+            results[k] = bcd_continue(a[sl], weighted(sl), noise[sl], results[k], max(ran) - ran[k], tol)
+    return BcdResult(*(np.concatenate([getattr(r, f) for r in results]) for f in ("s", "value", "sweeps", "converged")))

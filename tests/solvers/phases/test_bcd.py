@@ -6,7 +6,9 @@ from scipy.linalg import eigh
 from scipy.optimize import minimize
 
 from irs_lib.solvers.phases.bcd import (
+    ExplicitJamming,
     aligned_unit_modulus,
+    bcd_continue,
     bcd_maximise_ratio,
     best_phase_of_ratio,
     generalised_eigen_start,
@@ -15,6 +17,7 @@ from irs_lib.solvers.phases.bcd import (
     ratio,
     signal_matrix,
     solve_p23_bcd,
+    solve_p23_bcd_chunked,
     unit_modulus_vector,
 )
 from irs_lib.solvers.phases.sdr import solve_p25_cvxpy
@@ -148,3 +151,40 @@ def test_phase_helpers_round_trip():
     rotated = s * np.exp(1j * rng.uniform(0, 2 * np.pi, (4, 1))) * 3.0
     assert np.allclose(project_unit_modulus(rotated), s, atol=1e-12)
     assert np.all((phases_of(rotated) >= 0) & (phases_of(rotated) < 2 * np.pi))
+
+
+def test_chunked_solve_equals_one_batch():
+    """130 slots in chunks of 64 (64 + 64 + 2), each chunk's B formed only for its slots: every output
+    identical to one solve of all slots (slots that converge first keep sweeping in one batch; the
+    chunks that stop early get the missing sweeps)."""
+    rng = np.random.default_rng(8)
+    a, B = _rayleigh(rng, 130, 6, 9)
+    s_warm = unit_modulus_vector(rng.uniform(0, 2 * np.pi, (130, 6)))
+    whole = solve_p23_bcd(a, B, 1.0, s_warm=s_warm, tol=1e-12)
+    chunks = [slice(0, 64), slice(64, 128), slice(128, 130)]
+    parts = solve_p23_bcd_chunked(a, lambda sl: B[sl], 1.0, s_warm, chunks, tol=1e-12)
+    ran = [int(whole.sweeps[sl].max()) for sl in chunks]
+    assert len(set(ran)) > 1                       # the chunks alone would stop at different sweeps
+    for name in ("s", "value", "sweeps", "converged"):
+        assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
+
+
+def test_continuing_equals_running_longer():
+    rng = np.random.default_rng(9)
+    a, B = _rayleigh(rng, 5, 4, 6)
+    s0 = aligned_unit_modulus(a)
+    long = bcd_maximise_ratio(a, B, 1.0, s0, tol=0.0, max_sweeps=7)
+    short = bcd_maximise_ratio(a, B, 1.0, s0, tol=0.0, max_sweeps=3)
+    more = bcd_continue(a, B, 1.0, short, 4, tol=0.0)
+    for name in ("s", "value", "sweeps", "converged"):
+        assert np.array_equal(getattr(long, name), getattr(more, name)), name
+
+
+def test_explicit_operator_is_the_explicit_arithmetic():
+    """An (N, M, M) array and ExplicitJamming wrapping it give the same result bit for bit."""
+    rng = np.random.default_rng(10)
+    a, B = _rayleigh(rng, 7, 5, 8)
+    s0 = aligned_unit_modulus(a)
+    r1 = bcd_maximise_ratio(a, B, 1.0, s0)
+    r2 = bcd_maximise_ratio(a, ExplicitJamming(B), 1.0, s0)
+    assert np.array_equal(r1.s, r2.s) and np.array_equal(r1.value, r2.value)
