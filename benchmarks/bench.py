@@ -6,15 +6,21 @@ Sections (each a table; ratios where a peer exists), also written to ``reports/b
    (:mod:`benchmarks.bench_p2`);
 2. P2 batched at paper settings (N = 100 slots, L = 100, T = 10^3 samples): Algorithm 1 with ``bcd``;
 3. P1: water-filling against cvxpy at N = 100 and 2000;
-4. P3: one SCA step at N = 50, 100, 200 (first solve, including the build, and re-solves);
+4. P3: one SCA step at N = 50, 100, 200, 1000 (first solve, including the build, and re-solves);
 5. Algorithm 2 at paper settings (IRS-G, D_m = 20) with ``bcd`` and with ``sdr_fast``;
-6. ``dvc repro`` of the smoke profile in a copy of the repository, cold and warm.
-Timings are wall-clock seconds on this machine, one BLAS thread.
+6. scaling of Algorithm 2 (``bcd``): time and peak memory of P1, P2, P3, the evaluation and the SDR
+   check over N in {100, 200, 400, 1000} at L = 100 and L in {16, 100, 256, 1024} at N = 100, each
+   size in a fresh process (:mod:`benchmarks.scaling`), with the log-log slope of every part;
+   ``--quick`` leaves out N = 1000 and L = 1024;
+7. ``dvc repro`` of the smoke profile in a copy of the repository, cold and warm.
+Timings are wall-clock seconds on this machine, one BLAS thread. ``--only SECTION ...`` runs some
+sections (e.g. ``python -m benchmarks.bench --only scaling --quick``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -77,7 +83,7 @@ def bench_p1(sizes=(100, 2000), seed=0) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def bench_p3(sizes=(50, 100, 200)) -> pd.DataFrame:
+def bench_p3(sizes=(50, 100, 200, 1000)) -> pd.DataFrame:
     from irs_lib.config.loading import load_params
     from irs_lib.config.resolve import resolve
     from irs_lib.design.ao import Designer
@@ -98,7 +104,8 @@ def bench_p3(sizes=(50, 100, 200)) -> pd.DataFrame:
         solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1)
         first = time.perf_counter() - t0
         _, again = least_time(lambda: solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1), 3)
-        rows.append({"N": n, "first solve incl. build (s)": first, "re-solve (s)": again, "re-solve per slot (ms)": 1e3 * again / n})
+        rows.append({"N": n, "first solve incl. build (s)": first, "re-solve (s)": again,
+                     "build and compile, first - re-solve (s)": first - again, "re-solve per slot (ms)": 1e3 * again / n})
     return pd.DataFrame(rows)
 
 
@@ -120,6 +127,70 @@ def bench_ao() -> pd.DataFrame:
     df = pd.DataFrame(rows)
     df["time / bcd"] = df["wall (s)"] / df["wall (s)"].iloc[0]
     return df
+
+
+SCALING_N = (100, 200, 400, 1000)          # slots at L = 100
+SCALING_L = (16, 100, 256, 1024)           # elements at N = 100 (square arrays)
+SCALING_PARTS = ("P1", "P2", "P3", "evaluation", "SDR check")
+
+
+def _scaling_point(n_slots: int, side: int, timeout_s: float = 1800.0) -> dict:
+    """benchmarks.scaling in a fresh process for N slots (dt = 0.5 s) and a side x side IRS."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "benchmarks.scaling", f"mobility.flight_time_s={0.5 * n_slots}",
+           f"scenario.irs.lx={side}", f"scenario.irs.lz={side}"]
+    out = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout_s, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _slopes(x, rows: list[dict], key) -> dict:
+    """Log-log slope of key(row) against x over the rows (NaN with fewer than two positive values)."""
+    out = {}
+    for part in SCALING_PARTS + ("total",):
+        y = np.array([key(r, part) for r in rows], dtype=float)
+        ok = y > 0
+        out[part] = float(np.polyfit(np.log(np.asarray(x)[ok]), np.log(y[ok]), 1)[0]) if ok.sum() >= 2 else float("nan")
+    return out
+
+
+def bench_scaling(quick: bool = False) -> str:
+    """Algorithm 2's time and memory by part over N and over L (module docstring, section 6)."""
+    sizes_n = SCALING_N[:-1] if quick else SCALING_N
+    sizes_l = SCALING_L[:-1] if quick else SCALING_L
+    points = {}
+    for n, side in [(n, 10) for n in sizes_n] + [(100, int(round(np.sqrt(L)))) for L in sizes_l]:
+        if (n, side) not in points:
+            points[(n, side)] = _scaling_point(n, side)
+            print(f"  scaling: N = {n}, L = {side * side}: {points[(n, side)]['wall_s']:.1f} s", flush=True)
+    rows = []
+    for r in points.values():
+        row = {"N": r["N"], "L": r["L"], "iterations": r["iterations"], "wall (s)": r["wall_s"]}
+        row.update({f"{part} (s)": r["time_s"][part] for part in SCALING_PARTS})
+        row["peak RSS (GB)"] = r["run_peak_rss_gb"]
+        row.update({f"{part} peak (GB)": r["peak_rss_gb"][part] for part in SCALING_PARTS})
+        row["before the run (GB)"] = r["baseline_rss_gb"]
+        rows.append(row)
+    table = pd.DataFrame(rows)                                # the N sweep, then the L sweep
+
+    def time_of(r, part):
+        return r["wall_s"] if part == "total" else r["time_s"][part]
+
+    def per_call(r, part):
+        return r["wall_s"] / max(r["iterations"], 1) if part == "total" else r["time_s"][part] / max(r["calls"][part], 1)
+
+    def memory_of(r, part):                  # above the resident memory before the run
+        peak = r["run_peak_rss_gb"] if part == "total" else r["peak_rss_gb"][part]
+        return peak - r["baseline_rss_gb"]
+
+    by_n = [points[(n, 10)] for n in sizes_n]
+    by_l = [points[(100, int(round(np.sqrt(L))))] for L in sizes_l]
+    slopes = []
+    for label, x, pts in (("N (L = 100)", [r["N"] for r in by_n], by_n), ("L (N = 100)", [r["L"] for r in by_l], by_l)):
+        for what, key in (("time", time_of), ("time per call", per_call), ("memory above start", memory_of)):
+            slopes.append({"growth in": label, "of": what, **_slopes(x, pts, key)})
+    return (f"{_table(table, '.3g')}\n\nFitted exponents (log-log slope; 'total' is the wall time, per AO "
+            f"iteration for 'time per call', and the run's peak; memory above the resident size before the run):\n\n"
+            f"{_table(pd.DataFrame(slopes), '.3g')}")
 
 
 def bench_dvc_smoke() -> pd.DataFrame:
@@ -151,6 +222,7 @@ SECTIONS = {
     "p1": ("P1: water-filling against cvxpy", bench_p1),
     "p3": ("P3: one SCA step with the S-procedure LMIs", bench_p3),
     "ao": ("Algorithm 2 at paper settings (IRS-G, D_m = 20 m)", bench_ao),
+    "scaling": ("Scaling of Algorithm 2 in N and L: time and peak memory by part (fresh process per size)", bench_scaling),
     "dvc": ("dvc repro of the smoke profile", bench_dvc_smoke),
 }
 
@@ -163,6 +235,7 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(prog="python -m irs_lib.bench", description=__doc__.split("\n")[0])
     parser.add_argument("--only", nargs="*", choices=list(SECTIONS), help="run only these sections")
+    parser.add_argument("--quick", action="store_true", help="scaling section without N = 1000 and L = 1024")
     parser.add_argument("--out", default=str(ROOT / "reports" / "benchmarks.md"))
     args = parser.parse_args(argv)
     threadpool_limits(1)
@@ -171,14 +244,18 @@ def main(argv=None) -> int:
         if args.only and key not in args.only:
             continue
         t0 = time.perf_counter()
-        df = run_p2() if key == "p2" else fn()
-        table = df.to_markdown(index=False, floatfmt=".4g") if _has_tabulate() else df.to_string(index=False)
+        df = run_p2() if key == "p2" else bench_scaling(args.quick) if key == "scaling" else fn()
+        table = df if isinstance(df, str) else _table(df)
         block = f"## {title}\n\n{table}\n\n(section took {time.perf_counter() - t0:.0f} s)\n"
         print(block, flush=True)
         parts.append(block)
     atomic.write_text(args.out, "\n".join(parts))
     print(f"-> {args.out}")
     return 0
+
+
+def _table(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
+    return df.to_markdown(index=False, floatfmt=floatfmt) if _has_tabulate() else df.to_string(index=False)
 
 
 def _has_tabulate() -> bool:

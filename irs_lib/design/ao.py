@@ -57,7 +57,8 @@ class DesignResult:
     trajectories: the accepted (N+1, 3) trajectory after each iteration (index = iteration);
     candidate_trajectories: the trajectory each P3 step proposed (None where it failed);
     events: failures recorded; status: "ok" or "degraded"; sdr_gap_db: the final phases' largest gap to the
-    SDR bound on the checked slots (dB of SINR; NaN where none was computed).
+    SDR bound on the checked slots (dB of SINR; NaN where none was computed); time_sdr_check_s: the
+    wall time of that check (O(L^3) per checked slot: about 20-35 s a slot at L = 1024).
     """
 
     solution: Solution
@@ -67,6 +68,7 @@ class DesignResult:
     candidate_trajectories: list[np.ndarray | None]
     events: list[str] = field(default_factory=list)
     sdr_gap_db: float = float("nan")
+    time_sdr_check_s: float = 0.0
 
     @property
     def status(self) -> str:
@@ -277,13 +279,15 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
             break
         if trust is None and not accepted:
             break
+    t0 = time.perf_counter()
     try:
         final_gap = des.sdr_gap_db(sol.q_m[1:], p2_power, pd)
     except Exception as exc:  # noqa: BLE001 - a failed certificate does not invalidate the design
         events.append(f"SDR check: {type(exc).__name__}: {exc}")
         final_gap = float("nan")
     return DesignResult(solution=sol, evaluation=ev, history=history, trajectories=trajectories,
-                        candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap)
+                        candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap,
+                        time_sdr_check_s=time.perf_counter() - t0)
 
 
 def _history_row(it, accepted, ev: Evaluation, surrogate, pd, trust, t_p1, t_p2, t_p3, t_eval, p3_status, note) -> dict:

@@ -2,9 +2,9 @@
 and recording.
 
 Files: ``solution.npz`` and ``config.json`` (the solution format), ``history.csv`` (one row per
-Algorithm-2 iteration, no timings), ``timing.json`` (wall time and per-iteration times: these are
-not reproducible), ``run.rrd`` (optional rerun recording) and, written last, ``metrics.json``. A
-directory without ``metrics.json`` is incomplete.
+Algorithm-2 iteration, no timings), ``timing.json`` (wall time, the SDR check's time and the
+per-iteration times: these are not reproducible), ``run.rrd`` (optional rerun recording) and,
+written last, ``metrics.json``. A directory without ``metrics.json`` is incomplete.
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ def write_run(out_dir: str | Path, run: SchemeRun, wall_s: float, rrd: bool = Tr
     hist = pd.DataFrame(run.result.history)
     time_columns = [c for c in hist.columns if c.startswith("time_")]
     atomic.write_text(out / HISTORY_FILE, hist.drop(columns=time_columns).to_csv(index=False, float_format="%.12g"))
-    timing = {"wall_s": wall_s, "per_iteration": hist[["iteration"] + time_columns].to_dict("records")}
+    timing = {"wall_s": wall_s, "sdr_check_s": run.result.time_sdr_check_s,
+              "per_iteration": hist[["iteration"] + time_columns].to_dict("records")}
     atomic.write_json(out / TIMING_FILE, timing)
     if rrd:
         record_run(out / RECORDING_FILE, run)
