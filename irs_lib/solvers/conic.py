@@ -55,8 +55,8 @@ def restructure_tensor(A, R: sp.csc_array, n_var: int):
     the reshaped column j + (n+1) c (variable j, parameter column c) ascending, which keeps the
     order of any entries that are later summed.
     """
-    if np.any(np.diff(R.indptr) != 1):
-        return None
+    if np.any(np.diff(R.indptr) != 1) or np.unique(R.indices).size != R.shape[1]:
+        return None                                     # not one entry per column and per row
     m_new, m = R.shape
     A = sp.coo_array(A)
     j, i = np.divmod(A.row.astype(np.int64), m)        # tensor row = cone row i + m * variable column j
