@@ -28,7 +28,12 @@ from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
 from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
 from irs_lib.pipeline.claims_map import claims_map_from_results, holding_ranges
-from irs_lib.pipeline.mechanisms import above_gn_m, context_from_results, jamming_noise_crossover_dbm, mechanisms
+from irs_lib.pipeline.mechanisms import (
+    above_gn_m,
+    context_from_results,
+    jamming_noise_crossover_dbm,
+    mechanisms,
+)
 from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [

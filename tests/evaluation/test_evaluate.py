@@ -170,3 +170,17 @@ def test_spherical_evaluation_keeps_the_ordering_and_differs(irs):
     assert sph.rate_per_slot_worst_bps_hz <= sph.rate_static_worst_bps_hz + tol <= sph.rate_nominal_bps_hz + 2 * tol
     assert np.all(sph.slot_worst_jamming_gain <= sph.slot_jamming_gain_upper_bound * (1 + 1e-12))
     assert sph.rate_nominal_bps_hz != ff.rate_nominal_bps_hz
+
+
+@pytest.mark.parametrize("irs,d", [(IRS_G, 20.0), (IRS_M, 20.0), (IRS_G, 0.0)])
+def test_chunked_evaluation_equals_the_unchunked_one(irs, d):
+    """N = 150 slots in chunks of 64 (64 + 64 + 22) against one chunk of all of them: every field identical."""
+    params, s, sol = _setup(irs, d, "mobility.flight_time_s=75")
+    rng = np.random.default_rng(3)
+    sol = Solution(sol.q_m, sol.p_w * rng.uniform(0.5, 1.5, s.n_slots), rng.uniform(0, 2 * np.pi, sol.theta.shape))
+    whole = sampled_evaluation(sol, s, params.evaluation, 7, chunk_slots=1024)
+    parts = sampled_evaluation(sol, s, params.evaluation, 7, chunk_slots=64)
+    for name in whole.__dataclass_fields__:
+        a, b = getattr(whole, name), getattr(parts, name)
+        same = a == b if isinstance(a, (str, bool, int)) else np.array_equal(a, b, equal_nan=True)
+        assert same, name

@@ -1,5 +1,11 @@
 """The convex problem (P3.4) of one SCA step, with the S-procedure LMI of eq. (16): built once per
-(N, case) with cvxpy Parameters and re-solved."""
+(N, case) with cvxpy Parameters and re-solved.
+
+Compiled by cvxpy's COO backend and formatted for Clarabel by :mod:`irs_lib.solvers.conic`: with
+Parameters of length N, the SCIPY backend's row selections (the LMI's stacking) and cvxpy's stock
+cone formatting each cost O(N^2) time and memory (the LMI alone 28 s at N = 1000; 2.7 GB at
+N = 200, measured); both are O(N) this way, with bit-identical solver data.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,7 @@ import numpy as np
 
 from irs_lib.core.errors import ConfigError, SolverError
 from irs_lib.model.system import System
+from irs_lib.solvers.conic import CLARABEL_LINEAR_FORMAT
 from irs_lib.solvers.trajectory.bounds import (
     LENGTH_UNIT_M,
     SINR_SLACK_MAX,
@@ -56,7 +63,8 @@ CLARABEL_ATTEMPTS = ({}, {"equilibrate_max_iter": 50}, {"static_regularization_c
 
 
 def _solve(problem: cp.Problem) -> int:
-    """Solve with Clarabel; returns the number of retries used. Raises SolverError("P3", status) unless optimal.
+    """Solve with Clarabel (its cvxpy interface with the linear-cost formatting of
+    :mod:`irs_lib.solvers.conic`); returns the number of retries used. Raises SolverError("P3", status) unless optimal.
 
     warm_start=False: cvxpy's default re-uses the previous Clarabel solver object (its update path),
     which changed results at 1e-12 and, through the accept/reject decisions, a design's numbers at
@@ -67,7 +75,7 @@ def _solve(problem: cp.Problem) -> int:
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message=".*dimension greater than 2.*")
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate.*")
-                problem.solve(solver=cp.CLARABEL, warm_start=False, canon_backend=cp.SCIPY_CANON_BACKEND, **options)
+                problem.solve(solver=CLARABEL_LINEAR_FORMAT, warm_start=False, canon_backend=cp.COO_CANON_BACKEND, **options)
         except (cp.SolverError, ArithmeticError, ValueError) as exc:
             raise SolverError("P3", "solver_error", str(exc)) from exc
         status = str(problem.status)
