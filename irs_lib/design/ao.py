@@ -100,6 +100,7 @@ class Designer:
         self.faults = faults                                                              # test hook: callable(step) -> None or raises
         self.rng = np.random.default_rng([d.seed, 2])
         self._p3 = None
+        self._outer_cache: list = []                     # the samples' outer-product table of P2, shared by every call
 
     # -- sub-problems ---------------------------------------------------------------------------
     def _fault(self, step: str):
@@ -137,7 +138,7 @@ class Designer:
         """a (N, L+1) and the factored b (N, T, L+1) of P2 for trajectory uav_m and power p_w."""
         s = self.system
         a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)
-        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w))
+        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w), outer_cache=self._outer_cache)
         return a, b
 
     def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, pd) -> float:

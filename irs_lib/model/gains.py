@@ -125,12 +125,16 @@ def aligned_phases(w: np.ndarray) -> np.ndarray:
     return np.mod(theta, 2.0 * np.pi)
 
 
-def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0):
+def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0, outer_cache=None):
     """The (N, M, L+1) link vectors of M transmitters shared by all slots, times ``scale``, in factored
     form (:class:`irs_lib.model.jamming_samples.FactoredJamming`): equal to scale * link_vectors(system, uav_m, tx_m)
-    without forming the array."""
+    without forming the array.
+
+    outer_cache: an optional list that calls with the same transmitters share, so that the
+    slot-independent table of outer products of B (:meth:`FactoredJamming._outer_products`) is
+    computed once for all of them (0.4 s a call at L = 100, T = 10^3)."""
 
     uav = np.asarray(uav_m, dtype=float)
     tx = np.asarray(tx_m, dtype=float)
     h_mu = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)    # (N, M)
-    return FactoredJamming(irs_channel(tx, system), irs_channel(uav, system), h_mu, scale)
+    return FactoredJamming(irs_channel(tx, system), irs_channel(uav, system), h_mu, scale, _outer=outer_cache)
