@@ -25,6 +25,7 @@ from importlib import metadata
 from itertools import product
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
@@ -37,6 +38,7 @@ from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
 from irs_lib.io.run import write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
+from irs_lib.model.jammer import JammerRegion
 
 SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx", "irs_lz",
                          "n_elements", "status"]
@@ -305,26 +307,30 @@ def write_summary(rows: list[dict], path: str | Path) -> Path:
 def reevaluate_min_distance(params: Params, out_dir: str | Path) -> list[dict]:
     """Re-evaluate every finished point for each admissible jammer-IRS distance of sweep.min_irs_distance_m.
 
-    Returns rows (point, label, jammer_radius_m, min_irs_distance_m, the evaluator's rates). The
-    designs are not recomputed: only the evaluator's admissible region changes.
+    Returns rows (point, label, jammer_radius_m, min_irs_distance_m, the point's metrics with the
+    evaluator's rates for that distance). The designs are not recomputed: only the evaluator's
+    admissible region changes. Where it does not change (no IRS, or an exclusion ball that does not
+    reach the hemisphere at either distance, or the point's own distance) the point's own certified
+    metrics are the answer and nothing is recomputed.
     """
-
-
     distances = params.sweep.min_irs_distance_m if params.sweep else None
     if not distances:
         return []
     rows = []
     for p in sweep_points(params):
         d = Path(out_dir) / p.point_id
-        if not (d / "metrics.json").is_file():
+        if not (d / METRICS_FILE).is_file():
             continue
         sol, pp, system = load_solution(d)
+        own = json.loads((d / METRICS_FILE).read_text())
+        region = JammerRegion.from_system(system)
+        reach = float(region.closest_distance_m(system.irs_m)) if system.irs_m is not None else float("inf")
         for dist in distances:
-            if system.irs_m is not None:
-                gap = float(((system.irs_m - system.jammer_center_m) ** 2).sum() ** 0.5)
-                if dist > gap:
-                    continue  # the nominal centre would be inadmissible
-            sys_d = replace(system, jammer_irs_min_distance_m=float(dist))
-            ev = evaluate(sol, sys_d, pp.evaluation)
-            rows.append({**p.row(), "min_irs_distance_m": dist, **ev.metrics()})
+            if system.irs_m is not None and dist > float(np.linalg.norm(system.irs_m - system.jammer_center_m)):
+                continue  # the nominal centre would be inadmissible
+            # the open exclusion ball of radius r misses the hemisphere when r <= the IRS's distance to it
+            unchanged = dist == system.jammer_irs_min_distance_m or reach >= max(dist, system.jammer_irs_min_distance_m)
+            metrics = own if unchanged else evaluate(sol, replace(system, jammer_irs_min_distance_m=float(dist)),
+                                                     pp.evaluation).metrics()
+            rows.append({**p.row(), "min_irs_distance_m": dist, **own, **metrics})
     return rows

@@ -169,3 +169,31 @@ def test_reuse_checks_the_recorded_file_hashes(tmp_path):
     others = [d for d in out.iterdir() if d != point]
     assert all((d / "solution.npz").stat().st_mtime_ns == stamps[d.name] for d in others)   # reused
     assert damaged_files(point) == []
+
+
+def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_path, monkeypatch):
+    """IRS-G lies 70 m from the hemisphere and w/o IRS has no ball: their rows are the points' own
+    certified metrics; IRS-M's region shrinks with the exclusion radius, so its worst case falls."""
+    import irs_lib.pipeline.sweeps as sweeps
+
+    text = (PARAMS / "robustness.yaml").read_text().replace("extends: paper.yaml", f"extends: {PARAMS / 'smoke.yaml'}")
+    text = text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs, non_robust@irs_g, non_robust@irs_m, "
+                        "straight_line@irs_g, random_phases@irs_g]", "schemes: [proposed@irs_g, proposed@irs_m, no_irs]")
+    text = text.replace("min_irs_distance_m: [0.25, 0.5, 1.0, 2.0, 5.0]", "min_irs_distance_m: [1.0, 2.0, 5.0]")
+    f = tmp_path / "rb.yaml"
+    f.write_text(text)
+    params = load_params(f, ["design.max_ao_iterations=1"])
+    out = tmp_path / "pts"
+    run_sweep(params, out, workers=1, rrd=False, progress=False)
+    calls = []
+    real = sweeps.evaluate
+    monkeypatch.setattr(sweeps, "evaluate", lambda sol, system, settings: calls.append(system.irs_m) or real(sol, system, settings))
+    rows = sweeps.reevaluate_min_distance(params, out)
+    assert len(calls) == 2 and all(list(c) == [251.0, 50.0, 5.0] for c in calls)      # IRS-M at 1 m and 5 m only
+    by = {(r["label"], r["min_irs_distance_m"]): r for r in rows}
+    own = {p.label: json.loads((out / p.point_id / "metrics.json").read_text()) for p in sweep_points(params)}
+    for label in ("proposed@irs_g", "no_irs"):
+        for dist in (1.0, 2.0, 5.0):
+            assert by[(label, dist)]["rate_per_slot_worst_bps_hz"] == own[label]["rate_per_slot_worst_bps_hz"]
+    m = [by[("proposed@irs_m", d)]["rate_per_slot_worst_lower_bound_bps_hz"] for d in (1.0, 2.0, 5.0)]
+    assert m[0] < m[2] and m[0] <= m[1] + 1e-12 and m[1] <= m[2] + 1e-12 and by[("proposed@irs_m", 2.0)]["rate_per_slot_worst_bps_hz"] == own["proposed@irs_m"]["rate_per_slot_worst_bps_hz"]
