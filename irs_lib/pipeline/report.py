@@ -179,7 +179,8 @@ def provenance(repo_dir: str | Path = ".") -> dict[str, str]:
             return ""
 
     commit = git("rev-parse", "HEAD") or "unknown (not a git checkout)"
-    dirty = git("status", "--porcelain", "--untracked-files=no")
+    # what DVC itself rewrites while the pipeline runs (dvc.lock, the outputs' .gitignore files) is not a change
+    dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!dvc.lock", ":!**/.gitignore", ":!.gitignore")
     lock = repo / LOCK_FILE
     return {
         "git commit": commit + (" (with uncommitted changes)" if dirty else ""),
