@@ -216,3 +216,27 @@ def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
     row = re.search(r"<td>3e</td>.*?</tr>", after, re.S).group(0)
     assert "does not hold" in row
     assert before != after
+
+
+def test_every_notebook_runs_top_to_bottom_with_its_defaults(repo, tmp_path):
+    """What `make lab` users do: each source notebook, from a temporary copy, in a fresh kernel (nbclient),
+    with its default parameters, against the results of the pipeline."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    dst, _ = repo
+    env = _env(dst)
+    for nb_path in sorted((dst / "notebooks").glob("*.ipynb")):
+        copy = tmp_path / nb_path.name
+        shutil.copy2(nb_path, copy)
+        nb = nbformat.read(copy, as_version=4)
+        kernel = nb.metadata["kernelspec"]["name"]
+        old = dict(os.environ)
+        os.environ.update(env)                      # the kernel inherits PYTHONPATH, JUPYTER_PATH, MPLBACKEND
+        try:
+            NotebookClient(nb, timeout=600, kernel_name=kernel, resources={"metadata": {"path": str(dst)}}).execute()
+        finally:
+            os.environ.clear()
+            os.environ.update(old)
+        errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        assert not errors, (nb_path.name, errors[:1])
