@@ -22,6 +22,11 @@ from irs_lib.config.resolve import resolve
 from irs_lib.model.gains import link_vectors
 from irs_lib.model.system import System
 
+# the two deployments of the paper and a few UAV positions (x, y) at the flight height, metres
+IRS_G_M = np.array([201.0, 100.0, 5.0])
+IRS_M_M = np.array([251.0, 50.0, 5.0])
+UAV_XY_M = np.array([[200.0, 100.0], [150.0, 60.0], [300.0, 150.0], [250.0, 50.0], [100.0, 180.0]])
+
 PAPER_PARAMS = Path(__file__).resolve().parents[2] / "params" / "paper.yaml"   # the repository params folder
 
 

@@ -20,15 +20,14 @@ from irs_lib.solvers.phases.bcd import (
 )
 from irs_lib.solvers.phases.sdr import recover_unit_modulus, solve_p25_cvxpy
 from tests.helpers.instances import (
+    IRS_G_M,
+    IRS_M_M,
+    UAV_XY_M,
     jammer_ball_samples,
     los_p2_instance,
     paper_system,
     rayleigh_p2_instance,
 )
-
-IRS_G_M = np.array([201.0, 100.0, 5.0])
-IRS_M_M = np.array([251.0, 50.0, 5.0])
-UAV_XY_M = np.array([[200.0, 100.0], [150.0, 60.0], [300.0, 150.0], [250.0, 50.0], [100.0, 180.0]])
 
 
 def los_instance(rng, lx=4, lz=4, n_samples=20, irs=IRS_G_M, p_w=1.0, p_jam_w=1.0):

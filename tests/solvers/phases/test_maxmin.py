@@ -21,15 +21,14 @@ from irs_lib.solvers.phases.maxmin import (
     worst_sample_sinr,
 )
 from tests.helpers.instances import (
+    IRS_G_M,
+    IRS_M_M,
+    UAV_XY_M,
     jammer_ball_samples,
     los_p2_instance,
     paper_system,
     rayleigh_p2_instance,
 )
-
-IRS_G_M = np.array([201.0, 100.0, 5.0])
-IRS_M_M = np.array([251.0, 50.0, 5.0])
-UAV_XY_M = np.array([[200.0, 100.0], [150.0, 60.0], [300.0, 150.0], [250.0, 50.0], [100.0, 180.0]])
 
 
 def _rate(sinr):
