@@ -236,7 +236,7 @@ def main(argv=None) -> int:
     from benchmarks.bench_p2 import run as run_p2
     from irs_lib.io import atomic
 
-    parser = argparse.ArgumentParser(prog="python -m irs_lib.bench", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__.split("\n")[0])
     parser.add_argument("--only", nargs="*", choices=list(SECTIONS), help="run only these sections")
     parser.add_argument("--quick", action="store_true", help="scaling section without N = 1000 and L = 1024")
     parser.add_argument("--out", default=str(ROOT / "reports" / "benchmarks.md"))

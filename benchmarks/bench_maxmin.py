@@ -2,7 +2,7 @@
 
 Run from the repository root:
 
-    OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_maxmin.py [--ao] [--large-slots 4]
+    OPENBLAS_NUM_THREADS=1 python -m benchmarks.bench_maxmin [--ao] [--large-slots 4]
 
 P2 instances at the paper's settings (params/paper.yaml: N = 100 slots, L = 10 x 10, T = 1000
 jammer samples, D_m = 20 m): the initial trajectory Q^(0), p = p_avg, for IRS-G (201, 100, 5)
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 import tracemalloc
 from dataclasses import replace
@@ -36,18 +35,16 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
 from irs_lib.config.loading import load_params
-from irs_lib.config.resolve import resolve  # noqa: E402
-from irs_lib.design.initial_trajectory import initial_trajectory  # noqa: E402
-from irs_lib.model.gains import factored_link_vectors, link_vectors  # noqa: E402
-from irs_lib.model.jammer import design_samples  # noqa: E402
-from irs_lib.solvers.phases.algorithm1 import design_phases  # noqa: E402
-from irs_lib.solvers.phases.bcd import aligned_unit_modulus, phases_of  # noqa: E402
-from irs_lib.solvers.phases.maxmin import design_maxmin_batched, maxmin_sdr_bound  # noqa: E402
+from irs_lib.config.resolve import resolve
+from irs_lib.design.initial_trajectory import initial_trajectory
+from irs_lib.model.gains import factored_link_vectors, link_vectors
+from irs_lib.model.jammer import design_samples
+from irs_lib.solvers.phases.algorithm1 import design_phases
+from irs_lib.solvers.phases.bcd import aligned_unit_modulus, phases_of
+from irs_lib.solvers.phases.maxmin import design_maxmin_batched, maxmin_sdr_bound
 
+ROOT = Path(__file__).resolve().parents[1]
 DEPLOYMENTS = {"IRS-G": (201.0, 100.0, 5.0), "IRS-M": (251.0, 50.0, 5.0)}
 
 
