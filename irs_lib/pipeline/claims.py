@@ -373,32 +373,31 @@ def _c4b(t, x, r):
     return [] if q is None or q_prev is None else [Condition("IRS-G above its rate at the previous L", q, ">", q_prev, RATE_UNIT)]
 
 
+def _with_trend(out: list, t, label: str, name: str, r, x, rate, op: str) -> list:
+    """out plus "label above (op '>') or below (op '<') its rate at the smallest L" from the second L on;
+    [] when that rate is missing."""
+    nb = _neighbours(t, label, r, x)
+    if nb is None:
+        return out
+    first = t.rate(label, r, nb[0])
+    if first is None:
+        return []
+    word = "above" if op == ">" else "below"
+    return out + [Condition(f"{name} {word} its rate at the smallest L", rate, op, first, RATE_UNIT)]
+
+
 def _c4c(t, x, r):
     qg, qm, qw = t.rate(G, r, x), t.rate(M, r, x), t.rate(W, r)
     if qg is None or qm is None or qw is None:
         return []
-    out = [Condition("IRS-G > both others", qg, ">", larger(qm, qw), RATE_UNIT)]
-    nb = _neighbours(t, G, r, x)
-    if nb is not None:
-        first = t.rate(G, r, nb[0])
-        if first is None:
-            return []
-        out.append(Condition("IRS-G above its rate at the smallest L", qg, ">", first, RATE_UNIT))
-    return out
+    return _with_trend([Condition("IRS-G > both others", qg, ">", larger(qm, qw), RATE_UNIT)], t, G, "IRS-G", r, x, qg, ">")
 
 
 def _c4d(t, x, r):
     qm, qw = t.rate(M, r, x), t.rate(W, r)
     if qm is None or qw is None:
         return []
-    out = [Condition("IRS-M < w/o IRS", qm, "<", qw, RATE_UNIT)]
-    nb = _neighbours(t, M, r, x)
-    if nb is not None:
-        first = t.rate(M, r, nb[0])
-        if first is None:
-            return []
-        out.append(Condition("IRS-M below its rate at the smallest L", qm, "<", first, RATE_UNIT))
-    return out
+    return _with_trend([Condition("IRS-M < w/o IRS", qm, "<", qw, RATE_UNIT)], t, M, "IRS-M", r, x, qm, "<")
 
 
 _F2A, _F2B = "Fig. 2(a)", "Fig. 2(b)"

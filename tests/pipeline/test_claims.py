@@ -12,6 +12,7 @@ from irs_lib.pipeline.claims import (
     fig4_claims,
     trajectory_stats,
 )
+from tests.helpers.claims_tables import fig4_summary
 
 
 def _fig3(g0, m0, w0, g20, m20, w20, pms=(-40.0, 0.0, 40.0)):
@@ -41,13 +42,7 @@ def test_fig3_verdicts_follow_the_numbers():
 
 
 def test_fig4_saturation_and_growth():
-    L = [4, 16, 36, 64, 100]
-    rows = []
-    series = {(G, 0.0): [1, 1.5, 2, 2.5, 3], (M, 0.0): [1, 2.5, 2.9, 3.0, 3.02], (W, 0.0): [0.9],
-              (G, 20.0): [1, 1.4, 1.8, 2.1, 2.4], (M, 20.0): [0.8, 0.7, 0.6, 0.5, 0.4], (W, 20.0): [0.9]}
-    for (lbl, r), vals in series.items():
-        for n, v in zip(L if len(vals) > 1 else [0], vals):
-            rows.append({"label": lbl, "jammer_radius_m": r, "n_elements": n, METRIC: v, "status": "ok"})
+    rows = fig4_summary().to_dict("records")
     v = _verdicts(fig4_claims(pd.DataFrame(rows)))
     assert v == {"4a": "holds", "4b": "holds", "4c": "holds", "4d": "holds"}
     rows2 = [dict(r) for r in rows]

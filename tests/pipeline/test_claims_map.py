@@ -14,6 +14,7 @@ from irs_lib.pipeline.claims_map import (
     plot_claims_map,
     point_verdicts,
 )
+from tests.helpers.claims_tables import fig4_summary
 
 PMS = (-40.0, 0.0, 20.0, 40.0)
 LB = lower_bound_column(METRIC)
@@ -145,14 +146,7 @@ def test_trajectory_claims_at_every_pm_and_both_radii():
 
 
 def test_fig4_claims_per_L():
-    L = [4, 16, 36, 64, 100]
-    rows = []
-    series = {(G, 0.0): [1, 1.5, 2, 2.5, 3], (M, 0.0): [1, 2.5, 2.9, 3.0, 3.02], (W, 0.0): [0.9],
-              (G, 20.0): [1, 1.4, 1.8, 2.1, 2.4], (M, 20.0): [0.8, 0.7, 0.6, 0.5, 0.4], (W, 20.0): [0.9]}
-    for (lbl, r), vals in series.items():
-        for n, v in zip(L if len(vals) > 1 else [0], vals):
-            rows.append({"label": lbl, "jammer_radius_m": r, "n_elements": n, "jammer_power_dbm": 15.0, METRIC: v, "status": "ok"})
-    cmap = claims_map(fig4=pd.DataFrame(rows))
+    cmap = claims_map(fig4=fig4_summary(jammer_power_dbm=15.0))
     # 4a and 4b are steps: not defined at the first L
     assert sorted(cmap.loc[cmap.claim == "4a", "regime_value"].unique()) == [16, 36, 64, 100]
     st = _statement(cmap, "4a")
