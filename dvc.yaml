@@ -13,13 +13,30 @@ stages:
   sweep:
     foreach:
       fig2:
+        parent: paper
         extra: ""
       fig3:
+        parent: paper
         extra: --no-rrd
       fig4:
+        parent: paper
         extra: --no-rrd
       robustness:
+        parent: paper
         extra: --no-rrd --min-distance-csv results/robustness/min_distance.csv
+      # the ablations of the paper's choices: a figure's file with one choice changed (docs/ablations.md)
+      ablation_maxmin_pm:
+        parent: fig3
+        extra: --no-rrd
+      ablation_maxmin_L:
+        parent: fig4
+        extra: --no-rrd
+      ablation_non_robust_pm:
+        parent: fig3
+        extra: --no-rrd
+      ablation_cascade:
+        parent: fig2
+        extra: --no-rrd
     do:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
@@ -30,6 +47,7 @@ stages:
         - params/pipeline.yaml:
             - profile
         - params/${key}.yaml:     # every key of the figure's file (name, sweep, its own overrides, assumptions)
+        - params/${item.parent}.yaml:    # every key of the file it extends (an ablation's figure; paper.yaml again for a figure)
         - params/paper.yaml:
             - name
             - scenario
@@ -97,6 +115,44 @@ stages:
       - reports/figures/claims_map.png
       - reports/figures/claims_map.pdf
 
+  channel_models:           # every final design of the figures under the exact spherical-wave channel (no redesign)
+    cmd: python -m irs_lib channel-models --results results --sweeps fig2 fig3 fig4 --out results/channel_models.csv
+    deps:
+      - irs_lib
+      - results/fig2
+      - results/fig2.csv
+      - results/fig3
+      - results/fig3.csv
+      - results/fig4
+      - results/fig4.csv
+    outs:
+      - results/channel_models:
+          persist: true         # per-point reuse (keyed by each point's own key), like the sweeps
+      - results/channel_models.csv
+
+  ablations:                # the ablations against the designs they change: reads the figures' and the ablations' sweeps
+    cmd: >-
+      mkdir -p reports/notebooks reports/figures &&
+      papermill --cwd . -k irs-lib --no-progress-bar notebooks/ablations.ipynb reports/notebooks/ablations.ipynb
+      -p results_dir results -p figures_dir reports/figures
+    deps:
+      - notebooks/ablations.ipynb
+      - irs_lib/pipeline
+      - results/fig2
+      - results/fig2.csv
+      - results/fig3.csv
+      - results/fig4.csv
+      - results/ablation_maxmin_pm.csv
+      - results/ablation_maxmin_L.csv
+      - results/ablation_non_robust_pm.csv
+      - results/ablation_cascade
+      - results/ablation_cascade.csv
+      - results/channel_models.csv
+    outs:
+      - reports/notebooks/ablations.ipynb
+      - reports/figures/ablations.png
+      - reports/figures/ablations.pdf
+
   report:
     cmd: python -m irs_lib report --results results --figures reports/figures --notebooks reports/notebooks --out reports/report.html
     deps:
@@ -104,6 +160,7 @@ stages:
       - irs_lib/pipeline/claims.py
       - irs_lib/pipeline/claims_map.py
       - irs_lib/pipeline/mechanisms.py
+      - irs_lib/pipeline/ablations.py
       - params
       - environment.lock
       - DEVIATIONS.md
@@ -118,6 +175,14 @@ stages:
       - reports/figures/convergence.png
       - reports/figures/robustness.png
       - reports/figures/claims_map.png
+      - reports/figures/ablations.png
       - results/fig3
+      - results/fig2
+      - results/ablation_maxmin_pm.csv
+      - results/ablation_maxmin_L.csv
+      - results/ablation_non_robust_pm.csv
+      - results/ablation_cascade
+      - results/ablation_cascade.csv
+      - results/channel_models.csv
     outs:
       - reports/report.html

@@ -8,6 +8,8 @@ Commands
 - ``worst DIR --slot n``: the certified worst jammer position of one slot, with its bracket;
 - ``check DIR``: check every constraint; exit status 1 naming each violation;
 - ``sweep PARAMS --out DIR --summary CSV``: compute (or reuse) every point of a figure's sweep;
+- ``channel-models --out CSV``: every final design of the figure sweeps under both IRS channel models
+  (far field and exact spherical wave), the four rates and the points where they differ by more than 5 %;
 - ``report --out HTML``: the self-contained report from the result files;
 - ``view DIR [--web]``: open the run's recording ``DIR/run.rrd`` in the rerun viewer of this environment
   (the ``rerun`` executable beside the Python running this); ``--web`` serves the web viewer instead
@@ -40,6 +42,7 @@ from irs_lib.evaluation.evaluate import evaluate, slot_worst_case
 from irs_lib.io import atomic
 from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
+from irs_lib.pipeline.ablations import CHANNEL_MODEL_SWEEPS, channel_model_sweep
 from irs_lib.pipeline.report import write_report
 from irs_lib.pipeline.sweeps import (
     last_run_counts,
@@ -128,6 +131,17 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_channel_models(args) -> int:
+    t0 = time.perf_counter()
+    table = channel_model_sweep(args.results, args.sweeps, args.cache, workers=args.workers)
+    atomic.write_text(args.out, table.to_csv(index=False, float_format="%.12g"))
+    n = table.attrs
+    flagged = table.groupby(["sweep", "point"])["spherical_differs"].any() if len(table) else pd.Series(dtype=bool)
+    print(f"channel models: {len(flagged)} designs ({n['computed']} computed, {n['reused']} reused), {int(flagged.sum())} "
+          f"differ by more than 5 % in some rate, {time.perf_counter() - t0:.1f} s -> {args.out}")
+    return 0
+
+
 def cmd_report(args) -> int:
     path = write_report(args.results, args.figures, args.out, args.params, notebooks_dir=args.notebooks)
     print(f"report -> {path}")
@@ -207,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params_args(p)
     p.add_argument("--out", required=True, help="directory of the points (one sub-directory each)")
     p.add_argument("--summary", required=True, help="summary CSV to write")
-    p.add_argument("--base", default=None, help="profile to put under the sweep file instead of its own 'extends' (e.g. params/smoke.yaml)")
+    p.add_argument("--base", default=None, help="profile that takes the place of the root of the sweep file's extends chain, normally paper.yaml (e.g. params/smoke.yaml)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, else local processes")
@@ -215,6 +229,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--min-distance-csv", default=None,
                    help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("channel-models", help="every final design of the figure sweeps under the far-field and the spherical-wave channel (CSV)")
+    p.add_argument("--results", default="results", help="folder of the sweeps' summaries and points")
+    p.add_argument("--sweeps", nargs="+", default=list(CHANNEL_MODEL_SWEEPS), help="sweeps whose designs are re-evaluated")
+    p.add_argument("--cache", default=None, help="per-point cache folder (default: RESULTS/channel_models)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--out", required=True, help="CSV to write (one row per design and rate)")
+    p.set_defaults(func=cmd_channel_models)
 
     p = sub.add_parser("report", help="write the self-contained HTML report from the result files")
     p.add_argument("--results", default="results")

@@ -27,6 +27,9 @@ def _deep_merge(base: dict, child: dict) -> dict:
 
 
 def _read_yaml(path: Path, seen: tuple[Path, ...] = (), base: Path | None = None) -> dict:
+    """The merged mapping of ``path`` and its ``extends`` chain. ``base`` takes the place of the chain's
+    root (the ancestor that extends nothing, normally paper.yaml), so a file that extends a figure's file
+    keeps that figure's sweep on another profile."""
     path = Path(path)
     if path.resolve() in seen:
         raise ConfigError(f"{path}: 'extends' forms a cycle")
@@ -43,10 +46,13 @@ def _read_yaml(path: Path, seen: tuple[Path, ...] = (), base: Path | None = None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be a mapping, got {type(data).__name__}")
     parent = data.pop("extends", None)
-    parent_path = Path(base) if base is not None else (None if parent is None else path.parent / str(parent))
-    if parent_path is not None:
-        data = _deep_merge(_read_yaml(parent_path, seen + (path.resolve(),)), data)
-    return data
+    if parent is None:
+        if base is None:
+            return data
+        if seen:                                # the root of a chain below the named file: the base instead
+            return _read_yaml(base)
+        return _deep_merge(_read_yaml(base), data)      # the named file extends nothing: the base goes under it
+    return _deep_merge(_read_yaml(path.parent / str(parent), seen + (path.resolve(),), base), data)
 
 
 def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
@@ -101,6 +107,7 @@ def params_from_dict(data: dict) -> Params:
 def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), base: str | Path | None = None) -> Params:
     """Read, merge (``extends``), override and validate a parameter file.
 
-    ``base`` replaces the file's own ``extends`` target (e.g. a figure's sweep on the smoke profile).
+    ``base`` replaces the root of the file's ``extends`` chain (e.g. a figure's sweep, or an ablation
+    that extends a figure's file, on the smoke profile).
     """
     return params_from_dict(apply_overrides(_read_yaml(Path(path), base=None if base is None else Path(base)), list(overrides)))

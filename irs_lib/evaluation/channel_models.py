@@ -2,10 +2,14 @@
 designs use, and the exact spherical-wave model (:mod:`irs_lib.model.spherical`).
 
 The design (q, p, theta) is fixed; only the evaluator's channel changes (``evaluation.channel_model``).
-Each of the four reported rates (nominal, per-slot worst, static worst, Monte Carlo mean; bit/s/Hz)
-is compared, with a flag where the two models differ by more than ``threshold`` relative to the
-far-field value: there the far-field rate of that design is not a reliable prediction of the exact
-one.
+The branch and bound is derived for the far-field model only, so both models are evaluated by the
+same sampled search (:func:`~irs_lib.evaluation.evaluate.sampled_evaluation`, the same candidate
+positions, seed ``evaluation.seed``): the comparison is like for like, and its worst cases are found,
+not certified (each is an upper bound on the true worst case under its model). The nominal and the
+Monte Carlo rates involve no search. Each of the four rates (nominal, per-slot worst, static worst,
+Monte Carlo mean; bit/s/Hz) is compared, with a flag where the two models differ by more than
+``threshold`` relative to the far-field value: there the far-field rate of that design is not a
+reliable prediction of the exact one.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from __future__ import annotations
 import math
 
 from irs_lib.config.schema import EvaluationParams
-from irs_lib.evaluation.evaluate import Evaluation, evaluate
+from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
 from irs_lib.model.gains import CHANNEL_MODELS, FAR_FIELD
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
@@ -24,8 +28,11 @@ DIFFERENCE_THRESHOLD = 0.05        # relative difference that flags a rate
 
 def evaluate_channel_models(solution: Solution, system: System, settings: EvaluationParams,
                             models: tuple[str, ...] = CHANNEL_MODELS) -> dict[str, Evaluation]:
-    """The evaluator's results for one design under each channel model (same samples, same seed)."""
-    return {m: evaluate(solution, system, settings.model_copy(update={"channel_model": m})) for m in models}
+    """The sampled search's results for one design under each channel model (the same candidate
+    positions and seed ``settings.seed`` for every model)."""
+    solution.validate(system)
+    return {m: sampled_evaluation(solution, system, settings.model_copy(update={"channel_model": m}), settings.seed)
+            for m in models}
 
 
 def compare_rates(evaluations: dict[str, Evaluation], threshold: float = DIFFERENCE_THRESHOLD,

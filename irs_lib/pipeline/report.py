@@ -26,6 +26,14 @@ import pandas as pd
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
+from irs_lib.pipeline.ablations import (
+    ABLATIONS,
+    ablation_sentence,
+    ablations_from_results,
+    channel_model_points,
+    channel_model_summary,
+    search_excess,
+)
 from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
 from irs_lib.pipeline.claims_map import claims_map_from_results, holding_ranges
 from irs_lib.pipeline.mechanisms import (
@@ -43,8 +51,10 @@ FIGURES = [
     ("convergence", "Convergence of Algorithm 2 (Fig. 2 runs)"),
     ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
     ("claims_map", "The paper's claims over every regime point: verdict per claim and p_m (Fig. 2, 3 claims) or L (Fig. 4)"),
+    ("ablations", "Ablations of the paper's choices: max-min phases, robustness along p_m, the cascade convention, the "
+                  "spherical-wave channel"),
 ]
-SWEEPS = ["fig2", "fig3", "fig4", "robustness"]
+SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc", "rerun-sdk", "dask", "distributed"]
@@ -230,6 +240,53 @@ def claims_map_section(results_dir: Path) -> str:
     return "\n".join(out)
 
 
+PAIR_COLUMNS = ["scheme", "jammer_radius_m", "jammer_power_dbm", "n_elements", "reference", "reference_lower_bound", "ablation",
+                "ablation_lower_bound", "difference", "relative_difference", "verdict"]
+
+
+def ablations_section(results_dir: Path) -> str:
+    """The ablations of the paper's choices (:mod:`irs_lib.pipeline.ablations`): per ablation a computed
+    sentence, the paired points and, where it changes a claim's points, the claim decided again; the
+    cascade trajectories' shift; the spherical-wave re-evaluation with every flagged design."""
+    ab = ablations_from_results(results_dir)
+    if all(p is None for p in ab.pairs.values()) and ab.channel_models is None:
+        return ""
+    out = ["<h2>Ablations of the paper's choices (figure: ablations)</h2>",
+           "<p>Each ablation is a sweep of its own (<code>params/ablation_*.yaml</code>: a figure's file with one choice "
+           "changed) compared point by point with the figure's design it changes; the rate is the per-slot worst case, "
+           "with its certified lower bound where the evaluator certifies it. A row's verdict tests the relation in the "
+           "section's title in the claims' vocabulary. docs/ablations.md explains each.</p>"]
+    for a in ABLATIONS:
+        pairs = ab.pairs.get(a.name)
+        if pairs is None:
+            continue
+        out += [f"<h3>{html.escape(a.title)}</h3>", f"<p>{html.escape(ablation_sentence(pairs, a))} Columns: reference = "
+                f"{html.escape(a.reference_name)}, ablation = {html.escape(a.ablation_name)}; verdict of "
+                f"&quot;{html.escape(a.ablation_name)} {html.escape(a.expect)} {html.escape(a.reference_name)}&quot;.</p>"]
+        out.append(_table(pairs[[c for c in PAIR_COLUMNS if c in pairs]]) if len(pairs) else "<p>no paired points</p>")
+        claims = ab.claims.get(a.name)
+        if claims is not None and len(claims):
+            out += ["<p>The paper's claims on these points, with each design:</p>", _table(claims[["claim", "design", "statement"]])]
+        if a.name == "cascade":
+            excess = search_excess(ab.channel_models)[0] if ab.channel_models is not None else float("nan")
+            out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is derived "
+                       "for the paper's convention), so they have no lower bound and no verdict here is certified"
+                       + (f"; on the figures' far-field designs the same search finds worst cases at most {excess:.4f} "
+                          "bit/s/Hz above the certified ones" if excess == excess else "") + ".</p>")
+        if a.name == "cascade" and ab.shift is not None:
+            out += ["<p>How far the trajectories move (horizontal distance slot by slot) and the share of slots within "
+                    "10 m of the GN under each convention:</p>", _table(ab.shift)]
+    if ab.channel_models is not None:
+        pts = channel_model_points(ab.channel_models)
+        out += ["<h3>Model validity: every final design under the exact spherical-wave channel</h3>",
+                f"<p>{html.escape(channel_model_summary(ab.channel_models))} The designs are not recomputed: each is "
+                "evaluated as it was designed (far field), under the channel with each element's own distance, amplitude "
+                "and phase. Designs that differ by more than 5 % in some rate:</p>"]
+        flagged = pts[pts["differs"] != ""] if len(pts) else pts
+        out.append(_table(flagged) if len(flagged) else "<p>none</p>")
+    return "\n".join(out)
+
+
 def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: str | Path = "params",
                  deviations: str | Path = "DEVIATIONS.md", notebooks_dir: str | Path | None = None,
                  out_path: str | Path | None = None) -> str:
@@ -287,6 +344,7 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
             cols = [c for c in ["label", "min_irs_distance_m", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
                                 "rate_static_worst_bps_hz"] if c in md]
             parts += ["<h3>Worst cases versus the minimum admissible jammer-IRS distance</h3>", _table(md[cols])]
+    parts.append(ablations_section(results_dir))
     parts += ["<h2>Assumptions (values the paper leaves open)</h2>", _table(assumptions_table(params_dir))]
     rt = runs_table(results_dir)
     parts += ["<h2>Runs: solver statuses, iterations, design-side against certified rates, wall time, SDR gap</h2>",

@@ -221,7 +221,9 @@ def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
     return {"status": m.get("status", "ok"), **_metric_columns(m)}, []
 
 
-def _executor(workers: int | None, scheduler: str | None):
+def make_executor(workers: int | None, scheduler: str | None):
+    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
+    (default: all cores) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER), that cluster."""
     scheduler = scheduler or os.environ.get(SCHEDULER_ENV)
     if scheduler:
         from distributed import Client  # optional: only with a Dask scheduler
@@ -233,6 +235,11 @@ def _executor(workers: int | None, scheduler: str | None):
     n = workers or os.cpu_count() or 1
     pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
     return pool, pool.submit, lambda fut: fut.result()
+
+
+def close_executor(ex) -> None:
+    """Close what :func:`make_executor` returned (a Dask client or a process pool)."""
+    ex.close() if hasattr(ex, "scheduler_info") else ex.shutdown()
 
 
 def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None, scheduler: str | None = None,
@@ -273,7 +280,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
             p, key = todo[0]
             rows[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd)
         else:
-            ex, submit, result = _executor(workers, scheduler)
+            ex, submit, result = make_executor(workers, scheduler)
             try:
                 futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd) for p, key in todo}
                 bar = None
@@ -287,7 +294,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
                 if bar is not None:
                     bar.close()
             finally:
-                ex.close() if hasattr(ex, "scheduler_info") else ex.shutdown()
+                close_executor(ex)
     summary = []
     for p in points:
         summary.append({**p.row(), **rows[p.point_id]})

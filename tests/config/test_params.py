@@ -35,6 +35,26 @@ def test_smoke_extends_paper():
     assert p.name == "smoke" and p.scenario.irs.lx == 2 and p.radio.p_avg_dbm == 30.0
 
 
+def test_base_takes_the_place_of_the_chains_root():
+    """--base replaces paper.yaml at the root of the chain: an ablation that extends a figure's file keeps
+    that figure's sweep axis and its own overrides on the smoke profile."""
+    p = load_params(PARAMS / "ablation_maxmin_pm.yaml", base=PARAMS / "smoke.yaml")
+    fig3 = load_params(PARAMS / "fig3.yaml")
+    assert p.scenario.irs.lx == 2 and p.mobility.flight_time_s == 10.0                 # smoke's
+    assert p.sweep.jammer_power_dbm == fig3.sweep.jammer_power_dbm                     # fig3's axis
+    assert p.design.p2_method == "maxmin" and p.sweep.jammer_radius_m == [20.0]        # the file's own
+    assert p.name == "ablation_maxmin_pm"
+    fig = load_params(PARAMS / "fig3.yaml", base=PARAMS / "smoke.yaml")               # one link: as before
+    assert fig.scenario.irs.lx == 2 and fig.sweep.jammer_power_dbm == fig3.sweep.jammer_power_dbm
+
+
+def test_base_goes_under_a_file_that_extends_nothing(tmp_path):
+    f = tmp_path / "alone.yaml"
+    f.write_text("name: alone\nradio:\n  jammer_power_dbm: 12.0\n")
+    p = load_params(f, base=PARAMS / "smoke.yaml")
+    assert p.name == "alone" and p.radio.jammer_power_dbm == 12.0 and p.scenario.irs.lx == 2
+
+
 @pytest.mark.parametrize(
     "override, field",
     [

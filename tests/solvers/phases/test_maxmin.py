@@ -6,10 +6,14 @@ seeded. The reference is the previous per-slot refinement of irs_lib.solvers.pha
 slot, start and sharpness), kept here only for the comparison.
 """
 
+import zlib
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
 
+from irs_lib.config.loading import load_params, params_from_dict
+from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError, SolverError
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jamming_samples import FactoredJamming
@@ -20,6 +24,8 @@ from irs_lib.solvers.phases.maxmin import (
     maxmin_sdr_bound,
     worst_sample_sinr,
 )
+from irs_lib.pipeline.sweeps import sweep_points
+from tests.conftest import PARAMS
 from tests.helpers.instances import (
     IRS_G_M,
     IRS_M_M,
@@ -281,3 +287,26 @@ def test_algorithm2_records_the_max_min_gap_of_its_phases():
     got = pd.worst_sample_bps_hz[slots]
     assert gap == pytest.approx(np.max(10 * np.log10((2 ** bound - 1) / (2 ** got - 1))), rel=1e-9)
     assert 0.0 <= gap <= 0.05
+
+
+def _ablation_systems():
+    """(point id, system) of every point of the max-min ablation sweeps (params/ablation_maxmin_*.yaml):
+    both deployments at D_m = 20 over the Fig. 3 p_m axis and the Fig. 4 L axis."""
+    out = []
+    for name in ("ablation_maxmin_pm.yaml", "ablation_maxmin_L.yaml"):
+        for point in sweep_points(load_params(PARAMS / name)):
+            out.append((point.point_id, resolve(params_from_dict(point.params))))
+    return out
+
+
+@pytest.mark.parametrize("point_id, system", _ablation_systems(), ids=lambda v: v if isinstance(v, str) else "")
+def test_never_worse_than_eq12_on_the_worst_design_sample_at_the_ablation_points(point_id, system):
+    """At every ablation point's geometry, p_avg and p_m, max-min phases (started from the eq. (12)
+    design) reach at least the eq. (12) design's worst-sample rate in every slot."""
+    rng = np.random.default_rng(zlib.crc32(point_id.encode()))
+    uav = np.column_stack([UAV_XY_M, np.full(len(UAV_XY_M), system.uav_height_m)])
+    a, b, noise = los_p2_instance(system, uav, jammer_ball_samples(system, (len(uav), 30), rng),
+                                  p_w=system.p_avg_w, p_jam_w=system.jammer_power_w)
+    eq12 = design_phases(a, b, noise, method="bcd", max_alpha_iterations=10, rng=np.random.default_rng(0))
+    maxmin = design_phases(a, b, noise, method="maxmin", max_alpha_iterations=10, rng=np.random.default_rng(0))
+    assert np.all(maxmin.worst_sample_bps_hz >= eq12.worst_sample_bps_hz - 1e-9)
