@@ -90,3 +90,10 @@ def test_view_command_lines(tmp_path, monkeypatch, capsys):
     assert launched == [web]
     assert cli.web_viewer_url(9100, 9200) in capsys.readouterr().out
     assert cli.main(["view", str(tmp_path)]) == 0 and launched[-1] == cli.viewer_argv(tmp_path)
+
+
+def test_channel_models_without_results_exits_2_naming_the_file(tmp_path):
+    out = tmp_path / "cm.csv"
+    r = _run("channel-models", "--results", str(tmp_path / "results"), "--sweeps", "fig2", "--out", str(out))
+    assert r.returncode == 2 and "fig2.csv" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()

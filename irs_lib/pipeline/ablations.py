@@ -57,7 +57,7 @@ from irs_lib.pipeline.claims import (
     trajectory_stats,
     verdict,
 )
-from irs_lib.pipeline.claims_map import claims_map, holding_ranges
+from irs_lib.pipeline.claims_map import claims_map, holding_ranges, point_verdicts
 from irs_lib.pipeline.plotting import SHORT_RATE, draw_scene, label_axis, style
 from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
 from irs_lib.pipeline.sweeps import KEY_FILE, close_executor, code_fingerprint, make_executor
@@ -180,16 +180,21 @@ def substituted(reference: pd.DataFrame, ablated: pd.DataFrame, ablation: Ablati
 def redecided_claims(reference: pd.DataFrame, ablated: pd.DataFrame, ablation: Ablation) -> pd.DataFrame:
     """The ablation's claims (``ablation.claims``) over the axis with the reference's points, and again
     with the ablation's in their place: columns claim, design (reference / ablation name), statement
-    (:func:`irs_lib.pipeline.claims_map.holding_ranges`), holds_at."""
+    (:func:`irs_lib.pipeline.claims_map.holding_ranges`), holds_at, and the smallest and largest over
+    the axis of the claim's per-point margin (its tightest condition's larger minus smaller side,
+    positive where it holds, bit/s/Hz for the rate claims: how far a claim is from flipping)."""
     specs = tuple(CLAIM_BY_ID[c] for c in ablation.claims)
     if not specs:
-        return pd.DataFrame(columns=["claim", "design", "statement", "holds_at"])
+        return pd.DataFrame(columns=["claim", "design", "statement", "holds_at", "smallest_margin", "largest_margin"])
     out = []
     for name, table in ((ablation.reference_name, reference), (ablation.ablation_name, substituted(reference, ablated, ablation))):
         kw = {"fig3": table} if ablation.axis == PM_AXIS else {"fig4": table}
-        ranges = holding_ranges(claims_map(**kw, claims=specs), specs)
-        for _, r in ranges.iterrows():
-            out.append({"claim": r["claim"], "design": name, "statement": r["statement"], "holds_at": r["holds_at"]})
+        cmap = claims_map(**kw, claims=specs)
+        margins = point_verdicts(cmap).groupby("claim")["min_margin"]
+        lo, hi = margins.min(), margins.max()
+        for _, r in holding_ranges(cmap, specs).iterrows():
+            out.append({"claim": r["claim"], "design": name, "statement": r["statement"], "holds_at": r["holds_at"],
+                        "smallest_margin": float(lo[r["claim"]]), "largest_margin": float(hi[r["claim"]])})
     return pd.DataFrame(out)
 
 

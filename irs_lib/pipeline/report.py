@@ -266,7 +266,9 @@ def ablations_section(results_dir: Path) -> str:
         out.append(_table(pairs[[c for c in PAIR_COLUMNS if c in pairs]]) if len(pairs) else "<p>no paired points</p>")
         claims = ab.claims.get(a.name)
         if claims is not None and len(claims):
-            out += ["<p>The paper's claims on these points, with each design:</p>", _table(claims[["claim", "design", "statement"]])]
+            out += ["<p>The paper's claims on these points, with each design (margin: the claim's tightest condition, "
+                    "larger minus smaller side, over the axis; negative where it fails):</p>",
+                    _table(claims[["claim", "design", "statement", "smallest_margin", "largest_margin"]])]
         if a.name == "cascade":
             excess = search_excess(ab.channel_models)[0] if ab.channel_models is not None else float("nan")
             out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is derived "

@@ -3,7 +3,8 @@
 Runs every stage (sweeps, notebooks, report), then checks: every output exists; a second
 `dvc repro` runs nothing; the results can be pushed to a DVC remote and pulled into a fresh clone
 that then has nothing to run; damaged point files are found by name and recomputed; changing one
-sweep value reruns only that figure's stages (and only its new points); the report is a working web
+sweep value reruns only that figure's stages and the ablations that extend it (and only their new
+points); the ablations run end to end; the report is a working web
 page (headless Chromium: every figure loaded, every link resolves).
 """
 
@@ -20,7 +21,9 @@ from tests.conftest import ROOT
 from tests.helpers.jupyter import provide_kernel
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
-FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map"]
+FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map", "ablations"]
+ABLATION_SWEEPS = ["ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm", "ablation_cascade"]
+CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm"]
 
 
 def _env(repo: Path) -> dict:
@@ -63,9 +66,10 @@ def repo(tmp_path_factory):
 
 def test_every_output_exists(repo):
     dst, log = repo
-    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report", "claims_map"} | {
-        f"notebook@{f}" for f in FIGS if f != "claims_map"} <= _stages_run(log)
-    for name in ("fig2", "fig3", "fig4", "robustness"):
+    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report", "claims_map", "channel_models",
+            "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
+        f"notebook@{f}" for f in FIGS if f not in ("claims_map", "ablations")} <= _stages_run(log)
+    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models"] + ABLATION_SWEEPS:
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
         for ext in ("png", "pdf"):
@@ -82,12 +86,39 @@ def test_every_point_is_certified_within_the_tolerance(repo):
     import pandas as pd
 
     dst, _ = repo
-    for name in ("fig2", "fig3", "fig4", "robustness"):
+    for name in CERTIFIED_SWEEPS:
         df = pd.read_csv(dst / "results" / f"{name}.csv")
         assert (df["status"] != "failed").all() and df["certify_converged"].all(), name
         for col in ("per_slot_bracket_width_bps_hz", "static_bracket_width_bps_hz"):
             assert (df[col] >= 0).all() and (df[col] <= df["certify_tolerance_bps_hz"] + 1e-12).all(), (name, col)
             assert (df.loc[df["jammer_radius_m"] == 0, col] == 0).all(), (name, col)
+
+
+def test_the_ablations_run_end_to_end(repo):
+    """Every ablation sweep ran every point, is paired with its figure's points, and the report has a
+    section for each; every IRS design of Figs. 2-4 is under both channel models, and the sampled
+    far-field worst case is never below the certified lower bound of the same design."""
+    import pandas as pd
+
+    from irs_lib.evaluation.channel_models import COMPARED_RATES
+    from irs_lib.pipeline.ablations import ABLATIONS, ablations_from_results
+
+    dst, _ = repo
+    ab = ablations_from_results(dst / "results")
+    for a in ABLATIONS:
+        abl = pd.read_csv(dst / "results" / f"{a.sweep}.csv")
+        assert (abl["status"] != "failed").all(), a.sweep
+        assert len(ab.pairs[a.name]) == len(abl), a.name
+    assert set(ab.claims) == {"maxmin_pm", "maxmin_L"}
+    assert len(ab.shift) == len(ab.pairs["cascade"]) == 4
+    cm = ab.channel_models
+    n_irs = sum(int((pd.read_csv(dst / "results" / f"{s}.csv")["n_elements"] > 0).sum()) for s in ("fig2", "fig3", "fig4"))
+    assert len(cm) == n_irs * len(COMPARED_RATES)
+    worst = cm[cm["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
+    assert (worst["far_field"] >= worst["far_field_certified_lower_bound"] - 1e-12).all()
+    html = (dst / "reports" / "report.html").read_text()
+    assert "Ablations of the paper" in html and all(a.title.split(" (")[0] in html for a in ABLATIONS)
+    assert "spherical-wave channel" in html
 
 
 def test_second_repro_runs_nothing(repo):
@@ -157,10 +188,16 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     assert "40.0]" in text
     f.write_text(text.replace("40.0]", "35.0]"))
     log = _run(["dvc", "repro"], dst)
-    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report"}, log
-    # six new points (3 schemes x 2 radii at the new p_m), the others reused
-    m = re.search(r"fig3: (\d+) points .*?(\d+) computed, (\d+) reused", log)
-    assert m and int(m.group(2)) == 6 and int(m.group(3)) == int(m.group(1)) - 6, log
+    # the figure, the ablations that extend its file, and what reads them
+    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report", "sweep@ablation_maxmin_pm",
+                                "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
+    # six new points (3 schemes x 2 radii at the new p_m), the others reused; two in each ablation
+    # (2 deployments at D_m = 20); the spherical-wave evaluation only of the four new IRS designs
+    for name, new in (("fig3", 6), ("ablation_maxmin_pm", 2), ("ablation_non_robust_pm", 2)):
+        m = re.search(name + r": (\d+) points .*?(\d+) computed, (\d+) reused", log)
+        assert m and int(m.group(2)) == new and int(m.group(3)) == int(m.group(1)) - new, (name, log)
+    m = re.search(r"channel models: (\d+) designs \((\d+) computed, (\d+) reused\)", log)
+    assert m and int(m.group(2)) == 4 and int(m.group(3)) == int(m.group(1)) - 4, log
 
 
 def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
