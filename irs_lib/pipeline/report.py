@@ -240,8 +240,8 @@ def claims_map_section(results_dir: Path) -> str:
     return "\n".join(out)
 
 
-PAIR_COLUMNS = ["scheme", "jammer_radius_m", "jammer_power_dbm", "n_elements", "reference", "reference_lower_bound", "ablation",
-                "ablation_lower_bound", "difference", "relative_difference", "verdict"]
+PAIR_COLUMNS = ["scheme", "jammer_radius_m", "jammer_power_dbm", "n_elements", "reference", "ablation", "difference",
+                "difference_low", "difference_high", "relative_difference", "verdict"]
 
 
 def ablations_section(results_dir: Path) -> str:
@@ -262,7 +262,8 @@ def ablations_section(results_dir: Path) -> str:
             continue
         out += [f"<h3>{html.escape(a.title)}</h3>", f"<p>{html.escape(ablation_sentence(pairs, a))} Columns: reference = "
                 f"{html.escape(a.reference_name)}, ablation = {html.escape(a.ablation_name)}; verdict of "
-                f"&quot;{html.escape(a.ablation_name)} {html.escape(a.expect)} {html.escape(a.reference_name)}&quot;.</p>"]
+                f"&quot;{html.escape(a.ablation_name)} {html.escape(a.expect)} {html.escape(a.reference_name)}&quot;; the true "
+                "difference lies in [difference_low, difference_high] by the two designs' lower bounds.</p>"]
         out.append(_table(pairs[[c for c in PAIR_COLUMNS if c in pairs]]) if len(pairs) else "<p>no paired points</p>")
         claims = ab.claims.get(a.name)
         if claims is not None and len(claims):
