@@ -5,6 +5,14 @@ extends: fig4.yaml
 name: ablation_maxmin_L
 design:
   p2_method: maxmin
+evaluation:
+  certify_max_boxes_static: 2000000
 sweep:
   schemes: [proposed@irs_g, proposed@irs_m]
   jammer_radius_m: [20.0]
+assumptions:
+  evaluation.certify_max_boxes_static: >-
+    Max-min phases flatten the worst case over the jammer's positions, so the static branch and bound
+    (each box bounds every slot) refines more boxes before its bracket closes: on the smoke profile
+    an IRS-M design with L = 64 needed about a million. Four times the default budget; a search
+    that converges stops early, so the budget costs nothing elsewhere.

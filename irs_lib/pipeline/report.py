@@ -99,7 +99,8 @@ def assumptions_table(params_dir: str | Path) -> pd.DataFrame:
 
 def runs_table(results_dir: Path) -> pd.DataFrame:
     """One row per run: status, iterations, the design-side objective (what Algorithm 2 selected on)
-    beside the certified per-slot worst rate and their difference, the certified brackets, wall time,
+    beside the reported per-slot worst rate (certified, or for the physical cascade convention the
+    sampled search's: column evaluator) and their difference, the certified brackets, wall time,
     P3 statuses, the largest SDR gap and any events."""
     rows = []
     for sweep in SWEEPS:
@@ -119,8 +120,9 @@ def runs_table(results_dir: Path) -> pd.DataFrame:
                 "sweep": sweep, "point": r["point"], "status": r.get("status"),
                 "iterations": r.get("ao_iterations"), "accepted": r.get("ao_accepted_iterations"),
                 "design-side objective": r.get("design_objective_bps_hz"),
-                "certified per-slot worst": r.get("rate_per_slot_worst_bps_hz"),
-                "design-side minus certified": r.get("design_minus_certified_bps_hz"),
+                "evaluator": r.get("evaluator"),
+                "reported per-slot worst": r.get("rate_per_slot_worst_bps_hz"),
+                "design-side minus reported": r.get("design_minus_certified_bps_hz"),
                 "per-slot bracket": r.get("per_slot_bracket_width_bps_hz"),
                 "static bracket": r.get("static_bracket_width_bps_hz"),
                 "certified": r.get("certify_converged"),
