@@ -98,6 +98,8 @@ def test_the_ablations_run_end_to_end(repo):
     """Every ablation sweep ran every point, is paired with its figure's points, and the report has a
     section for each; every IRS design of Figs. 2-4 is under both channel models, and the sampled
     far-field worst case is never below the certified lower bound of the same design."""
+    from html import escape
+
     import pandas as pd
 
     from irs_lib.evaluation.channel_models import COMPARED_RATES
@@ -117,7 +119,7 @@ def test_the_ablations_run_end_to_end(repo):
     worst = cm[cm["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
     assert (worst["far_field"] >= worst["far_field_certified_lower_bound"] - 1e-12).all()
     html = (dst / "reports" / "report.html").read_text()
-    assert "Ablations of the paper" in html and all(a.title.split(" (")[0] in html for a in ABLATIONS)
+    assert "Ablations of the paper" in html and all(escape(a.title) in html for a in ABLATIONS)
     assert "spherical-wave channel" in html
 
 
