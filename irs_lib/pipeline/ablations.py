@@ -198,6 +198,21 @@ def redecided_claims(reference: pd.DataFrame, ablated: pd.DataFrame, ablation: A
     return pd.DataFrame(out)
 
 
+def claims_sentence(claims: pd.DataFrame, ablation: Ablation) -> str:
+    """A computed sentence from :func:`redecided_claims`: per claim, at how many points it holds with each
+    design and how its margin over the axis moves (smallest and largest, bit/s/Hz for the rate claims)."""
+    if claims is None or claims.empty:
+        return ""
+    parts = []
+    for cid, g in claims.groupby("claim", sort=True):
+        ref, abl = (g[g["design"] == name].iloc[0] for name in (ablation.reference_name, ablation.ablation_name))
+        parts.append(f"{cid} holds at {len(ref['holds_at'])} points with the {ablation.reference_name} and at {len(abl['holds_at'])} "
+                     f"with {ablation.ablation_name}; its margin runs from {ref['smallest_margin']:+.3f} to "
+                     f"{ref['largest_margin']:+.3f} with the {ablation.reference_name} and from {abl['smallest_margin']:+.3f} "
+                     f"to {abl['largest_margin']:+.3f} with {ablation.ablation_name}")
+    return f"With {ablation.ablation_name} in place of the {ablation.reference_name}: " + "; ".join(parts) + "."
+
+
 def trajectory_shift(results_dir: str | Path, pairs: pd.DataFrame, reference_sweep: str, ablation_sweep: str) -> pd.DataFrame:
     """How far each ablated trajectory lies from the reference's, per paired point: mean and largest
     horizontal distance slot by slot (m), and each design's share of slots above the GN

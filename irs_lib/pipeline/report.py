@@ -32,6 +32,7 @@ from irs_lib.pipeline.ablations import (
     ablations_from_results,
     channel_model_points,
     channel_model_summary,
+    claims_sentence,
     search_excess,
 )
 from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
@@ -269,13 +270,15 @@ def ablations_section(results_dir: Path) -> str:
         out.append(_table(pairs[[c for c in PAIR_COLUMNS if c in pairs]]) if len(pairs) else "<p>no paired points</p>")
         claims = ab.claims.get(a.name)
         if claims is not None and len(claims):
-            out += ["<p>The paper's claims on these points, with each design (margin: the claim's tightest condition, "
+            out += [f"<p>{html.escape(claims_sentence(claims, a))}</p>",
+                    "<p>The paper's claims on these points, with each design (margin: the claim's tightest condition, "
                     "larger minus smaller side, over the axis; negative where it fails):</p>",
                     _table(claims[["claim", "design", "statement", "smallest_margin", "largest_margin"]])]
         if a.name == "cascade":
             excess = search_excess(ab.channel_models)[0] if ab.channel_models is not None else float("nan")
             out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is derived "
-                       "for the paper's convention), so they have no lower bound and no verdict here is certified"
+                       "for the paper's convention); their lower bound is that evaluator's coarse one (the sum of the path "
+                       "amplitudes), so no verdict here is certified"
                        + (f"; on the figures' far-field designs the same search finds worst cases at most {excess:.4f} "
                           "bit/s/Hz above the certified ones" if excess == excess else "") + ".</p>")
         if a.name == "cascade" and ab.shift is not None:

@@ -78,6 +78,11 @@ def test_claims_are_decided_again_with_the_ablation_points_in_place():
     assert claims.loc[("3d", "eq. (12) weights"), "holds_at"] == PMS
     assert claims.loc[("3d", "max-min"), "holds_at"] == [-40.0, 30.0]
     assert "0 dBm" in claims.loc[("3d", "max-min"), "statement"]
+    # the margin of 3d (w/o IRS minus IRS-M) is 0.5 at best with max-min (at 30 dBm), 1.0 with eq. (12)
+    assert claims.loc[("3d", "eq. (12) weights"), "largest_margin"] == pytest.approx(1.0)
+    assert claims.loc[("3d", "max-min"), "smallest_margin"] == pytest.approx(-0.5)
+    sentence = A.claims_sentence(A.redecided_claims(ref, abl, MAXMIN), MAXMIN)
+    assert "3d holds at 3 points with the eq. (12) weights and at 2 with max-min" in sentence and "-0.500" in sentence
 
 
 def test_the_sentence_is_computed_from_the_numbers():
