@@ -6,7 +6,12 @@ The branch and bound is derived for the far-field model only, so both models are
 same sampled search (:func:`~irs_lib.evaluation.evaluate.sampled_evaluation`, the same candidate
 positions, seed ``evaluation.seed``): the comparison is like for like, and its worst cases are found,
 not certified (each is an upper bound on the true worst case under its model). The nominal and the
-Monte Carlo rates involve no search. Each of the four rates (nominal, per-slot worst, static worst,
+Monte Carlo rates involve no search. Both are evaluated on one admissible region,
+:func:`comparison_system`'s: the far-field model's region keeps the jammer ``r_min`` from the
+reference element only, and the far elements of the array (up to 2.53 m away for 10 x 10) would be
+admissible jammer positions, where the spherical gain has no bound; the comparison's exclusion ball
+about the reference element has radius ``r_min`` plus the largest element offset, so every
+admissible position is at least ``r_min`` from every element (docs/ablations.md). Each of the four rates (nominal, per-slot worst, static worst,
 Monte Carlo mean; bit/s/Hz) is compared, with a flag where the two models differ by more than
 ``threshold`` relative to the far-field value: there the far-field rate of that design is not a
 reliable prediction of the exact one.
@@ -15,23 +20,40 @@ reliable prediction of the exact one.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+
+import numpy as np
 
 from irs_lib.config.schema import EvaluationParams
+from irs_lib.core.geometry import distance_m
 from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
 from irs_lib.model.gains import CHANNEL_MODELS, FAR_FIELD
 from irs_lib.model.solution import Solution
+from irs_lib.model.spherical import element_positions
 from irs_lib.model.system import System
 
 COMPARED_RATES = ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz")
 DIFFERENCE_THRESHOLD = 0.05        # relative difference that flags a rate
 
 
+def comparison_system(system: System) -> System:
+    """The system both channel models are evaluated on: the exclusion radius about the reference element
+    enlarged from r_min to r_min + max_l |p_l - q_r| (metres), so that no admissible jammer position
+    lies within r_min of any element (the triangle inequality through q_r). Unchanged without an IRS."""
+    if system.irs_m is None:
+        return system
+    offset = float(np.max(distance_m(element_positions(system), np.asarray(system.irs_m, dtype=float))))
+    return replace(system, jammer_irs_min_distance_m=system.jammer_irs_min_distance_m + offset)
+
+
 def evaluate_channel_models(solution: Solution, system: System, settings: EvaluationParams,
                             models: tuple[str, ...] = CHANNEL_MODELS) -> dict[str, Evaluation]:
-    """The sampled search's results for one design under each channel model (the same candidate
-    positions and seed ``settings.seed`` for every model)."""
+    """The sampled search's results for one design under each channel model, on
+    :func:`comparison_system`'s admissible region (the same candidate positions and seed
+    ``settings.seed`` for every model)."""
     solution.validate(system)
-    return {m: sampled_evaluation(solution, system, settings.model_copy(update={"channel_model": m}), settings.seed)
+    compared = comparison_system(system)
+    return {m: sampled_evaluation(solution, compared, settings.model_copy(update={"channel_model": m}), settings.seed)
             for m in models}
 
 

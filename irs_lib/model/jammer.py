@@ -144,6 +144,18 @@ class JammerRegion:
         return float(max(self.closest_distance_m(self.irs_m), self.min_irs_distance_m if self.excludes else 0.0))
 
 
+def same_admissible_region(system: System, min_irs_distance_m: float) -> bool:
+    """Whether the admissible region with the exclusion radius ``min_irs_distance_m`` (m) about the IRS
+    is the system's own: the radii are equal, or there is no IRS, or neither open ball reaches the
+    hemisphere (its radius is at most the IRS's distance to it)."""
+    own = system.jammer_irs_min_distance_m
+    if system.irs_m is None or min_irs_distance_m == own:
+        return True
+    reach = float(hemisphere_closest_distance_m(np.asarray(system.irs_m, dtype=float), system.jammer_center_m,
+                                                system.jammer_radius_m))
+    return reach >= max(float(min_irs_distance_m), own)
+
+
 def admissible_fraction(center_m, radius_m: float, irs_m, min_irs_distance_m: float, n_points: int = 20_000) -> float:
     """Share of the hemisphere's volume that is admissible (outside the exclusion ball), estimated on
     n_points fixed pseudo-random points (the same every call): 1.0 without an IRS or exclusion."""

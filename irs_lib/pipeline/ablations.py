@@ -38,10 +38,12 @@ from tqdm.auto import tqdm
 from irs_lib.evaluation.channel_models import (
     DIFFERENCE_THRESHOLD,
     compare_rates,
+    comparison_system,
     evaluate_channel_models,
 )
 from irs_lib.io import atomic
 from irs_lib.io.solution import METRICS_FILE
+from irs_lib.model.jammer import same_admissible_region
 from irs_lib.pipeline.claims import (
     CLAIM_BY_ID,
     L_AXIS,
@@ -104,7 +106,7 @@ CHANNEL_MODEL_SWEEPS = ("fig2", "fig3", "fig4")      # every final design of the
 CHANNEL_MODEL_DIR, CHANNEL_MODEL_CSV = "channel_models", "channel_models.csv"   # under the results folder
 CHANNEL_MODEL_COLUMNS = ["sweep", "point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "n_elements",
                          "rate", "far_field", "spherical", "spherical_relative_difference", "spherical_differs",
-                         "far_field_certified", "far_field_certified_lower_bound"]
+                         "exclusion_radius_m", "region_as_designed", "far_field_certified", "far_field_certified_lower_bound"]
 
 
 # -- design ablations: two sweeps point by point ---------------------------------------------------
@@ -264,15 +266,26 @@ def channel_model_point(point_dir: str | Path, threshold: float = DIFFERENCE_THR
     """The four rates of one saved design under both channel models, one row per rate.
 
     Columns: rate, far_field and spherical (the same sampled search, bit/s/Hz), spherical_relative_difference
-    ((spherical - far_field) / |far_field|), spherical_differs (above ``threshold``), and the point's
-    certified far-field value and lower bound (``far_field_certified``, ``far_field_certified_lower_bound``:
-    the sampled far-field worst case can never lie below that bound). The design is not recomputed.
+    ((spherical - far_field) / |far_field|), spherical_differs (above ``threshold``), exclusion_radius_m
+    (the comparison region's, :func:`~irs_lib.evaluation.channel_models.comparison_system`),
+    region_as_designed (whether that region is the point's own), and the point's certified far-field
+    value and lower bound (``far_field_certified``, ``far_field_certified_lower_bound``: the sampled
+    far-field worst case can never lie below that bound; NaN, except for the nominal rate, where the
+    comparison region is not the point's own, e.g. IRS-M inside the hemisphere). The design is not recomputed.
     """
     solution, params, system = read_point(point_dir)
     rows = compare_rates(evaluate_channel_models(solution, system, params.evaluation), threshold)
+    compared = comparison_system(system)
+    same = same_admissible_region(system, compared.jammer_irs_min_distance_m)
     certified = _rate_bounds(read_json(Path(point_dir) / METRICS_FILE))
-    return [{**r, "far_field_certified": certified[r["rate"]][0], "far_field_certified_lower_bound": certified[r["rate"]][1]}
-            for r in rows]
+    out = []
+    for r in rows:
+        value, lower = certified[r["rate"]]
+        if r["rate"] != "rate_nominal_bps_hz" and not same:     # the point's worst cases and Monte Carlo mean are for another region
+            value = lower = math.nan
+        out.append({**r, "exclusion_radius_m": compared.jammer_irs_min_distance_m, "region_as_designed": same,
+                    "far_field_certified": value, "far_field_certified_lower_bound": lower})
+    return out
 
 
 def _channel_model_key(point_dir: Path, fingerprint: str, threshold: float) -> str:
@@ -340,6 +353,8 @@ def channel_model_summary(table: pd.DataFrame) -> str:
     flagged = by_point["spherical_differs"].any()
     worst = table.loc[table["spherical_relative_difference"].abs().idxmax()]
     excess, relative = search_excess(table)
+    radii = ", ".join(f"{r:.2f}" for r in sorted(table["exclusion_radius_m"].unique()))
+    n_same = int(by_point["region_as_designed"].all().sum())
     per_scheme = []
     for label, g in table.groupby("label", sort=True):
         f = g.groupby(["sweep", "point"])["spherical_differs"].any()
@@ -348,9 +363,11 @@ def channel_model_summary(table: pd.DataFrame) -> str:
             f"{DIFFERENCE_THRESHOLD:.0%} apart under the spherical-wave channel ({'; '.join(per_scheme)}). The largest "
             f"difference is {worst['spherical_relative_difference']:+.1%} ({worst['rate']}, {worst['far_field']:.3f} -> "
             f"{worst['spherical']:.3f} bit/s/Hz) at {worst['sweep']}/{worst['point']}. Both models are evaluated by the "
-            f"same sampled search; on the far-field channel it finds worst cases at most {excess:.4f} bit/s/Hz "
-            f"({relative:.1%} of the value) above the certified ones of the same designs, so a flag on a worst case "
-            f"within that margin of {DIFFERENCE_THRESHOLD:.0%} may come from the search rather than the model.")
+            f"same sampled search on one admissible region, which keeps every jammer position at least r_min from every "
+            f"element (exclusion radius {radii} m about the reference element; the designs' own region for "
+            f"{n_same} of {len(flagged)} designs); on the far-field channel the search finds worst cases at most "
+            f"{excess:.4f} bit/s/Hz ({relative:.1%} of the value) above the certified ones of those designs, so a flag on a "
+            f"worst case within that margin of {DIFFERENCE_THRESHOLD:.0%} may come from the search rather than the model.")
 
 
 # -- everything at once: the notebook's and the report's input --------------------------------------
@@ -478,8 +495,9 @@ def channel_model_points(table: pd.DataFrame) -> pd.DataFrame:
 def search_excess(table: pd.DataFrame) -> tuple[float, float]:
     """(bit/s/Hz, relative) largest amounts by which the sampled search's far-field worst case (per slot
     or static) lies above the certified one of the same design, absolute and relative to the certified
-    value: how much a found worst case can overstate the true one here. Never below minus the certified
-    bracket (the certified lower bound holds for every position)."""
+    value, over the designs whose comparison region is their own (the others have no certified value
+    for it): how much a found worst case can overstate the true one here. Never below minus the
+    certified bracket (the certified lower bound holds for every position)."""
     worst = table[table["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
     if worst.empty:
         return math.nan, math.nan

@@ -38,7 +38,7 @@ from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
 from irs_lib.io.run import write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
-from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.jammer import same_admissible_region
 
 SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx", "irs_lz",
                          "n_elements", "status"]
@@ -330,13 +330,10 @@ def reevaluate_min_distance(params: Params, out_dir: str | Path) -> list[dict]:
             continue
         sol, pp, system = load_solution(d)
         own = json.loads((d / METRICS_FILE).read_text())
-        region = JammerRegion.from_system(system)
-        reach = float(region.closest_distance_m(system.irs_m)) if system.irs_m is not None else float("inf")
         for dist in distances:
             if system.irs_m is not None and dist > float(np.linalg.norm(system.irs_m - system.jammer_center_m)):
                 continue  # the nominal centre would be inadmissible
-            # the open exclusion ball of radius r misses the hemisphere when r <= the IRS's distance to it
-            unchanged = dist == system.jammer_irs_min_distance_m or reach >= max(dist, system.jammer_irs_min_distance_m)
+            unchanged = same_admissible_region(system, dist)
             metrics = own if unchanged else evaluate(sol, replace(system, jammer_irs_min_distance_m=float(dist)),
                                                      pp.evaluation).metrics()
             rows.append({**p.row(), "min_irs_distance_m": dist, **own, **metrics})

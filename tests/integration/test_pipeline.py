@@ -117,7 +117,8 @@ def test_the_ablations_run_end_to_end(repo):
     n_irs = sum(int((pd.read_csv(dst / "results" / f"{s}.csv")["n_elements"] > 0).sum()) for s in ("fig2", "fig3", "fig4"))
     assert len(cm) == n_irs * len(COMPARED_RATES)
     worst = cm[cm["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
-    assert (worst["far_field"] >= worst["far_field_certified_lower_bound"] - 1e-12).all()
+    worst = worst[worst["region_as_designed"].astype(bool)]                 # IRS-G: the designs' own region
+    assert len(worst) and (worst["far_field"] >= worst["far_field_certified_lower_bound"] - 1e-12).all()
     html = (dst / "reports" / "report.html").read_text()
     assert "Ablations of the paper" in html and all(escape(a.title) in html for a in ABLATIONS)
     assert "spherical-wave channel" in html

@@ -9,9 +9,10 @@ import pandas as pd
 import pytest
 
 from irs_lib.design.baseline import baseline_solution
-from irs_lib.evaluation.channel_models import COMPARED_RATES
+from irs_lib.evaluation.channel_models import COMPARED_RATES, comparison_system
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io.solution import METRICS_FILE, save_solution
+from irs_lib.model.spherical import closest_element_distances_m
 from irs_lib.pipeline import ablations as A
 from irs_lib.pipeline.claims import FAILS, HOLDS_BRACKET, HOLDS_CERTIFIED, PM_AXIS
 from irs_lib.pipeline.sweeps import KEY_FILE
@@ -105,19 +106,39 @@ def _saved_point(folder, system_params, key="k1"):
 
 
 def test_channel_models_of_a_saved_design(tmp_path):
-    sp = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20")
+    """IRS-G: the comparison region is the design's own, so the point's certified values stand beside
+    the sampled ones, and the found worst case is never below the certified lower bound."""
+    sp = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20")
     ev = _saved_point(tmp_path / "pt", sp)
     rows = {r["rate"]: r for r in A.channel_model_point(tmp_path / "pt")}
-    assert list(rows) == list(COMPARED_RATES)
+    assert list(rows) == list(COMPARED_RATES) and all(r["region_as_designed"] for r in rows.values())
     # the nominal rate involves no search: the far-field value is the certified evaluator's own
     assert np.isclose(rows["rate_nominal_bps_hz"]["far_field"], ev.rate_nominal_bps_hz, rtol=1e-12)
     assert rows["rate_nominal_bps_hz"]["far_field_certified"] == ev.rate_nominal_bps_hz
-    # a found worst case can never lie below the certified lower bound of the same design
+    assert np.isclose(rows["rate_mc_mean_bps_hz"]["far_field"], ev.rate_mc_mean_bps_hz, rtol=1e-12)
     for name in ("rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"):
         assert rows[name]["far_field"] >= rows[name]["far_field_certified_lower_bound"] - 1e-12
     for r in rows.values():
         assert np.isclose(r["spherical_relative_difference"], (r["spherical"] - r["far_field"]) / abs(r["far_field"]))
         assert r["spherical_differs"] == (abs(r["spherical_relative_difference"]) > 0.05)
+
+
+def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(tmp_path):
+    """IRS-M lies inside the hemisphere: the far-field region admits positions on the far elements,
+    the comparison region none within r_min of any element; its certified worst cases and Monte Carlo
+    mean are for another region, so they are not shown."""
+    params, s = sp = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20",
+                                "scenario.irs.lx=4", "scenario.irs.lz=4")
+    r_min = s.jammer_irs_min_distance_m
+    assert closest_element_distances_m(s).min() < r_min                    # the designs' region: an element is reachable
+    compared = comparison_system(s)
+    assert closest_element_distances_m(compared).min() >= r_min - 1e-12
+    assert compared.jammer_irs_min_distance_m == pytest.approx(r_min + np.sqrt(2) * 3 * s.element_spacing_m)
+    _saved_point(tmp_path / "pt", sp)
+    rows = {r["rate"]: r for r in A.channel_model_point(tmp_path / "pt")}
+    assert not any(r["region_as_designed"] for r in rows.values())
+    assert np.isnan(rows["rate_per_slot_worst_bps_hz"]["far_field_certified"]) and np.isnan(rows["rate_mc_mean_bps_hz"]["far_field_certified"])
+    assert not np.isnan(rows["rate_nominal_bps_hz"]["far_field_certified"])
 
 
 def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path):
@@ -148,7 +169,8 @@ def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path):
 def test_summary_sentence_counts_flagged_designs_and_names_the_largest():
     t = pd.DataFrame([{"sweep": "fig3", "point": p, "label": "proposed@irs_g", "rate": rate, "far_field": 2.0,
                        "spherical": 2.0 * (1 + d), "spherical_relative_difference": d, "spherical_differs": abs(d) > 0.05,
-                       "far_field_certified": 1.999, "jammer_radius_m": 20.0, "jammer_power_dbm": 30.0, "n_elements": 100}
+                       "far_field_certified": 1.999, "jammer_radius_m": 20.0, "jammer_power_dbm": 30.0, "n_elements": 100,
+                       "exclusion_radius_m": 4.53, "region_as_designed": True}
                       for p, d in (("a", 0.01), ("b", -0.2)) for rate in COMPARED_RATES])
     s = A.channel_model_summary(t)
     assert s.startswith("1 of 2 final designs") and "-20.0%" in s and "fig3/b" in s and "0.0010 bit/s/Hz (0.1% of the value)" in s
