@@ -288,9 +288,16 @@ def channel_model_point(point_dir: str | Path, threshold: float = DIFFERENCE_THR
     return out
 
 
+def row_code_hash() -> str:
+    """sha256 of this module: it builds the cached rows (the comparison region's certified columns) and
+    lies outside the design code's fingerprint, so its own hash is part of the cache key."""
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+
+
 def _channel_model_key(point_dir: Path, fingerprint: str, threshold: float) -> str:
     point_key = read_json(point_dir / KEY_FILE)["key"]
-    return hashlib.sha256(json.dumps({"point": point_key, "code": fingerprint, "threshold": threshold}).encode()).hexdigest()
+    blob = {"point": point_key, "code": fingerprint, "rows": row_code_hash(), "threshold": threshold}
+    return hashlib.sha256(json.dumps(blob).encode()).hexdigest()
 
 
 def _channel_model_job(point_dir: str, cache_file: str, key: str, threshold: float) -> list[dict]:
@@ -304,8 +311,8 @@ def channel_model_sweep(results_dir: str | Path, sweeps=CHANNEL_MODEL_SWEEPS, ca
     """:func:`channel_model_point` of every finished IRS point of the given sweeps, one row per (point, rate).
 
     A point's rows are cached in ``cache_dir/<sweep>/<point>.json`` under a key made of the point's own
-    key (its parameters, code and environment), the code fingerprint and the threshold, and reused
-    while all three are unchanged. Without an IRS the channel model changes nothing, so those points
+    key (its parameters, code and environment), the code fingerprint, this module's hash
+    (:func:`row_code_hash`) and the threshold, and reused while all four are unchanged. Without an IRS the channel model changes nothing, so those points
     are left out. ``attrs`` of the table: computed and reused point counts. Columns: sweep, the point's summary columns (point, label, scheme, deployment, D_m,
     p_m, L), then those of :func:`channel_model_point`.
     """

@@ -141,7 +141,7 @@ def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(t
     assert not np.isnan(rows["rate_nominal_bps_hz"]["far_field_certified"])
 
 
-def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path):
+def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path, monkeypatch):
     res = tmp_path / "results"
     sps = {"irs_g": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20"),
            "irs_m": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20")}
@@ -160,6 +160,10 @@ def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path):
     key_file = res / "fig2" / rows[0]["point"] / KEY_FILE
     key_file.write_text(json.dumps({"key": "k2", "files": {}}))    # the point was recomputed
     assert A.channel_model_sweep(res, ["fig2"], workers=1, progress=False).attrs == {"computed": 1, "reused": 1}
+    # the code that builds the rows changed: every point again
+    monkeypatch.setattr(A, "row_code_hash", lambda: "another version")
+    assert A.channel_model_sweep(res, ["fig2"], workers=1, progress=False).attrs == {"computed": 2, "reused": 0}
+    monkeypatch.undo()
     # a point gone from the sweep leaves no cache behind
     pd.DataFrame(rows[1:]).to_csv(res / "fig2.csv", index=False)
     A.channel_model_sweep(res, ["fig2"], workers=1, progress=False)

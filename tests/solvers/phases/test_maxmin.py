@@ -17,6 +17,7 @@ from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError, SolverError
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.pipeline.sweeps import sweep_points
 from irs_lib.solvers.phases.algorithm1 import design_phases, maxmin_sdr_bounds_bps_hz
 from irs_lib.solvers.phases.bcd import phases_of, solve_p23_bcd, unit_modulus_vector
 from irs_lib.solvers.phases.maxmin import (
@@ -24,7 +25,6 @@ from irs_lib.solvers.phases.maxmin import (
     maxmin_sdr_bound,
     worst_sample_sinr,
 )
-from irs_lib.pipeline.sweeps import sweep_points
 from tests.conftest import PARAMS
 from tests.helpers.instances import (
     IRS_G_M,
