@@ -10,9 +10,15 @@ def db_to_linear(x_db):
     return 10.0 ** (np.asarray(x_db, dtype=float) / 10.0)
 
 
+def _log10_of_power(x) -> np.ndarray:
+    """log10 of a non-negative power or power ratio; a zero maps to -inf (its defined dB value), silently."""
+    with np.errstate(divide="ignore"):
+        return np.log10(np.asarray(x, dtype=float))
+
+
 def linear_to_db(x):
-    """Linear power ratio -> dB."""
-    return 10.0 * np.log10(np.asarray(x, dtype=float))
+    """Linear power ratio -> dB; 0 -> -inf dB."""
+    return 10.0 * _log10_of_power(x)
 
 
 def dbm_to_w(x_dbm):
@@ -21,8 +27,8 @@ def dbm_to_w(x_dbm):
 
 
 def w_to_dbm(x_w):
-    """Power in watts -> dBm."""
-    return 10.0 * np.log10(np.asarray(x_w, dtype=float)) + 30.0
+    """Power in watts -> dBm; 0 W -> -inf dBm."""
+    return 10.0 * _log10_of_power(x_w) + 30.0
 
 
 def noise_power_w(psd_dbm_per_hz: float, bandwidth_hz: float) -> float:
