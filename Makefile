@@ -1,6 +1,9 @@
 # Two entry points for a fresh machine with Python 3.11 and make:
 #   make reproduce   build .venv from environment.lock (if missing), then run the pipeline
-#   make test        build .venv from environment.lock (if missing), then run the tests
+#   make test        build .venv from environment.lock (if missing), then run the whole test suite
+# for working on the code:
+#   make test-fast   the tests not marked slow or pipeline (about a minute)
+#   make lint        ruff (pyflakes, pycodestyle, isort) over the code, the tests and the notebooks
 # and one for changing a figure by hand:
 #   make lab         JupyterLab from .venv on the repository, with the notebooks' kernel (irs-lib)
 PYTHON ?= python3.11
@@ -23,7 +26,11 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: reproduce test venv kernel lab bench clean-venv
+.PHONY: reproduce test test-fast lint venv kernel lab bench clean-venv
+# pytest-xdist workers (auto: one per core); --dist loadscope keeps a module's tests, and so its
+# module-scoped fixtures (the pipeline run), on one worker
+PYTEST_WORKERS ?= auto
+PYTEST_PARALLEL = -n $(PYTEST_WORKERS) --dist loadscope
 
 $(VENV)/.installed: environment.lock pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run make PYTHON=/path/to/python3.11"; exit 1; }
@@ -50,7 +57,13 @@ reproduce: venv
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" dvc repro
 
 test: venv
-	$(PY) -m pytest
+	$(PY) -m pytest $(PYTEST_PARALLEL)
+
+test-fast: venv
+	$(PY) -m pytest $(PYTEST_PARALLEL) -m "not slow and not pipeline"
+
+lint: venv
+	$(VENV)/bin/ruff check .
 
 bench: venv
 	$(PY) -m benchmarks.bench
