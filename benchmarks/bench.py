@@ -49,8 +49,9 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
 
     rows = []
     for name, irs in (("IRS-G", "[201,100,5]"), ("IRS-M", "[251,50,5]")):
-        p = load_params(ROOT / "params" / "paper.yaml", [f"scenario.irs.position_m={irs}", f"scenario.irs.lx={L_side}",
-                                                        f"scenario.irs.lz={L_side}", f"design.jammer_samples={samples}"])
+        p = load_params(ROOT / "params" / "paper.yaml",
+                        [f"scenario.irs.position_m={irs}", f"scenario.irs.lx={L_side}",
+                         f"scenario.irs.lz={L_side}", f"design.jammer_samples={samples}"])
         s = resolve(p)
         des = Designer(p, s)
         uav = initial_trajectory(s, "via_gn")[1:]
@@ -94,7 +95,8 @@ def bench_p3(sizes=(50, 100, 200, 1000)) -> pd.DataFrame:
 
     rows = []
     for n in sizes:
-        p = load_params(ROOT / "params" / "paper.yaml", [f"mobility.flight_time_s={n * 0.5}", "design.jammer_samples=200"])
+        p = load_params(ROOT / "params" / "paper.yaml",
+                        [f"mobility.flight_time_s={n * 0.5}", "design.jammer_samples=200"])
         s = resolve(p)
         des = Designer(p, s)
         q = initial_trajectory(s, "via_gn")
@@ -106,7 +108,8 @@ def bench_p3(sizes=(50, 100, 200, 1000)) -> pd.DataFrame:
         first = time.perf_counter() - t0
         _, again = least_time(lambda: solve_p3(s, q, pw, model, trust_region_m=20.0, max_sca_iterations=1), 3)
         rows.append({"N": n, "first solve incl. build (s)": first, "re-solve (s)": again,
-                     "build and compile, first - re-solve (s)": first - again, "re-solve per slot (ms)": 1e3 * again / n})
+                     "build and compile, first - re-solve (s)": first - again,
+                     "re-solve per slot (ms)": 1e3 * again / n})
     return pd.DataFrame(rows)
 
 
@@ -123,7 +126,8 @@ def bench_ao() -> pd.DataFrame:
         h = pd.DataFrame(run.result.history)
         m = run.metrics()
         rows.append({"P2 method": method, "iterations": m["ao_iterations"], "wall (s)": wall,
-                     "P2 (s)": h["time_p2_s"].sum(), "P3 (s)": h["time_p3_s"].sum(), "evaluation (s)": h["time_eval_s"].sum(),
+                     "P2 (s)": h["time_p2_s"].sum(), "P3 (s)": h["time_p3_s"].sum(),
+                     "evaluation (s)": h["time_eval_s"].sum(),
                      "per-slot worst rate (bit/s/Hz)": m["rate_per_slot_worst_bps_hz"]})
     df = pd.DataFrame(rows)
     df["time / bcd"] = df["wall (s)"] / df["wall (s)"].iloc[0]
@@ -137,7 +141,8 @@ SCALING_PARTS = ("P1", "P2", "P3", "evaluation", "SDR check")
 
 def _scaling_point(n_slots: int, side: int, timeout_s: float = 1800.0) -> dict:
     """benchmarks.scaling in a fresh process for N slots (dt = 0.5 s) and a side x side IRS."""
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "benchmarks.scaling", f"mobility.flight_time_s={0.5 * n_slots}",
            f"scenario.irs.lx={side}", f"scenario.irs.lz={side}"]
     out = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout_s, check=True)
@@ -177,7 +182,8 @@ def bench_scaling(quick: bool = False) -> str:
         return r["wall_s"] if part == "total" else r["time_s"][part]
 
     def per_call(r, part):
-        return r["wall_s"] / max(r["iterations"], 1) if part == "total" else r["time_s"][part] / max(r["calls"][part], 1)
+        return (r["wall_s"] / max(r["iterations"], 1) if part == "total"
+                else r["time_s"][part] / max(r["calls"][part], 1))
 
     def memory_of(r, part):                  # above the resident memory before the run
         peak = r["run_peak_rss_gb"] if part == "total" else r["peak_rss_gb"][part]
@@ -198,7 +204,8 @@ def bench_dvc_smoke() -> pd.DataFrame:
     """Cold and warm ``dvc repro`` of the smoke profile in a fresh copy of the tracked files."""
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}", "DVC_NO_ANALYTICS": "1",
            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split("\0")
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.split("\0")
     with tempfile.TemporaryDirectory() as tmp:
         repo = Path(tmp) / "repo"
         for f in filter(None, files):
@@ -225,7 +232,8 @@ SECTIONS = {
     "ao": ("Algorithm 2 at paper settings (IRS-G, D_m = 20 m)", bench_ao),
     "certify": ("Certified evaluation at paper settings (N = 100, L = 100, D_m = 20 m, tolerance 1e-3, one core)",
                 bench_certified_evaluation),
-    "scaling": ("Scaling of Algorithm 2 in N and L: time and peak memory by part (fresh process per size)", bench_scaling),
+    "scaling": ("Scaling of Algorithm 2 in N and L: time and peak memory by part (fresh process per size)",
+                bench_scaling),
     "dvc": ("dvc repro of the smoke profile", bench_dvc_smoke),
 }
 

@@ -104,10 +104,13 @@ def params_from_dict(data: dict) -> Params:
         raise ConfigError(format_validation_error(exc)) from None
 
 
-def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), base: str | Path | None = None) -> Params:
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
+                base: str | Path | None = None) -> Params:
     """Read, merge (``extends``), override and validate a parameter file.
 
     ``base`` replaces the root of the file's ``extends`` chain (e.g. a figure's sweep, or an ablation
     that extends a figure's file, on the smoke profile).
     """
-    return params_from_dict(apply_overrides(_read_yaml(Path(path), base=None if base is None else Path(base)), list(overrides)))
+    return params_from_dict(
+        apply_overrides(_read_yaml(Path(path), base=None if base is None else Path(base)), list(overrides))
+    )

@@ -122,7 +122,8 @@ class MobilityParams(_Strict):
         n = self.flight_time_s / self.dt_s
         if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
             raise ValueError(
-                f"flight_time_s / dt_s = {self.flight_time_s} / {self.dt_s} = {n:g} must be a positive integer (N slots)"
+                f"flight_time_s / dt_s = {self.flight_time_s} / {self.dt_s} = {n:g} "
+                "must be a positive integer (N slots)"
             )
         return self
 
@@ -130,8 +131,10 @@ class MobilityParams(_Strict):
 class DesignParams(_Strict):
     """Choices of the design algorithm (Algorithms 1-2) and of the scheme."""
 
-    scheme: str = Field(description="a scheme name: " + " | ".join(SCHEMES) + ", or one registered with register_scheme")
-    p2_method: Literal[P2_METHODS] = Field(default="bcd", description="solver of P2.3 at fixed alpha: " + " | ".join(P2_METHODS))
+    scheme: str = Field(
+        description="a scheme name: " + " | ".join(SCHEMES) + ", or one registered with register_scheme")
+    p2_method: Literal[P2_METHODS] = Field(
+        default="bcd", description="solver of P2.3 at fixed alpha: " + " | ".join(P2_METHODS))
     jammer_samples: int = Field(ge=1, le=100_000, description="T, sampled jammer positions in Algorithm 1")
     mu1: PositiveFloat = Field(le=1.0, description="Algorithm 1 stopping threshold, bit/s/Hz")
     mu2: PositiveFloat = Field(le=1.0, description="Algorithm 2 stopping threshold, bit/s/Hz")
@@ -139,13 +142,18 @@ class DesignParams(_Strict):
     max_alpha_iterations: int = Field(ge=1, le=1000, description="cap on Algorithm 1 iterations")
     max_sca_iterations: int = Field(default=3, ge=1, le=100, description="SCA steps of P3.4 per AO iteration")
     n_randomisations: int = Field(ge=0, le=100_000, description="Gaussian randomisations after the SDR")
-    sdr_check_slots: int = Field(default=0, ge=0, le=100_000, description="slots per run where the SDR bound is computed")
+    sdr_check_slots: int = Field(default=0, ge=0, le=100_000,
+                                 description="slots per run where the SDR bound is computed")
     initial_trajectory: Literal["straight_line", "via_gn"] = Field(description="Algorithm 2's start Q^(0)")
-    trust_region_m: PositiveFloat | None = Field(default=None, le=1e4, description="P3 step limit |q[n] - q0[n]|, metres (null: none, the paper's form)")
-    min_trust_region_m: PositiveFloat = Field(default=0.5, le=1e4, description="Algorithm 2 stops when a rejected step shrinks the trust region below this, metres")
+    trust_region_m: PositiveFloat | None = Field(
+        default=None, le=1e4, description="P3 step limit |q[n] - q0[n]|, metres (null: none, the paper's form)")
+    min_trust_region_m: PositiveFloat = Field(
+        default=0.5, le=1e4,
+        description="Algorithm 2 stops when a rejected step shrinks the trust region below this, metres")
     seed: int = Field(ge=0, le=2**32 - 1, description="seed of the design's jammer samples and randomisations")
     acceptance_seed: int = Field(default=11, ge=0, le=2**32 - 1,
-                                 description="seed of the design-side sampled evaluator that accepts or rejects Algorithm 2's steps")
+                                 description="seed of the design-side sampled evaluator that accepts or rejects "
+                                             "Algorithm 2's steps")
 
     @field_validator("scheme")
     @classmethod
@@ -158,23 +166,31 @@ class EvaluationParams(_Strict):
     and budgets (docs/certified_worst_case.md), the Monte Carlo sample, and the design-side sampled
     search's effort (volume, surface and refinement settings; its seed is design.acceptance_seed)."""
 
-    jammer_irs_min_distance_m: NonNegativeFloat = Field(le=100, description="admissible jammer-IRS distance >= this, metres")
+    jammer_irs_min_distance_m: NonNegativeFloat = Field(
+        le=100, description="admissible jammer-IRS distance >= this, metres")
     volume_samples: int = Field(ge=1, le=1_000_000, description="jammer positions uniform in the admissible volume")
-    surface_samples: int = Field(ge=0, le=1_000_000, description="positions on each boundary surface (cap, base disc, IRS exclusion sphere)")
-    mc_samples: int = Field(ge=1, le=1_000_000, description="independent positions for the Monte Carlo mean and 5th percentile")
-    refine_candidates: int = Field(ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
+    surface_samples: int = Field(
+        ge=0, le=1_000_000,
+        description="positions on each boundary surface (cap, base disc, IRS exclusion sphere)")
+    mc_samples: int = Field(
+        ge=1, le=1_000_000, description="independent positions for the Monte Carlo mean and 5th percentile")
+    refine_candidates: int = Field(
+        ge=1, le=1000, description="best candidates refined by local search, per slot and for the static case")
     refine_iterations: int = Field(ge=0, le=10_000, description="compass-search iterations of the local refinement")
-    seed: int = Field(ge=0, le=2**32 - 1, description="seed of the reported Monte Carlo positions (independent of the design's)")
-    certify_tolerance_bps_hz: PositiveFloat = Field(default=1e-3, le=1.0,
-                                                    description="bracket of every certified worst case (per slot and static), bit/s/Hz")
-    certify_max_boxes_per_slot: int = Field(default=500_000, ge=100, le=100_000_000,
-                                            description="branch-and-bound box budget of each slot's certified worst case")
+    seed: int = Field(
+        ge=0, le=2**32 - 1, description="seed of the reported Monte Carlo positions (independent of the design's)")
+    certify_tolerance_bps_hz: PositiveFloat = Field(
+        default=1e-3, le=1.0, description="bracket of every certified worst case (per slot and static), bit/s/Hz")
+    certify_max_boxes_per_slot: int = Field(
+        default=500_000, ge=100, le=100_000_000,
+        description="branch-and-bound box budget of each slot's certified worst case")
     certify_max_boxes_static: int = Field(default=500_000, ge=100, le=100_000_000,
                                           description="branch-and-bound box budget of the certified static worst case")
     channel_model: Literal[CHANNEL_MODELS] = Field(
-        default="far_field", description="IRS channel of the evaluator: far_field (eq. 7-8, as the designs; worst cases "
-                                         "certified) | spherical (each element at its own distance, irs_lib.model.spherical; "
-                                         "worst cases by the sampled search, not certified)")
+        default="far_field",
+        description="IRS channel of the evaluator: far_field (eq. 7-8, as the designs; worst cases "
+                    "certified) | spherical (each element at its own distance, irs_lib.model.spherical; "
+                    "worst cases by the sampled search, not certified)")
 
 
 def _unique_non_empty(name: str, values: list) -> list:
@@ -218,7 +234,8 @@ class SweepParams(_Strict):
             if scheme == "no_irs" and dep:
                 raise ValueError(f"sweep.schemes: {label!r}: no_irs takes no IRS deployment")
             if scheme != "no_irs" and dep and dep not in self.deployments:
-                raise ValueError(f"sweep.schemes: {label!r}: deployment {dep!r} is not in sweep.deployments ({', '.join(self.deployments) or 'none'})")
+                raise ValueError(f"sweep.schemes: {label!r}: deployment {dep!r} is not in sweep.deployments "
+                                 f"({', '.join(self.deployments) or 'none'})")
         return self
 
 
@@ -231,7 +248,8 @@ class Params(_Strict):
     mobility: MobilityParams
     design: DesignParams
     evaluation: EvaluationParams
-    assumptions: dict[str, str] = Field(default_factory=dict, description="dotted field path -> reason for a value the paper leaves open")
+    assumptions: dict[str, str] = Field(
+        default_factory=dict, description="dotted field path -> reason for a value the paper leaves open")
     sweep: SweepParams | None = Field(default=None, description="a figure's sweep (see irs_lib.pipeline.sweeps)")
 
     @field_validator("assumptions")
@@ -263,8 +281,10 @@ class Params(_Strict):
         top = sc.jammer_center_m[2] + sc.jammer_radius_m
         if top >= h:
             raise ValueError(
-                f"scenario.jammer_radius_m = {sc.jammer_radius_m}: the hemisphere reaches z = {top} >= uav_height_m = {h}; "
-                "the S-procedure bound needs the UAV above the uncertainty ball (jammer_center z + radius < uav_height_m)"
+                f"scenario.jammer_radius_m = {sc.jammer_radius_m}: "
+                f"the hemisphere reaches z = {top} >= uav_height_m = {h}; "
+                "the S-procedure bound needs the UAV above the uncertainty ball "
+                "(jammer_center z + radius < uav_height_m)"
             )
         if des.scheme == "no_irs" and sc.irs is not None:
             raise ValueError("scenario.irs must be null for design.scheme = 'no_irs' (got an IRS position)")
@@ -283,11 +303,13 @@ class Params(_Strict):
                     f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
                     f"{gap:.3f} m from the IRS to the jammer's nominal centre: the centre must be admissible"
                 )
-            share = admissible_fraction(sc.jammer_center_m, sc.jammer_radius_m, sc.irs.position_m, ev.jammer_irs_min_distance_m)
+            share = admissible_fraction(sc.jammer_center_m, sc.jammer_radius_m, sc.irs.position_m,
+                                        ev.jammer_irs_min_distance_m)
             if share < MIN_ADMISSIBLE_SHARE:
                 raise ValueError(
-                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves {100 * share:.2f} % of the "
-                    f"jammer's hemisphere admissible (need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
+                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves "
+                    f"{100 * share:.2f} % of the jammer's hemisphere admissible "
+                    f"(need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
                 )
         return self
 

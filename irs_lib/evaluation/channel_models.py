@@ -11,10 +11,10 @@ Monte Carlo rates involve no search. Both are evaluated on one admissible region
 reference element only, and the far elements of the array (up to 2.53 m away for 10 x 10) would be
 admissible jammer positions, where the spherical gain has no bound; the comparison's exclusion ball
 about the reference element has radius ``r_min`` plus the largest element offset, so every
-admissible position is at least ``r_min`` from every element (docs/ablations.md). Each of the four rates (nominal, per-slot worst, static worst,
-Monte Carlo mean; bit/s/Hz) is compared, with a flag where the two models differ by more than
-``threshold`` relative to the far-field value: there the far-field rate of that design is not a
-reliable prediction of the exact one.
+admissible position is at least ``r_min`` from every element (docs/ablations.md). Each of the four
+rates (nominal, per-slot worst, static worst, Monte Carlo mean; bit/s/Hz) is compared, with a flag
+where the two models differ by more than ``threshold`` relative to the far-field value: there the
+far-field rate of that design is not a reliable prediction of the exact one.
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ from irs_lib.model.solution import Solution
 from irs_lib.model.spherical import element_positions
 from irs_lib.model.system import System
 
-COMPARED_RATES = ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz")
+COMPARED_RATES = ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz",
+                  "rate_mc_mean_bps_hz")
 DIFFERENCE_THRESHOLD = 0.05        # relative difference that flags a rate
 
 

@@ -18,7 +18,8 @@ def constraint_violations(solution: Solution, system: System) -> list[str]:
     q, p, theta = solution.q_m, solution.p_w, solution.theta
     n, L = system.n_slots, system.n_elements
     if q.shape != (n + 1, 3) or p.shape != (n,) or theta.shape != (n, L):
-        return [f"shapes: q {q.shape} (want {(n + 1, 3)}), p {p.shape} (want {(n,)}), theta {theta.shape} (want {(n, L)})"]
+        return [f"shapes: q {q.shape} (want {(n + 1, 3)}), p {p.shape} (want {(n,)}), "
+                f"theta {theta.shape} (want {(n, L)})"]
     if not np.all(np.isfinite(q)):
         out.append("trajectory: non-finite positions")
         return out
@@ -43,7 +44,8 @@ def constraint_violations(solution: Solution, system: System) -> list[str]:
         if np.any(p < -POWER_RTOL * system.p_max_w):
             out.append(f"power: p[n] < 0 in {int(np.sum(p < 0))} slot(s), min {p.min():.4g} W (eq. 5)")
         if np.any(p > system.p_max_w * (1 + POWER_RTOL)):
-            out.append(f"power: p[n] > p_max = {system.p_max_w:.6g} W in {int(np.sum(p > system.p_max_w * (1 + POWER_RTOL)))} slot(s), max {p.max():.6g} W (eq. 5)")
+            out.append(f"power: p[n] > p_max = {system.p_max_w:.6g} W in "
+                       f"{int(np.sum(p > system.p_max_w * (1 + POWER_RTOL)))} slot(s), max {p.max():.6g} W (eq. 5)")
         if p.mean() > system.p_avg_w * (1 + POWER_RTOL):
             out.append(f"power: mean p = {p.mean():.6g} W exceeds p_avg = {system.p_avg_w:.6g} W (eq. 5)")
     if not np.all(np.isfinite(theta)):

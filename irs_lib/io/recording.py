@@ -54,7 +54,8 @@ AO_TIMELINE = "ao_iteration"
 FLIGHT_TIMELINE = "flight_time"
 GRID_STEP_M = 50.0
 FOV_Y_DEG = 55.0
-"""The 3-D view's vertical field of view (rerun's default eye); the framing assumes the view is at least as wide as tall."""
+"""The 3-D view's vertical field of view (rerun's default eye); the framing assumes the view is at
+least as wide as tall."""
 
 PLOTS = {
     # entity root: (view title, unit, timeline); the per-slot titles are short enough for their tabs
@@ -109,7 +110,8 @@ def hemisphere_mesh(center_m: np.ndarray, radius_m: float, n_lat: int = 8, n_lon
         polar = 0.5 * np.pi * i / n_lat            # 0 at the top ... pi/2 at the rim
         for j in range(n_lon):
             az = 2 * np.pi * j / n_lon
-            verts.append(center_m + radius_m * np.array([np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az), np.cos(polar)]))
+            verts.append(center_m + radius_m * np.array([np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az),
+                                                         np.cos(polar)]))
     verts = np.array(verts)
     idx = lambda i, j: 1 + i * n_lon + (j % n_lon)  # noqa: E731
     tris = []
@@ -231,7 +233,8 @@ def record_run(path: str | Path, run) -> Path:
     system, result, ev = run.system, run.result, run.evaluation
     geometry = scene_geometry(system, result)
     # no wall clock anywhere (no log_time timeline, no start-time property): the same run records the same content
-    rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}", send_properties=False)
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}",
+                             send_properties=False)
     try:
         rec.set_log_time_enabled(False)
         rec.save(tmp)
@@ -255,9 +258,11 @@ def _log_scene(rec, system, geometry) -> None:
     rec.reset_time()
     pts = geometry["points"]
     radius = rr.components.Radius.ui_points(6.0)
-    rec.log("world/scene/gn", rr.Points3D([pts["gn"]], colors=[COLORS["gn"]], radii=radius, labels=["GN"]), static=True)
+    rec.log("world/scene/gn", rr.Points3D([pts["gn"]], colors=[COLORS["gn"]], radii=radius, labels=["GN"]),
+            static=True)
     rec.log("world/scene/jammer/center", rr.Points3D([pts["jammer"]], colors=[COLORS["jammer"]], radii=radius,
-                                                     labels=[f"jammer (D = {system.jammer_radius_m:g} m)"]), static=True)
+                                                     labels=[f"jammer (D = {system.jammer_radius_m:g} m)"]),
+            static=True)
     if geometry["hemisphere"] is not None:
         v, t = geometry["hemisphere"]
         rec.log("world/scene/jammer/uncertainty", rr.Mesh3D(vertex_positions=v, triangle_indices=t,
@@ -265,8 +270,10 @@ def _log_scene(rec, system, geometry) -> None:
     if "irs" in pts:
         rec.log("world/scene/irs", rr.Points3D([pts["irs"]], colors=[COLORS["irs"]], radii=radius,
                                                labels=[f"IRS {system.irs_lx}x{system.irs_lz}"]), static=True)
-    rec.log("world/scene/start", rr.Points3D([pts["start"]], colors=[COLORS["start"]], radii=radius, labels=["q0"]), static=True)
-    rec.log("world/scene/end", rr.Points3D([pts["end"]], colors=[COLORS["end"]], radii=radius, labels=["qN"]), static=True)
+    rec.log("world/scene/start", rr.Points3D([pts["start"]], colors=[COLORS["start"]], radii=radius, labels=["q0"]),
+            static=True)
+    rec.log("world/scene/end", rr.Points3D([pts["end"]], colors=[COLORS["end"]], radii=radius, labels=["qN"]),
+            static=True)
     rec.log("world/scene/ground", rr.LineStrips3D(geometry["grid"], colors=[COLORS["ground"]],
                                                   radii=rr.components.Radius.ui_points(0.5)), static=True)
     for path, (_, color) in SERIES.items():
@@ -278,10 +285,11 @@ def _log_iterations(rec, result, geometry) -> None:
     width = len(str(len(trajectories) - 1))
     for k, (q, color) in enumerate(zip(trajectories, ramp_colors(len(trajectories)))):
         rec.log(f"world/trajectory/iterations/{k:0{width}d}",
-                rr.LineStrips3D([q], colors=[color], radii=rr.components.Radius.ui_points(1.0), labels=[f"iteration {k}"],
-                                show_labels=False), static=True)
+                rr.LineStrips3D([q], colors=[color], radii=rr.components.Radius.ui_points(1.0),
+                                labels=[f"iteration {k}"], show_labels=False), static=True)
     rec.log("world/trajectory/final", rr.LineStrips3D([geometry["final"]], colors=[COLORS["final"]],
-                                                      radii=rr.components.Radius.ui_points(2.5), labels=["final"]), static=True)
+                                                      radii=rr.components.Radius.ui_points(2.5), labels=["final"]),
+            static=True)
     for row, q, cand in zip(result.history, trajectories, geometry["candidates"]):
         rec.set_time(AO_TIMELINE, sequence=int(row["iteration"]))
         rec.log("world/trajectory/accepted", rr.LineStrips3D([q], colors=[COLORS["accepted"]],

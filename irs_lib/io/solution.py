@@ -35,7 +35,8 @@ def config_dict(params: Params, system: System) -> dict:
     return {"params": params.model_dump(mode="json"), "resolved": system.resolved_dict()}
 
 
-def save_solution(out_dir: str | Path, solution: Solution, params: Params, system: System, metrics: dict | None = None) -> Path:
+def save_solution(out_dir: str | Path, solution: Solution, params: Params, system: System,
+                  metrics: dict | None = None) -> Path:
     """Write solution.npz and config.json (and metrics.json, last, when given) into out_dir."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

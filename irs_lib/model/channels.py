@@ -47,5 +47,6 @@ def irs_channel(node_m, system: System) -> np.ndarray:
         shape = np.shape(node_m)[:-1]
         return np.zeros(shape + (0,), dtype=complex)
     scalar = los_channel(node_m, system.irs_m, system.rho, system.wavelength_m)
-    steer = upa_steering(node_m, system.irs_m, system.irs_lx, system.irs_lz, system.element_spacing_m, system.wavelength_m)
+    steer = upa_steering(node_m, system.irs_m, system.irs_lx, system.irs_lz, system.element_spacing_m,
+                         system.wavelength_m)
     return scalar[..., None] * steer

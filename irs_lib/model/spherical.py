@@ -42,7 +42,8 @@ def element_positions(system: System) -> np.ndarray:
 
 
 def spherical_irs_channel(node_m, system: System) -> np.ndarray:
-    """Exact channel between a node and each IRS element, sqrt(rho)/d_l exp(-j 2 pi d_l / lambda): (..., 3) -> (..., L)."""
+    """Exact channel between a node and each IRS element, sqrt(rho)/d_l exp(-j 2 pi d_l / lambda):
+    (..., 3) -> (..., L)."""
     node = np.asarray(node_m, dtype=float)
     pos = element_positions(system)
     if len(pos) == 0:
@@ -65,7 +66,8 @@ def closest_element_distances_m(system: System) -> np.ndarray:
     return np.maximum(d, 0.0)
 
 
-def spherical_jamming_gain_upper_bound(system: System, uav_m: np.ndarray, closest_jammer_uav_m: np.ndarray) -> np.ndarray:
+def spherical_jamming_gain_upper_bound(system: System, uav_m: np.ndarray,
+                                       closest_jammer_uav_m: np.ndarray) -> np.ndarray:
     """Certified upper bound on g_m[n] over all admissible jammers under the spherical model, (N,).
 
     |h_mu + sum_l h_mr,l h_ru,l e^{j theta_l}| <= sqrt(rho)/d_mu,min[n] + sum_l rho / (d_mr,l,min ||q[n] - p_l||)

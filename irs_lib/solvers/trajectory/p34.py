@@ -82,7 +82,8 @@ def _solve(problem: cp.Problem) -> int:
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message=".*dimension greater than 2.*")
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate.*")
-                problem.solve(solver=CLARABEL_LINEAR_FORMAT, warm_start=False, canon_backend=cp.COO_CANON_BACKEND, **options)
+                problem.solve(solver=CLARABEL_LINEAR_FORMAT, warm_start=False, canon_backend=cp.COO_CANON_BACKEND,
+                              **options)
         except (cp.SolverError, ArithmeticError, ValueError) as exc:
             raise SolverError("P3", "solver_error", str(exc)) from exc
         status = str(problem.status)
