@@ -78,7 +78,8 @@ class FactoredJamming:
         return FactoredJamming._raw(self.h_mr, self.h_ru * f, self.h_mu * f, self._outer)
 
     def is_finite(self) -> bool:
-        return bool(np.all(np.isfinite(self.h_mr)) and np.all(np.isfinite(self.h_ru)) and np.all(np.isfinite(self.h_mu)))
+        return bool(np.all(np.isfinite(self.h_mr)) and np.all(np.isfinite(self.h_ru))
+                    and np.all(np.isfinite(self.h_mu)))
 
     def amplitudes(self, s: np.ndarray) -> np.ndarray:
         """b[n, t] @ s[n] for s (N, L+1): (N, T)."""
@@ -186,12 +187,12 @@ class WeightedJamming:
         self.v = self.alpha * w
         return np.real(np.sum(np.conj(w) * self.v, axis=1))
 
-    def coordinate(self, l: int) -> np.ndarray:
-        """conj((B s)_l) at the current point, (N,), for an element l < L."""
-        return self.b.h_ru[:, l] * np.conj(self.v @ self.h_mr_t[l])
+    def coordinate(self, element: int) -> np.ndarray:
+        """conj((B s)_l) at the current point, (N,), for the element l = ``element`` < L."""
+        return self.b.h_ru[:, element] * np.conj(self.v @ self.h_mr_t[element])
 
-    def move(self, l: int, delta: np.ndarray) -> None:
-        """The current point's element l (< L) changes by delta (N,)."""
-        step = np.multiply(self.alpha, self.h_mr_conj_t[l], out=self._step)       # (N, T), no new allocation
-        step *= (self.b.h_ru[:, l] * delta)[:, None]
+    def move(self, element: int, delta: np.ndarray) -> None:
+        """The current point's element l = ``element`` (< L) changes by delta (N,)."""
+        step = np.multiply(self.alpha, self.h_mr_conj_t[element], out=self._step)  # (N, T), no new allocation
+        step *= (self.b.h_ru[:, element] * delta)[:, None]
         self.v += step
