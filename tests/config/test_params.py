@@ -16,17 +16,17 @@ def test_paper_profile_resolves_the_derived_quantities(paper):
     assert np.isclose(s.element_spacing_m, s.wavelength_m / 2)
     assert s.n_elements == 100
     # every value the paper leaves open is named with a reason
-    for key in ("mobility.flight_time_s", "radio.bandwidth_hz", "radio.wavelength_m", "radio.element_spacing_wavelengths",
-                "scenario.irs.lx", "design.n_randomisations", "design.initial_trajectory", "design.seed",
-                "evaluation.jammer_irs_min_distance_m"):
+    for key in ("mobility.flight_time_s", "radio.bandwidth_hz", "radio.wavelength_m",
+                "radio.element_spacing_wavelengths", "scenario.irs.lx", "design.n_randomisations",
+                "design.initial_trajectory", "design.seed", "evaluation.jammer_irs_min_distance_m"):
         assert params.assumptions.get(key, "").strip(), key
 
 
 def test_resolved_dict_has_exactly_the_documented_keys(paper):
     _, s = paper
-    keys = {"gn_m", "jammer_center_m", "jammer_radius_m", "irs_m", "irs_lx", "irs_lz", "wavelength_m", "element_spacing_m",
-            "rho", "noise_w", "jammer_power_w", "p_avg_w", "p_max_w", "v_max_mps", "dt_s", "n_slots", "q_start_m",
-            "q_end_m", "uav_height_m", "jammer_irs_min_distance_m", "cascade_convention"}
+    keys = {"gn_m", "jammer_center_m", "jammer_radius_m", "irs_m", "irs_lx", "irs_lz", "wavelength_m",
+            "element_spacing_m", "rho", "noise_w", "jammer_power_w", "p_avg_w", "p_max_w", "v_max_mps", "dt_s",
+            "n_slots", "q_start_m", "q_end_m", "uav_height_m", "jammer_irs_min_distance_m", "cascade_convention"}
     assert set(s.resolved_dict()) == keys
 
 
@@ -95,7 +95,8 @@ def test_resolved_dict_round_trips_through_json(paper):
     back = System.from_resolved_dict(json.loads(json.dumps(s.resolved_dict())))
     for f in fields(System):
         a, b = getattr(back, f.name), getattr(s, f.name)
-        assert (a == b) if isinstance(b, str) else np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float)), f.name
+        assert ((a == b) if isinstance(b, str)
+                else np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float))), f.name
         assert type(a) is type(b), f.name
     # a config.json written before cascade_convention existed reads back with the paper's convention
     old = {k: v for k, v in s.resolved_dict().items() if k != "cascade_convention"}

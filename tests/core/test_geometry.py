@@ -26,7 +26,8 @@ def test_closest_and_farthest_bracket_every_point_of_the_hemisphere(rng):
     c, r = np.array([250.0, 50.0, 0.0]), 20.0
     pts = _hemisphere_points(rng, c, r, 20000)
     # include the boundary: rim and cap
-    queries = np.concatenate([rng.uniform([150, -50, -40], [350, 150, 120], size=(40, 3)), [[250, 50, 100], [250, 50, -30]]])
+    queries = np.concatenate([rng.uniform([150, -50, -40], [350, 150, 120], size=(40, 3)),
+                              [[250, 50, 100], [250, 50, -30]]])
     d = distance_m(pts[None, :, :], queries[:, None, :])
     lo = hemisphere_closest_distance_m(queries, c, r)
     hi = hemisphere_farthest_distance_m(queries, c, r)

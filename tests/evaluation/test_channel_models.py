@@ -28,8 +28,8 @@ def test_flag_follows_the_relative_difference():
     # a larger threshold, and a worst case that drops to zero
     assert not compare_rates({"far_field": _ev(rate_nominal_bps_hz=2.0), "spherical": _ev(rate_nominal_bps_hz=2.11)},
                              threshold=0.1)[0]["spherical_differs"]
-    assert compare_rates({"far_field": _ev(rate_per_slot_worst_bps_hz=0.0), "spherical": _ev(rate_per_slot_worst_bps_hz=0.0)}
-                         )[1]["spherical_relative_difference"] == 0.0
+    assert compare_rates({"far_field": _ev(rate_per_slot_worst_bps_hz=0.0),
+                          "spherical": _ev(rate_per_slot_worst_bps_hz=0.0)})[1]["spherical_relative_difference"] == 0.0
 
 
 def test_both_models_on_one_design():

@@ -33,7 +33,8 @@ PAPER_PARAMS = Path(__file__).resolve().parents[2] / "params" / "paper.yaml"   #
 def paper_system(lx: int = 10, lz: int = 10, irs_m=(201.0, 100.0, 5.0), jammer_radius_m: float = 20.0) -> System:
     """The paper's system with an Lx x Lz IRS at irs_m (IRS-G by default)."""
     s = resolve(load_params(PAPER_PARAMS))
-    return replace(s, irs_m=np.asarray(irs_m, dtype=float), irs_lx=int(lx), irs_lz=int(lz), jammer_radius_m=float(jammer_radius_m))
+    return replace(s, irs_m=np.asarray(irs_m, dtype=float), irs_lx=int(lx), irs_lz=int(lz),
+                   jammer_radius_m=float(jammer_radius_m))
 
 
 def jammer_ball_samples(system: System, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
@@ -84,7 +85,8 @@ def los_instance(L: int, rng: np.random.Generator, T: int = 20):
         raise ValueError(f"L = {L} is not a perfect square")
     system = paper_system(side, side)
     uav = system.q_start_m + rng.random() * (system.q_end_m - system.q_start_m)
-    a, b, noise = los_p2_instance(system, uav[None, :], jammer_ball_samples(system, (1, T), rng), SIGNAL_POWER_W, JAMMER_POWER_W)
+    a, b, noise = los_p2_instance(system, uav[None, :], jammer_ball_samples(system, (1, T), rng), SIGNAL_POWER_W,
+                                  JAMMER_POWER_W)
     weights = rng.random(T)
     weights /= weights.sum()
     return np.outer(np.conj(a[0]), a[0]), _weighted_gram(b[0], weights), float(noise[0])

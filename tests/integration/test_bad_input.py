@@ -49,14 +49,16 @@ def test_solve_rejects_bad_parameters(tmp_path, capsys, override, message):
 ])
 def test_sweep_rejects_bad_axes(tmp_path, capsys, override, message):
     out = tmp_path / "pts"
-    code = main(["sweep", str(PARAMS / "fig3.yaml"), "--set", override, "--out", str(out), "--summary", str(tmp_path / "s.csv")])
+    code = main(["sweep", str(PARAMS / "fig3.yaml"), "--set", override, "--out", str(out),
+                 "--summary", str(tmp_path / "s.csv")])
     err = capsys.readouterr().err
     assert code == 2 and message in err and not out.exists() and not (tmp_path / "s.csv").exists()
 
 
 def test_yaml_is_loaded_safely(tmp_path, capsys):
     evil = tmp_path / "evil.yaml"
-    evil.write_text("extends: " + str(PARAMS / "smoke.yaml") + "\nname: !!python/object/apply:os.system ['echo pwned']\n")
+    evil.write_text("extends: " + str(PARAMS / "smoke.yaml")
+                    + "\nname: !!python/object/apply:os.system ['echo pwned']\n")
     code = main(["solve", str(evil), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2 and "not valid YAML" in err and not (tmp_path / "o").exists()

@@ -43,4 +43,5 @@ def test_a_design_at_400_slots_stays_within_a_memory_budget_linear_in_n():
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["n_slots"] == N_SLOTS
     assert not result["events"], result["events"]            # e.g. a MemoryError under the cap
-    assert result["peak_rss_gb"] <= BUDGET_GB, f"peak RSS {result['peak_rss_gb']:.2f} GB > {BUDGET_GB:.2f} GB at N = {N_SLOTS}"
+    assert result["peak_rss_gb"] <= BUDGET_GB, (
+        f"peak RSS {result['peak_rss_gb']:.2f} GB > {BUDGET_GB:.2f} GB at N = {N_SLOTS}")

@@ -43,7 +43,8 @@ def test_evaluator_is_finite_ordered_and_bounded(gx, gy, jx, jy, ix, iy, iz, rad
 @SETTINGS
 @given(seed=st.integers(0, 2**31), radius=st.floats(0.5, 40), rmin=st.floats(0, 3))
 def test_gains_are_positive_and_below_the_certified_bound(seed, radius, rmin):
-    _, s = system_for("smoke.yaml", f"scenario.jammer_radius_m={radius}", f"evaluation.jammer_irs_min_distance_m={rmin}")
+    _, s = system_for("smoke.yaml", f"scenario.jammer_radius_m={radius}",
+                      f"evaluation.jammer_irs_min_distance_m={rmin}")
     rng = np.random.default_rng(seed)
     uav = np.column_stack([rng.uniform(-100, 500, 8), rng.uniform(-100, 300, 8), np.full(8, 100.0)])
     theta = rng.uniform(0, 2 * np.pi, (8, s.n_elements))

@@ -25,7 +25,8 @@ def recorded(tmp_path_factory):
 
 
 def read_back(path) -> tuple[list, dict]:
-    """(the stores of the file, entity path -> {"timelines": set, "rows": {timeline or None: rows}, "columns": {name: values}})."""
+    """(the stores of the file, entity path -> {"timelines": set, "rows": {timeline or None: rows},
+    "columns": {name: values}})."""
     import rerun as rr
 
     reader = rr.chunk.RrdReader(str(path))
@@ -60,7 +61,8 @@ def blueprint(recorded):
 
 
 def _views(container, only_visible=False):
-    """Every view below a container; with only_visible, the ones on screen when the layout opens (the active tab only)."""
+    """Every view below a container; with only_visible, the ones on screen when the layout opens (the
+    active tab only)."""
     import rerun.blueprint as rrb
 
     items = container.contents
@@ -82,7 +84,8 @@ def _in_view(view, entity: str) -> bool:
         sign, _, pattern = expr.strip().rpartition(" ")
         pattern = pattern.replace("$origin", origin).strip("/")
         target = entity.strip("/")
-        hit = (target == pattern[:-3] or target.startswith(pattern[:-2])) if pattern.endswith("/**") else target == pattern
+        hit = ((target == pattern[:-3] or target.startswith(pattern[:-2])) if pattern.endswith("/**")
+               else target == pattern)
         if hit:
             included = sign != "-"
     return included
@@ -97,7 +100,8 @@ def test_entities_timelines_and_rows(recorded, contents):
         "/__properties",
         "/world/scene/gn", "/world/scene/irs", "/world/scene/jammer/center", "/world/scene/jammer/uncertainty",
         "/world/scene/start", "/world/scene/end", "/world/scene/ground",
-        *iterations, "/world/trajectory/final", "/world/trajectory/accepted", "/world/trajectory/proposed", "/world/uav",
+        *iterations, "/world/trajectory/final", "/world/trajectory/accepted", "/world/trajectory/proposed",
+        "/world/uav",
         "/plots/rates/objective", "/plots/rates/nominal", "/plots/rates/static_worst", "/plots/rates/mc_mean",
         "/plots/sinr_db/nominal", "/plots/sinr_db/worst",
         "/plots/gain_db/signal", "/plots/gain_db/jamming_nominal", "/plots/gain_db/jamming_worst",
@@ -152,7 +156,8 @@ def test_rates_per_iteration_show_when_the_recording_opens(contents, blueprint):
     assert len(rates) == 4
     on_screen = [v for v in _views(blueprint.root_container, only_visible=True) if v.class_identifier == "TimeSeries"]
     view = next(v for v in on_screen if all(_in_view(v, p) for p in rates))
-    assert all(entities[p]["timelines"] == {"ao_iteration"} for p in entities if _in_view(view, p) and entities[p]["timelines"])
+    assert all(entities[p]["timelines"] == {"ao_iteration"}
+               for p in entities if _in_view(view, p) and entities[p]["timelines"])
 
 
 def _vertices(entities, prefix):

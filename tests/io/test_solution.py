@@ -21,7 +21,8 @@ def test_round_trip_gives_the_same_numbers(tmp_path):
         assert np.array_equal(a, b) and b.dtype == np.float64
     assert params2 == params and s2.resolved_dict() == s.resolved_dict()
     assert evaluate(sol2, s2, params2.evaluation).metrics() == m
-    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["rate_nominal_bps_hz"] == m["rate_nominal_bps_hz"]
+    assert (json.loads((tmp_path / "run" / "metrics.json").read_text())["rate_nominal_bps_hz"]
+            == m["rate_nominal_bps_hz"])
     cfg = json.loads((tmp_path / "run" / "config.json").read_text())
     assert set(cfg) == {"params", "resolved"} and cfg["resolved"]["n_slots"] == s.n_slots
 

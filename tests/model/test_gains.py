@@ -109,7 +109,8 @@ def test_physical_convention_changes_the_jamming_gain_of_a_fixed_design(paper, r
     # and the physical form is h_xr^T Gamma h_ru, element by element
     for n in range(2):
         h_xr, h_ru = irs_channel(jam[1], s), irs_channel(uav[n], s)
-        ref = abs(los_channel(jam[1], uav[n], s.rho, s.wavelength_m) + h_xr @ np.diag(np.exp(1j * theta_phys[n])) @ h_ru) ** 2
+        ref = abs(los_channel(jam[1], uav[n], s.rho, s.wavelength_m)
+                  + h_xr @ np.diag(np.exp(1j * theta_phys[n])) @ h_ru) ** 2
         assert np.isclose(g_phys[n, 1], ref, rtol=1e-12)
 
 
