@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper's and the smoke profile's systems, seeded generators."""
+"""Shared fixtures (the paper's and the smoke profile's systems, seeded generators) and the test order."""
 
 from __future__ import annotations
 
@@ -34,3 +34,9 @@ def paper():
 @pytest.fixture
 def smoke():
     return system_for("smoke.yaml")
+
+
+def pytest_collection_modifyitems(items):
+    """The pipeline tests first (a stable sort): their module is the longest, and with pytest-xdist
+    (``make test``) a worker that starts it first finishes with the others instead of after them."""
+    items.sort(key=lambda item: item.get_closest_marker("pipeline") is None)
