@@ -19,7 +19,7 @@ import pandas as pd
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
 from irs_lib.design.schemes import run_scheme
-from irs_lib.evaluation.certify import certify_worst_case
+from irs_lib.evaluation.certify import CertifySettings, certify_worst_case
 from irs_lib.io.solution import load_solution
 from irs_lib.model.gains import signal_gain
 
@@ -33,13 +33,15 @@ def certify_timing(label: str, sol, system, tol: float, repeat: int = 1) -> dict
     best, best_cpu = float("inf"), float("inf")
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
-        cert = certify_worst_case(system, sol.uav_m, sol.theta, sol.p_w, g0, tol)
+        cert = certify_worst_case(system, sol.uav_m, sol.theta, sol.p_w, g0, CertifySettings(tolerance_bps_hz=tol))
         best, best_cpu = min(best, time.perf_counter() - t0), min(best_cpu, time.process_time() - c0)
     ps, st = cert.per_slot, cert.static
-    return {"design": label, "N": system.n_slots, "L": system.n_elements, "tolerance": tol, "wall (s)": best, "CPU (s)": best_cpu,
+    return {"design": label, "N": system.n_slots, "L": system.n_elements, "tolerance": tol, "wall (s)": best,
+            "CPU (s)": best_cpu,
             "per-slot worst": ps.mean_worst_rate_bps_hz, "per-slot lower bound": ps.mean_rate_lower_bound_bps_hz,
             "max slot bracket": float(ps.bracket_bps_hz.max()), "per-slot boxes": int(ps.boxes_explored.sum()),
-            "static worst": st.worst_rate_bps_hz, "static bracket": st.bracket_bps_hz, "static boxes": st.boxes_explored,
+            "static worst": st.worst_rate_bps_hz, "static bracket": st.bracket_bps_hz,
+            "static boxes": st.boxes_explored,
             "converged": bool(ps.converged and st.converged)}
 
 

@@ -36,7 +36,7 @@ from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.units import linear_to_db
-from irs_lib.evaluation.certify import certify_per_slot, certify_worst_case
+from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case
 from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
@@ -329,11 +329,11 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams,
     if not certifiable(system, settings):
         return sampled_evaluation(solution, system, settings, settings.seed)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
-    tol = settings.certify_tolerance_bps_hz if tolerance_bps_hz is None else float(tolerance_bps_hz)
+    certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)
+    tol = certify_settings.tolerance_bps_hz
     region = JammerRegion.from_system(system)
     g0 = signal_gain(system, uav, theta)
-    cert = certify_worst_case(system, uav, theta, p, g0, tol, max_boxes_per_slot=settings.certify_max_boxes_per_slot,
-                              max_boxes=settings.certify_max_boxes_static)
+    cert = certify_worst_case(system, uav, theta, p, g0, certify_settings)
     ps, st = cert.per_slot, cert.static
     gm_nominal = channel_gain(system, uav, theta, region.center_m[None, :])[:, 0]
     rate_nominal_slots = slot_rates_bps_hz(p, g0, gm_nominal, system.jammer_power_w, system.noise_w)
@@ -374,11 +374,12 @@ def slot_worst_case(solution: Solution, system: System, settings: EvaluationPara
     solution.validate(system)
     if not 0 <= slot < system.n_slots:
         raise ConfigError(f"--slot {slot}: must lie in [0, {system.n_slots - 1}] (0-based slot index)")
-    tol = settings.certify_tolerance_bps_hz if tolerance_bps_hz is None else float(tolerance_bps_hz)
+    certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)
+    tol = certify_settings.tolerance_bps_hz
     sl = slice(slot, slot + 1)
     uav, theta, p = solution.uav_m[sl], solution.theta[sl], solution.p_w[sl]
     g0 = signal_gain(system, uav, theta)
-    ps = certify_per_slot(system, uav, theta, p, g0, tol, max_boxes_per_slot=settings.certify_max_boxes_per_slot)
+    ps = certify_per_slot(system, uav, theta, p, g0, certify_settings)
     return {
         "slot": slot,
         "uav_m": [float(x) for x in uav[0]],

@@ -1,0 +1,149 @@
+"""The one branch and bound that the per-slot and the static search share
+(docs/certified_worst_case.md, section 7).
+
+Every key (a slot of the per-slot search, the single key 0 of the static one) starts from the initial
+partition of the region. Each box is bounded once: its *score* (a gain upper bound per slot, a lower
+bound on the average rate for the static search) decides whether it is still *open* (may hold a point
+better than the incumbent by more than the tolerance) or *settled*. Open boxes wait on a stack (depth
+first, which keeps it small); each round pops chunk/8 of them, settles those that the incumbent has
+caught up with or that the budget or the depth stops, splits the rest into octants and bounds the
+children in chunks. The searches differ only in what they bound and how they prune
+(:class:`Search`); the state of a run is a :class:`SearchState`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from irs_lib.evaluation.certify.boxes import initial_boxes, meets_region, split_octants
+from irs_lib.model.jammer import JammerRegion
+
+PRUNE_SAFETY = 1e-9              # prune at (1 - PRUNE_SAFETY) * tolerance so rounding never breaks the bracket
+
+
+class BoxStack:
+    """Boxes waiting to be split: columns lo (3), hi (3), key, score, depth."""
+
+    def __init__(self):
+        self._cols = None
+        self.size = 0
+
+    def push(self, lo, hi, key, score, depth):
+        new = [lo, hi, key, score, depth]
+        n = len(key)
+        if n == 0:
+            return
+        if self._cols is None:
+            self._cols = [np.empty((max(4 * n, 1024),) + c.shape[1:], dtype=c.dtype) for c in new]
+        if self.size + n > len(self._cols[0]):
+            cap = max(2 * len(self._cols[0]), self.size + n)
+            grown = [np.empty((cap,) + c.shape[1:], dtype=c.dtype) for c in self._cols]
+            for g, c in zip(grown, self._cols):
+                g[: self.size] = c[: self.size]
+            self._cols = grown
+        for c, v in zip(self._cols, new):
+            c[self.size: self.size + n] = v
+        self.size += n
+
+    def pop(self, n):
+        """The last n boxes pushed (fewer if the stack holds fewer), as [lo, hi, key, score, depth]."""
+        n = min(n, self.size)
+        out = [c[self.size - n: self.size].copy() for c in self._cols]
+        self.size -= n
+        return out
+
+
+def within_budget(used: np.ndarray, key: np.ndarray, live: np.ndarray, budget: int) -> np.ndarray:
+    """Mask of the live parents that may still be split: counting 8 children per split, in order,
+    per key (slot), the key's boxes stay <= budget. used (K,) boxes so far; key, live (P,)."""
+    idx = np.nonzero(live)[0]
+    order = np.argsort(key[idx], kind="stable")
+    sorted_key = key[idx][order]
+    rank = np.empty(len(idx), dtype=np.int64)
+    rank[order] = np.arange(len(idx)) - np.searchsorted(sorted_key, sorted_key, side="left")
+    ok = np.zeros(len(key), dtype=bool)
+    ok[idx] = used[key[idx]] + 8 * (rank + 1) <= budget
+    return ok
+
+
+class Search(Protocol):
+    """What one search bounds and how it prunes.
+
+    region: the admissible region; n_keys: independent searches run together (K); chunk_boxes: boxes
+    bounded at once; budget: boxes per key; settled_start: the settled value of a key before any box
+    is settled (the identity of :meth:`settle`).
+    bound(key (B,), lo_m, hi_m (B, 3)) -> scores (B,): bounds each box for its key and offers the
+    box's admissible point to the incumbent. is_open(key, score) -> (B,) bool: the box may still
+    improve on its key's incumbent by more than the tolerance. settle(settled (K,), key, score): folds
+    the scores of settled (or unresolved) boxes into their keys' settled value, in place.
+    """
+
+    region: JammerRegion
+    n_keys: int
+    chunk_boxes: int
+    budget: int
+    settled_start: float
+
+    def bound(self, key: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> np.ndarray: ...
+
+    def is_open(self, key: np.ndarray, score: np.ndarray) -> np.ndarray: ...
+
+    def settle(self, settled: np.ndarray, key: np.ndarray, score: np.ndarray) -> None: ...
+
+
+@dataclass
+class SearchState:
+    """The state of one run, per key (K,): boxes bounded, rounds in which the key had boxes split, the
+    settled value (the worst score over settled or unresolved boxes), and the stack of open boxes."""
+
+    boxes: np.ndarray
+    iterations: np.ndarray
+    settled: np.ndarray
+    stack: BoxStack = field(default_factory=BoxStack)
+
+    @classmethod
+    def start(cls, n_keys: int, settled_start: float) -> "SearchState":
+        return cls(np.zeros(n_keys, dtype=np.int64), np.zeros(n_keys, dtype=np.int64),
+                   np.full(n_keys, settled_start))
+
+
+def branch_and_bound(search: Search, max_depth: int) -> SearchState:
+    """Run the search until no box is open; returns its final state. Every key's settled value then
+    bounds its score over the whole region (docs/certified_worst_case.md, section 7)."""
+    state = SearchState.start(search.n_keys, search.settled_start)
+    chunk = search.chunk_boxes
+
+    def bound_and_push(key, lo, hi, depth):
+        for s in range(0, len(key), chunk):
+            k, b_lo, b_hi, dp = key[s: s + chunk], lo[s: s + chunk], hi[s: s + chunk], depth[s: s + chunk]
+            meet = meets_region(search.region, b_lo, b_hi)
+            k, b_lo, b_hi, dp = k[meet], b_lo[meet], b_hi[meet], dp[meet]
+            if len(k) == 0:
+                continue
+            score = search.bound(k, b_lo, b_hi)
+            np.add.at(state.boxes, k, 1)
+            live = search.is_open(k, score)
+            search.settle(state.settled, k[~live], score[~live])
+            state.stack.push(b_lo[live], b_hi[live], k[live], score[live], dp[live])
+
+    lo0, hi0 = initial_boxes(search.region)
+    keys = np.arange(search.n_keys)
+    b0 = len(lo0)
+    bound_and_push(np.repeat(keys, b0), np.tile(lo0, (search.n_keys, 1)), np.tile(hi0, (search.n_keys, 1)),
+                   np.zeros(search.n_keys * b0, dtype=np.int32))
+    while state.stack.size:
+        lo, hi, key, score, depth = state.stack.pop(max(1, chunk // 8))
+        live = search.is_open(key, score)
+        unresolved = live & ~within_budget(state.boxes, key, live & (depth < max_depth), search.budget)
+        done = ~live | unresolved
+        search.settle(state.settled, key[done], score[done])
+        keep = ~done
+        if not np.any(keep):
+            continue
+        state.iterations[np.unique(key[keep])] += 1
+        lo_c, hi_c, parent = split_octants(lo[keep], hi[keep])
+        bound_and_push(key[keep][parent], lo_c, hi_c, depth[keep][parent] + 1)
+    return state

@@ -1,0 +1,303 @@
+"""The far-field channel (eq. 6-8) as a :class:`~irs_lib.evaluation.certify.gain_bound.GainBound`: the
+jamming gain at points and its certified upper bound over a box (docs/certified_worst_case.md,
+sections 1-5). Over a box
+
+    g_n(x) <= a_max^2 + b_max^2 F_max^2 + 2 (a b)_ext X,
+
+with a = sqrt(rho)/d_mu, b = sqrt(rho)/d_mr at the box's extreme admissible distances, F_max a bound
+on the centred array factor |AF_c| (value and gradient at the box centre plus a curvature term), and
+X a bound on Re(e^{j kappa s(x)} AF_c(u(x))) from the range of the path-length phase s over the box
+(the envelope bound, eq. 3); a second-order Taylor bound (eq. 4) with the curvature from jets is
+the other. The bound is the smaller of the two and tends to the exact gain as the box shrinks.
+
+Everything is vectorised over (slot, box) pairs; the callers evaluate it in chunks of bounded size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from irs_lib.evaluation.certify.boxes import box_farthest_m, box_nearest_m, project_admissible, unit_and_distance
+from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE, BoxBounds
+from irs_lib.evaluation.certify.jets import SQRT3, Jet, inverse_distance_jet, max_cos, unit_deviation
+from irs_lib.model.channels import element_indices, irs_channel
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.system import System
+
+
+@dataclass(frozen=True)
+class FarFieldGain:
+    """What the far-field gains and bounds read, precomputed once per design. Per-slot arrays have a
+    leading N axis.
+
+    weights (N, L): c_l = h_ru,l[n] e^{j theta_l[n]} (l = ix * Lz + iz); the reflected jamming amplitude is
+    sqrt(rho)/d_mr e^{j kappa (d_mr + v.u)} AF_c(u_x, u_z) with the centred array factor
+    AF_c(phi) = sum_l c_l e^{j k (ixc_l phi_x + izc_l phi_z)}, ixc = ix - (Lx-1)/2, izc = iz - (Lz-1)/2,
+    k = kappa * spacing, v = spacing * ((Lx-1)/2, 0, (Lz-1)/2) (the array centre from the reference element).
+    """
+
+    region: JammerRegion
+    sqrt_rho: float
+    wavenumber_rad_per_m: float          # kappa = 2 pi / lambda
+    element_wavenumber_rad: float        # k = kappa * spacing
+    uav_m: np.ndarray                    # (N, 3)
+    uav_hemisphere_near_m: np.ndarray    # (N,) closest distance UAV -> hemisphere
+    uav_hemisphere_far_m: np.ndarray     # (N,) farthest distance UAV -> hemisphere
+    irs_m: np.ndarray | None
+    exclusion_m: float                   # 0 without an exclusion ball
+    irs_hemisphere_near_m: float
+    irs_hemisphere_far_m: float
+    centre_offset_m: np.ndarray          # v, (3,)
+    weights: np.ndarray                  # (N, L) complex
+    ixc: np.ndarray                      # (Lx,)
+    izc: np.ndarray                      # (Lz,)
+    weight_abs_sum: np.ndarray           # (N,) sum_l |c_l|: sup |AF_c|
+    af_curvature: np.ndarray             # (N,) k^2 lambda_max(sum_l |c_l| i_l i_l^T): sup |d^2 AF_c| per unit |dphi|^2
+    af_gradient_bound: np.ndarray        # (N,) k |(sum_l |c_l| |ixc_l|, sum_l |c_l| |izc_l|)|: sup |grad AF_c|
+
+    @property
+    def has_irs(self) -> bool:
+        return self.irs_m is not None and self.weights.shape[1] > 0
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.weights.shape[1])
+
+    @classmethod
+    def from_design(cls, system: System, uav: np.ndarray, theta: np.ndarray) -> "FarFieldGain":
+        """The model of one design: uav (N, 3) metres (q[1..N]), theta (N, L) rad."""
+        region = JammerRegion.from_system(system)
+        kappa = 2.0 * np.pi / float(system.wavelength_m)
+        n = len(uav)
+        has_irs = system.irs_m is not None and system.n_elements > 0
+        lx, lz = (int(system.irs_lx), int(system.irs_lz)) if has_irs else (0, 0)
+        spacing = float(system.element_spacing_m) if has_irs else 0.0
+        if has_irs:
+            irs = np.asarray(system.irs_m, dtype=float)
+            weights = np.exp(1j * theta) * irs_channel(uav, system)
+            ix, iz = element_indices(lx, lz)
+            ixc_l, izc_l = ix - (lx - 1) / 2.0, iz - (lz - 1) / 2.0
+            mag = np.abs(weights)
+            mxx, mzz, mxz = mag @ ixc_l**2, mag @ izc_l**2, mag @ (ixc_l * izc_l)
+            lam_max = 0.5 * (mxx + mzz) + np.sqrt(0.25 * (mxx - mzz) ** 2 + mxz**2)
+            k_el = kappa * spacing
+            grad_bound = k_el * np.hypot(mag @ np.abs(ixc_l), mag @ np.abs(izc_l))
+            near_r = float(region.closest_distance_m(irs))
+            far_r = float(region.farthest_distance_m(irs))
+            exclusion = region.min_irs_distance_m if region.excludes else 0.0
+        else:
+            irs, weights, mag = None, np.zeros((n, 0), dtype=complex), np.zeros((n, 0))
+            lam_max, grad_bound, k_el = np.zeros(n), np.zeros(n), 0.0
+            near_r, far_r, exclusion = np.inf, np.inf, 0.0
+        return cls(
+            region=region,
+            sqrt_rho=float(np.sqrt(system.rho)),
+            wavenumber_rad_per_m=kappa,
+            element_wavenumber_rad=k_el,
+            uav_m=uav,
+            uav_hemisphere_near_m=region.closest_distance_m(uav),
+            uav_hemisphere_far_m=region.farthest_distance_m(uav),
+            irs_m=irs,
+            exclusion_m=float(exclusion),
+            irs_hemisphere_near_m=near_r,
+            irs_hemisphere_far_m=far_r,
+            centre_offset_m=(np.array([spacing * (lx - 1) / 2.0, 0.0, spacing * (lz - 1) / 2.0]) if has_irs
+                             else np.zeros(3)),
+            weights=weights,
+            ixc=np.arange(lx) - (lx - 1) / 2.0,
+            izc=np.arange(lz) - (lz - 1) / 2.0,
+            weight_abs_sum=mag.sum(axis=1),
+            af_curvature=k_el**2 * lam_max,
+            af_gradient_bound=grad_bound,
+        )
+
+    def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
+        """g_slot[p](x_m[p]), (P,) linear; slot (P,) int, x_m (P, 3) metres."""
+        return point_terms(self, slot, x_m, gradient=False).gain(self)
+
+    def box_bounds(self, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray, slots_tiled: bool = False) -> BoxBounds:
+        """Certified bounds on g_slot(x) over each box [lo, hi], and an incumbent: :func:`far_field_box_bounds`."""
+        return far_field_box_bounds(self, slot, lo_m, hi_m, slots_tiled)
+
+
+# ---------------------------------------------------------------------------------------------
+# the amplitude at points (value, and the array factor's gradient for the bounds)
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class PointTerms:
+    """Terms of h_n(x) = D + F at P (slot, point) pairs; every array has a leading P axis."""
+
+    d_mu_m: np.ndarray          # (P,) UAV distance
+    u_mu: np.ndarray            # (P, 3) unit vector UAV -> x
+    d_mr_m: np.ndarray          # (P,) IRS distance (inf without IRS)
+    u_mr: np.ndarray            # (P, 3) unit vector IRS -> x
+    af: np.ndarray              # (P,) AF_c(u_x, u_z)
+    af_grad: np.ndarray | None  # (P, 2) d AF_c / d(phi_x, phi_z)
+    phase_rad: np.ndarray       # (P,) kappa (d_mu + d_mr + v.u_mr) + arg AF_c: the relative phase of F and D
+
+    def gain(self, model: FarFieldGain) -> np.ndarray:
+        """|D + F|^2 = a^2 + b^2 |AF_c|^2 + 2 a b |AF_c| cos(phase), (P,) (eq. 1 of the note)."""
+        a = model.sqrt_rho / self.d_mu_m
+        if not model.has_irs:
+            return a * a
+        b_af = model.sqrt_rho / self.d_mr_m * np.abs(self.af)
+        return a * a + b_af * b_af + 2.0 * a * b_af * np.cos(self.phase_rad)
+
+
+def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradient: bool, slots_tiled: bool):
+    """AF_c at the direction cosines of u_mr (P, 3) for slot[p], and its gradient (P, 2) if asked.
+
+    slots_tiled: the pairs are box-major blocks holding every slot once (slot = tile(arange(N), B)) with
+    one direction per block; then the weights multiply as one (N Lx, Lz) @ (Lz, B) product instead of
+    being gathered per pair.
+    """
+    k, ixc, izc = model.element_wavenumber_rad, model.ixc, model.izc
+    lx, lz = len(ixc), len(izc)
+    n = len(model.weights)
+    rows = u_mr[::n] if slots_tiled else u_mr
+    ex = np.exp(1j * k * rows[:, 0:1] * ixc)                                 # (R, Lx)
+    ez = np.exp(1j * k * rows[:, 2:3] * izc)                                 # (R, Lz)
+    ez_all = np.stack([ez, ez * izc], axis=-1) if gradient else ez[..., None]  # (R, Lz, c)
+    if slots_tiled:
+        b, c = len(rows), ez_all.shape[-1]
+        t = (model.weights.reshape(n * lx, lz) @ ez_all.transpose(1, 0, 2).reshape(lz, b * c))
+        t = t.reshape(n, lx, b, c)                                            # (N, Lx, B, c)
+        af = np.einsum("nibc,bi->bnc", t, ex).reshape(b * n, c)
+        grad_x = np.einsum("nib,bi->bn", t[..., 0], ex * ixc).ravel() if gradient else None
+    else:
+        w = np.take(model.weights, slot, axis=0).reshape(-1, lx, lz)         # (P, Lx, Lz); faster than weights[slot]
+        t = np.matmul(w, ez_all)                                              # (P, Lx, c)
+        af = np.einsum("pic,pi->pc", t, ex)
+        grad_x = np.einsum("pi,pi->p", t[..., 0], ex * ixc) if gradient else None
+    if not gradient:
+        return af[:, 0], None
+    return af[:, 0], 1j * k * np.stack([grad_x, af[:, 1]], axis=-1)
+
+
+def point_terms(model: FarFieldGain, slot: np.ndarray, x_m: np.ndarray, gradient: bool,
+                slots_tiled: bool = False) -> PointTerms:
+    """Terms of the jamming amplitude for slot[p] at x_m[p]; slot (P,) int, x_m (P, 3).
+    slots_tiled: see :func:`array_factor` (x_m constant within each block of N pairs)."""
+    u_mu, d_mu = unit_and_distance(x_m, model.uav_m[slot])
+    p = len(slot)
+    if not model.has_irs:
+        zeros = np.zeros(p)
+        return PointTerms(d_mu, u_mu, np.full(p, np.inf), np.zeros((p, 3)), zeros.astype(complex),
+                          np.zeros((p, 2), dtype=complex) if gradient else None, zeros)
+    u_mr, d_mr = unit_and_distance(x_m, model.irs_m)
+    af, af_grad = array_factor(model, slot, u_mr, gradient, slots_tiled)
+    path = d_mu + d_mr + u_mr @ model.centre_offset_m
+    phase = model.wavenumber_rad_per_m * path + np.angle(af)
+    return PointTerms(d_mu, u_mu, d_mr, u_mr, af, af_grad, phase)
+
+
+# ---------------------------------------------------------------------------------------------
+# the bound over a box
+# ---------------------------------------------------------------------------------------------
+def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
+                         slots_tiled: bool = False) -> BoxBounds:
+    """Certified bounds on g_slot(x) over each box [lo, hi] (slot (P,) int, lo_m/hi_m (P, 3)), and an incumbent.
+
+    ub = min(envelope bound (eq. 3), second-order Taylor bound (eq. 4)); both are derived in
+    docs/certified_worst_case.md.
+    """
+    x0 = 0.5 * (lo_m + hi_m)
+    half = 0.5 * (hi_m - lo_m)
+    radius = np.sqrt(np.einsum("pk,pk->p", half, half))
+    r2 = radius * radius
+    t = point_terms(model, slot, x0, gradient=True, slots_tiled=slots_tiled)
+    q = model.uav_m[slot]
+    sr, kappa = model.sqrt_rho, model.wavenumber_rad_per_m
+
+    d_mu_box = box_nearest_m(q, lo_m, hi_m)
+    a_max = sr / np.maximum(np.maximum(d_mu_box, model.uav_hemisphere_near_m[slot]), 1e-300)
+    a_min = sr / np.minimum(box_farthest_m(q, lo_m, hi_m), model.uav_hemisphere_far_m[slot])
+    a0 = sr / t.d_mu_m
+    grad_a = -sr * t.u_mu / t.d_mu_m[:, None] ** 2
+    jet_a = inverse_distance_jet(sr, d_mu_box)
+    if not model.has_irs:
+        ub_env = a_max * a_max
+        g_centre = a0 * a0
+        grad_g = 2.0 * a0[:, None] * grad_a
+        jet_g = jet_a * jet_a
+        scale = a_max * a_max
+    else:
+        r = model.irs_m
+        d_mr_box = box_nearest_m(r, lo_m, hi_m)
+        d_mr_lo = np.maximum(np.maximum(d_mr_box, model.exclusion_m), model.irs_hemisphere_near_m)
+        b_max = sr / np.maximum(d_mr_lo, 1e-300)
+        b_min = sr / np.minimum(box_farthest_m(r, lo_m, hi_m), model.irs_hemisphere_far_m)
+        h_curv = model.af_curvature[slot]
+        af_abs = np.abs(t.af)
+        grad_af_norm = np.sqrt(np.sum(np.abs(t.af_grad) ** 2, axis=-1))
+
+        # envelope bound: the array factor over the admissible points (value, gradient, curvature at u0)
+        du = unit_deviation(radius, d_mr_lo, t.d_mr_m)
+        af_dev = grad_af_norm * du + 0.5 * h_curv * du * du
+        af_max = np.minimum(af_abs + af_dev, model.weight_abs_sum[slot])
+        # ... and the path length s = d_mu + d_mr + v.u_mr: linear part at x0 plus remainders
+        v = model.centre_offset_m
+        v_norm = float(np.sqrt(v @ v))
+        grad_s = t.u_mu + t.u_mr + (v[None, :] - (t.u_mr @ v)[:, None] * t.u_mr) / t.d_mr_m[:, None]
+        lin = np.einsum("pk,pk->p", np.abs(grad_s), half)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rem_v = v_norm * r2 / (SQRT3 * d_mr_box**2)
+            dev_hi = lin + 0.5 * r2 / d_mu_box + 0.5 * r2 / d_mr_box + rem_v
+            dev_lo = -lin - rem_v
+        smooth = (d_mr_box > 0.0) & (d_mu_box > 0.0)
+        dev_hi, dev_lo = np.where(smooth, dev_hi, 0.0), np.where(smooth, dev_lo, 0.0)
+        cos_max = np.where(smooth, max_cos(t.phase_rad + kappa * dev_lo, t.phase_rad + kappa * dev_hi), 1.0)
+        cross = np.minimum(af_abs * cos_max + af_dev, af_max)
+        ab = np.where(cross >= 0.0, a_max * b_max, a_min * b_min)
+        ub_env = a_max * a_max + (b_max * af_max) ** 2 + 2.0 * ab * cross
+        scale = (a_max + b_max * af_max) ** 2
+
+        # exact gradient at x0 of g = |a + b E A|, E = e^{j kappa s}, A = AF_c(u(x))
+        b0 = sr / t.d_mr_m
+        e0 = np.exp(1j * kappa * (t.d_mu_m + t.d_mr_m + t.u_mr @ v))             # E at x0
+        e_a = e0 * t.af
+        grad_b = -sr * t.u_mr / t.d_mr_m[:, None] ** 2
+        proj_x = (np.array([1.0, 0.0, 0.0]) - t.u_mr[:, 0:1] * t.u_mr) / t.d_mr_m[:, None]
+        proj_z = (np.array([0.0, 0.0, 1.0]) - t.u_mr[:, 2:3] * t.u_mr) / t.d_mr_m[:, None]
+        grad_af = t.af_grad[:, 0:1] * proj_x + t.af_grad[:, 1:2] * proj_z             # (P, 3) complex
+        h0 = a0 + b0 * e_a
+        grad_h = grad_a + e_a[:, None] * grad_b + (b0 * e0)[:, None] * (1j * kappa * t.af[:, None] * grad_s + grad_af)
+        g_centre = np.abs(h0) ** 2
+        grad_g = 2.0 * np.real(np.conj(h0)[:, None] * grad_h)
+
+        # jets over the whole box (the Taylor segment x0 -> x may leave the admissible region)
+        dub_mu = unit_deviation(radius, d_mu_box, t.d_mu_m)
+        dub_mr = unit_deviation(radius, d_mr_box, t.d_mr_m)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1 = np.minimum(2.0, np.linalg.norm(t.u_mu + t.u_mr, axis=-1) + dub_mu + dub_mr) + v_norm / d_mr_box
+            s2 = 1.0 / d_mu_box + 1.0 / d_mr_box + v_norm * (2.0 / SQRT3) / d_mr_box**2
+            g1 = np.minimum(grad_af_norm + h_curv * dub_mr, model.af_gradient_bound[slot])
+            af_box = np.minimum(af_abs + grad_af_norm * dub_mr + 0.5 * h_curv * dub_mr**2, model.weight_abs_sum[slot])
+            jet_af = Jet(af_box, g1 / d_mr_box, (h_curv + (2.0 / SQRT3) * g1) / d_mr_box**2)
+        jet_e = Jet(np.ones_like(s1), kappa * s1, kappa**2 * s1**2 + kappa * s2)
+        jet_b = inverse_distance_jet(sr, d_mr_box)
+        jet_reflected = jet_b * jet_af
+        jet_cross = jet_a * jet_b * jet_e * jet_af
+        jet_g = jet_a * jet_a + jet_reflected * jet_reflected + jet_cross + jet_cross
+
+    with np.errstate(invalid="ignore"):
+        hess_g = np.where(np.isfinite(jet_g.d2), jet_g.d2, np.inf)
+        ub_taylor = g_centre + np.einsum("pk,pk->p", np.abs(grad_g), half) + 0.5 * hess_g * r2
+    ub_taylor = np.where(np.isfinite(ub_taylor), ub_taylor, np.inf)
+    ub = np.minimum(ub_env, ub_taylor) + ROUNDING_ALLOWANCE * scale
+
+    # incumbent: the centre where admissible, else a projection (evaluated separately)
+    g_point = t.gain(model)
+    point = x0.copy()
+    centre_ok = model.region.admissible(x0)
+    g_point[~centre_ok] = -np.inf
+    need = np.nonzero(~centre_ok)[0]
+    if len(need):
+        y, ok = project_admissible(model.region, x0[need])
+        sel = need[ok]
+        if len(sel):
+            g_point[sel] = point_terms(model, slot[sel], y[ok], gradient=False).gain(model)
+            point[sel] = y[ok]
+    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)

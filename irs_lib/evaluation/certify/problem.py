@@ -1,0 +1,113 @@
+"""One design to certify: the validated inputs, its channel model and rates, and the seed positions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from irs_lib.core.errors import ConfigError
+from irs_lib.evaluation.certify.boxes import project_admissible
+from irs_lib.evaluation.certify.far_field import FarFieldGain
+from irs_lib.evaluation.certify.gain_bound import GainBound
+from irs_lib.evaluation.certify.rates import SlotRates
+from irs_lib.evaluation.certify.settings import CertifySettings
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.system import System
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A validated design of N slots: uav_m (N, 3) metres, its gain model (far field), its rates, the
+    chunk size in (slot, box) pairs and the settings."""
+
+    uav_m: np.ndarray
+    model: GainBound
+    rates: SlotRates
+    chunk: int
+    settings: CertifySettings
+
+    @property
+    def n_slots(self) -> int:
+        return len(self.uav_m)
+
+    @property
+    def slots(self) -> np.ndarray:
+        """0, ..., N - 1."""
+        return np.arange(len(self.uav_m))
+
+    @property
+    def region(self) -> JammerRegion:
+        return self.model.region
+
+
+def prepare(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None) -> Problem:
+    """Check one design and precompute what the searches read.
+
+    uav_m (N, 3) metres: q[1..N]; theta (N, L) rad; p_w (N,) W; g0 (N,) linear signal gain.
+    Raises ConfigError naming the argument when one is malformed or a UAV lies in the hemisphere.
+    """
+    settings = CertifySettings() if settings is None else settings
+    uav, theta, p, g0 = _check_design(system, uav_m, theta, p_w, g0)
+    model = FarFieldGain.from_design(system, uav, theta)
+    rates = SlotRates(p * g0, float(system.jammer_power_w), float(system.noise_w))
+    return Problem(uav, model, rates, settings.chunk_for(model.n_elements), settings)
+
+
+def _check_design(system: System, uav_m, theta, p_w, g0):
+    uav = np.asarray(uav_m, dtype=float)
+    if uav.ndim != 2 or uav.shape[1] != 3 or len(uav) == 0 or not np.all(np.isfinite(uav)):
+        raise ConfigError(f"uav_m: expected a finite (N, 3) array with N >= 1, got shape {uav.shape}")
+    n = len(uav)
+    n_el = int(system.n_elements)
+    theta = np.asarray(theta, dtype=float)
+    if theta.shape != (n, n_el) or not np.all(np.isfinite(theta)):
+        raise ConfigError(f"theta: expected a finite ({n}, {n_el}) array (N slots, L elements), "
+                          f"got shape {theta.shape}")
+    arrays = []
+    for name, arr in (("p_w", p_w), ("g0", g0)):
+        a = np.asarray(arr, dtype=float)
+        if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a < 0.0):
+            raise ConfigError(f"{name}: expected a finite, non-negative ({n},) array, got shape {a.shape}")
+        arrays.append(a)
+    region = JammerRegion.from_system(system)
+    if np.any(region.closest_distance_m(uav) <= 0.0):
+        raise ConfigError("uav_m: a UAV position lies in the jammer's hemisphere (the jamming gain is unbounded there)")
+    return uav, theta, arrays[0], arrays[1]
+
+
+def default_seeds(region: JammerRegion, settings: CertifySettings) -> np.ndarray:
+    """Deterministic seed positions: volume, cap, base and exclusion-sphere samples, (K, 3) metres
+    (settings.seed_samples of each, from settings.seed)."""
+    rng = np.random.default_rng(settings.seed)
+    k = settings.seed_samples
+    return np.concatenate([region.sample_volume(k, rng, include_center=True), region.sample_cap(k, rng),
+                           region.sample_base(k, rng), region.sample_exclusion_sphere(k, rng)])
+
+
+def slot_seeds(problem: Problem, seed_points_m) -> np.ndarray:
+    """Seeds per slot, (N, K + 1, 3): the given ((K, 3) for all slots or (N, K, 3)) or default ones,
+    plus each slot's closest admissible point to its UAV. Inadmissible seeds are evaluated as -inf."""
+    region, n = problem.region, problem.n_slots
+    if seed_points_m is None:
+        default = default_seeds(region, problem.settings)
+        seeds = np.broadcast_to(default, (n,) + default.shape)
+    else:
+        seeds = np.asarray(seed_points_m, dtype=float)
+        if seeds.ndim == 2 and seeds.shape[1] == 3:
+            seeds = np.broadcast_to(seeds, (n,) + seeds.shape)
+        elif not (seeds.ndim == 3 and seeds.shape[0] == n and seeds.shape[2] == 3):
+            raise ConfigError(f"seed_points_m: expected (K, 3) or ({n}, K, 3) positions, got shape {seeds.shape}")
+    closest, _ = project_admissible(region, problem.uav_m)
+    return np.concatenate([seeds, closest[:, None, :]], axis=1)
+
+
+def static_seeds(problem: Problem, seed_points_m) -> np.ndarray:
+    """The admissible seeds of the static search, (K', 3): the given (K, 3) or the default ones."""
+    if seed_points_m is None:
+        seeds = default_seeds(problem.region, problem.settings)
+    else:
+        seeds = np.asarray(seed_points_m, dtype=float)
+        if seeds.ndim != 2 or seeds.shape[1] != 3:
+            raise ConfigError(f"seed_points_m: expected (K, 3) positions, got shape {seeds.shape}")
+    return seeds[problem.region.admissible(seeds)]

@@ -1,0 +1,85 @@
+"""Instances of the certify tests: smoke systems of both deployments, random designs, admissible samples of
+boxes, and the small case with a brute-force grid."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from irs_lib.config.loading import load_params
+from irs_lib.config.resolve import resolve
+from irs_lib.evaluation.certify.boxes import project_admissible
+from irs_lib.model.gains import channel_gain, signal_gain
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.rate import slot_rates_bps_hz
+from tests.conftest import PARAMS
+
+
+def smoke_system(*overrides: str):
+    return resolve(load_params(PARAMS / "smoke.yaml", list(overrides)))
+
+
+def deployment(irs, lx, lz, *extra):
+    return smoke_system(f"scenario.irs.position_m=[{irs[0]},{irs[1]},{irs[2]}]", f"scenario.irs.lx={lx}",
+                        f"scenario.irs.lz={lz}", "scenario.jammer_radius_m=20", *extra)
+
+
+def random_design(system, rng, n_slots):
+    """Random UAV positions at the flight height, random phases, p_avg and the true g0."""
+    uav = np.column_stack([rng.uniform(0, 400, n_slots), rng.uniform(0, 200, n_slots), np.full(n_slots, 100.0)])
+    theta = rng.uniform(0, 2 * np.pi, (n_slots, system.n_elements))
+    p = np.full(n_slots, system.p_avg_w)
+    return uav, theta, p, signal_gain(system, uav, theta)
+
+
+def rates_of(system, p, g0, gains):
+    """Rates for gains of shape (N, M)."""
+    return slot_rates_bps_hz(p[:, None], g0[:, None], gains, system.jammer_power_w, system.noise_w)
+
+
+def samples_in_box(region, lo, hi, rng, n):
+    """Admissible points of the box: uniform ones plus their projections onto the region's boundary
+    (where the maxima sit), kept if they lie in the box."""
+    pts = rng.uniform(lo, hi, (n, 3))
+    proj, ok = project_admissible(region, pts)
+    pts = np.concatenate([pts, proj[ok]])
+    inside = np.all((pts >= lo - 1e-12) & (pts <= hi + 1e-12), axis=1)
+    return pts[inside & region.admissible(pts)]
+
+
+def random_box(region, rng, uav_m):
+    """A random box near the region: around a volume, cap or exclusion-sphere sample, or around the
+    UAV's closest admissible point (where the direct term peaks), half-widths 10^-3.5 .. 10^0.5 m."""
+    kind = rng.integers(4)
+    sphere = region.sample_exclusion_sphere(1, rng)
+    if kind == 1:
+        centre = region.sample_cap(1, rng)[0]
+    elif kind == 2 and len(sphere):
+        centre = sphere[0]
+    elif kind == 3:
+        centre = project_admissible(region, uav_m[None])[0][0]
+    else:
+        centre = region.sample_volume(2, rng)[1]
+    half = 10.0 ** rng.uniform(-3.5, 0.5, 3)
+    lo = np.maximum(centre - half, region.center_m - np.array([region.radius_m, region.radius_m, 0.0]))
+    return lo, centre + half
+
+
+SMALL = ("scenario.irs.position_m=[250.8,50.0,0.5]", "scenario.irs.lx=2", "scenario.irs.lz=2",
+         "scenario.jammer_radius_m=1.5", "evaluation.jammer_irs_min_distance_m=0.4")
+
+
+def small_case():
+    """L = 4, 3 slots, a 1.5 m hemisphere cut by the exclusion ball, and a brute-force grid over it:
+    (system, (uav, theta, p, g0), grid (M, 3), rates (3, M))."""
+    system = smoke_system(*SMALL)
+    rng = np.random.default_rng(2024)
+    uav, theta, p, g0 = random_design(system, rng, 3)
+    region = JammerRegion.from_system(system)
+    ax = np.arange(-1.5, 1.5 + 1e-9, 0.02)
+    gx, gy, gz = np.meshgrid(ax, ax, ax[ax >= 0], indexing="ij")
+    grid = region.center_m + np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=-1)
+    surf = [region.sample_cap(20000, rng), region.sample_base(20000, rng), region.sample_exclusion_sphere(20000, rng)]
+    grid = np.concatenate([grid[region.admissible(grid)]] + surf)
+    rates = np.concatenate([rates_of(system, p, g0, channel_gain(system, uav, theta, part))
+                            for part in np.array_split(grid, 20)], axis=1)              # (3, M)
+    return system, (uav, theta, p, g0), grid, rates
