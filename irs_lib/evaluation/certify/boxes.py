@@ -53,13 +53,23 @@ def project_admissible(region: JammerRegion, x_m: np.ndarray):
 
 
 def initial_boxes(region: JammerRegion):
-    """A grid of cubes of side D_m / 4 over the hemisphere's bounding box: (lo (B, 3), hi (B, 3))."""
+    """A grid of cubes of side D_m / 4 over the hemisphere's bounding box: (lo (B, 3), hi (B, 3)).
+
+    Every edge is computed once from its grid index, base + side * i (the outer ones are the bounding
+    box's own faces c - (D_m, D_m, 0) and c + D_m), so neighbouring boxes share their faces exactly
+    and the boxes tile the bounding box with no floating-point gap.
+    """
     m = INITIAL_BOXES_PER_RADIUS
-    side = region.radius_m / m
+    radius = region.radius_m
+    side = radius / m
+    base = region.center_m - np.array([radius, radius, 0.0])
+    top = region.center_m + radius
+    counts = np.array([2 * m, 2 * m, m])
     ix, iy, iz = np.meshgrid(np.arange(2 * m), np.arange(2 * m), np.arange(m), indexing="ij")
-    idx = np.stack([ix.ravel(), iy.ravel(), iz.ravel()], axis=-1).astype(float)
-    lo = region.center_m + np.array([-region.radius_m, -region.radius_m, 0.0]) + side * idx
-    return lo, lo + side
+    idx = np.stack([ix.ravel(), iy.ravel(), iz.ravel()], axis=-1)
+    lo = base + side * idx
+    hi = np.where(idx + 1 == counts, top, base + side * (idx + 1))
+    return lo, hi
 
 
 def split_octants(lo_m: np.ndarray, hi_m: np.ndarray):
