@@ -46,6 +46,7 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
     from irs_lib.design.ao import Designer
     from irs_lib.design.initial_trajectory import initial_trajectory
     from irs_lib.solvers.phases.algorithm1 import design_phases, sdr_bounds_bps_hz
+    from irs_lib.solvers.phases.settings import P2Settings
 
     rows = []
     for name, irs in (("IRS-G", "[201,100,5]"), ("IRS-M", "[251,50,5]")):
@@ -57,7 +58,7 @@ def bench_p2_batched(n_slots=100, L_side=10, samples=1000) -> pd.DataFrame:
         uav = initial_trajectory(s, "via_gn")[1:]
         a, b = des._p2_data(uav, np.full(s.n_slots, s.p_avg_w))
         noise = np.full(s.n_slots, s.noise_w)
-        pd_, t = least_time(lambda: design_phases(a, b, noise, method="bcd", mu1=p.design.mu1), 2)
+        pd_, t = least_time(lambda: design_phases(a, b, noise, P2Settings(method="bcd", mu1=p.design.mu1)), 2)
         slots = np.linspace(0, s.n_slots - 1, 5).round().astype(int)
         t0 = time.perf_counter()
         bound = sdr_bounds_bps_hz(a, b, noise, pd_.alpha, slots)

@@ -12,14 +12,17 @@ sample SINR (mean over slots, dB, and the mean worst-sample rate in bit/s/Hz) of
 * bcd: the paper's Algorithm 1 (eq. 12 weights, P2.3 by coordinate ascent), design_phases "bcd";
 * maxmin (batched): design_phases "maxmin" (Algorithm 1, then irs_lib.solvers.phases.maxmin from its
   phases), and the refinement alone (design_maxmin_batched);
-* maxmin (previous, per slot): the previous scipy refinement (kept in tests/test_phase_maxmin.py
-  as the reference), from the same Algorithm-1 phases, on --reference-slots slots;
+* maxmin (per-slot reference): the independent scipy refinement of
+  tests/solvers/phases/reference_maxmin.py, from the same Algorithm-1 phases, on --reference-slots
+  slots;
 
-and the max-min SDR gap (bound - achieved, dB) on --gap-slots slots (dual bound by sdr_ipm, 32
-samples). --ao also runs Algorithm 2 (irs_lib.schemes.run_scheme) with p2_method bcd and maxmin
-and prints the wall times. --large-slots n times one max-min refinement at L = 32 x 32 = 1024 on n
-slots, from the aligned phases (Algorithm 1 is not run at that size: its factored weighted matrix
-caches T L^2 outer products, 16 GiB at T = 1000, L = 1024).
+and the max-min SDR gap (bound - achieved, dB) on --gap-slots slots (dual bound by the structured
+IPM of irs_lib.solvers.phases.ipm, 32 samples). --ao also runs Algorithm 2
+(irs_lib.design.schemes.run_scheme) with p2_method bcd and maxmin and prints the wall times.
+Both P2 designs use the settings Algorithm 2 uses (irs_lib.design.settings.p2_settings).
+--large-slots n times one max-min refinement at L = 32 x 32 = 1024 on n slots, from the aligned
+phases (Algorithm 1 is not run at that size: its factored weighted matrix caches T L^2 outer
+products, 16 GiB at T = 1000, L = 1024).
 Timings are wall times on one BLAS thread (the least of --repeats runs where cheap); the load
 average is printed because other processes share the machine.
 """
@@ -34,15 +37,19 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
 from irs_lib.design.initial_trajectory import initial_trajectory
+from irs_lib.design.schemes import run_scheme
+from irs_lib.design.settings import p2_settings
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jammer import design_samples
 from irs_lib.solvers.phases.algorithm1 import design_phases
-from irs_lib.solvers.phases.bcd import aligned_unit_modulus, phases_of
-from irs_lib.solvers.phases.maxmin import design_maxmin_batched, maxmin_sdr_bound
+from irs_lib.solvers.phases.maxmin import MaxminBoundOptions, design_maxmin_batched, maxmin_sdr_bound
+from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, phases_of
+from tests.solvers.phases.reference_maxmin import reference_maxmin
 
 ROOT = Path(__file__).resolve().parents[1]
 DEPLOYMENTS = {"IRS-G": (201.0, 100.0, 5.0), "IRS-M": (251.0, 50.0, 5.0)}
@@ -76,17 +83,17 @@ def mean_db(sinr) -> float:
 
 def row(name, seconds, sinr, n_slots):
     rate = np.mean(np.log2(1 + np.asarray(sinr)))
-    return f"  {name:<40} {seconds:9.2f} s  {1e3 * seconds / n_slots:8.1f} ms/slot  {mean_db(sinr):9.4f} dB  {rate:8.4f} bit/s/Hz"
+    return (f"  {name:<40} {seconds:9.2f} s  {1e3 * seconds / n_slots:8.1f} ms/slot  {mean_db(sinr):9.4f} dB  "
+            f"{rate:8.4f} bit/s/Hz")
 
 
 def bench_deployment(name, irs_m, args):
     a, b, noise, params = p2_instance(irs_m)
     n = len(a)
     a_n, b_n = a / np.sqrt(noise)[:, None], b.scaled(1.0 / np.sqrt(noise))
-    d = params.design
-    kw = dict(mu1=d.mu1, max_alpha_iterations=d.max_alpha_iterations)
-    bcd, t_bcd = least_time(lambda: design_phases(a, b, noise, method="bcd", **kw), args.repeats)
-    mm, t_mm = least_time(lambda: design_phases(a, b, noise, method="maxmin", **kw), args.repeats)
+    bcd_settings, maxmin_settings = p2_settings(params.design, "bcd"), p2_settings(params.design, "maxmin")
+    bcd, t_bcd = least_time(lambda: design_phases(a, b, noise, bcd_settings), args.repeats)
+    mm, t_mm = least_time(lambda: design_phases(a, b, noise, maxmin_settings), args.repeats)
     refine, t_ref = least_time(lambda: design_maxmin_batched(a_n, b_n, bcd.theta), args.repeats)
     print(f"\n{name}: N = {n}, L = {a.shape[1] - 1}, T = {b.shape[1]}   (load average {os.getloadavg()[0]:.2f})")
     print(f"  {'method':<40} {'wall':>11}  {'':>15}  {'worst sample SINR':>12}  (mean over slots)")
@@ -96,22 +103,18 @@ def bench_deployment(name, irs_m, args):
           + f"  ({refine.iterations.mean():.0f} L-BFGS iterations a slot)")
     k = min(args.reference_slots, n)
     if k > 0:
-        from tests.test_phase_maxmin import (
-            _reference_maxmin,  # the previous per-slot refinement
-        )
-
         idx = np.linspace(0, n - 1, k).round().astype(int)
         t0 = time.perf_counter()
-        _, ref_sinr = _reference_maxmin(a_n[idx], b_n[idx].dense(), bcd.theta[idx])
-        t_old = time.perf_counter() - t0
-        print(row(f"maxmin previous, refinement ({k} slots)", t_old, ref_sinr, k)
-              + f"  x{t_old / k / (t_ref / n):.0f} the batched refinement a slot")
+        _, ref_sinr = reference_maxmin(a_n[idx], b_n[idx].dense(), bcd.theta[idx])
+        t_ref_slots = time.perf_counter() - t0
+        print(row(f"maxmin per-slot reference ({k} slots)", t_ref_slots, ref_sinr, k)
+              + f"  x{t_ref_slots / k / (t_ref / n):.0f} the batched refinement a slot")
         diff = np.log2(1 + refine.worst_sinr[idx]) - np.log2(1 + ref_sinr)
-        print(f"  batched - previous on those slots: min {diff.min():+.2e}, mean {diff.mean():+.2e} bit/s/Hz")
+        print(f"  batched - reference on those slots: min {diff.min():+.2e}, mean {diff.mean():+.2e} bit/s/Hz")
     gap_slots = np.linspace(0, n - 1, min(args.gap_slots, n)).round().astype(int)
     for s in gap_slots:
         t0 = time.perf_counter()
-        bound = maxmin_sdr_bound(a_n[s], b_n[s:s + 1], mm.s[s], method="dual")
+        bound = maxmin_sdr_bound(a_n[s], b_n[s:s + 1], mm.s[s], MaxminBoundOptions(method="dual"))
         achieved = 2 ** mm.worst_sample_bps_hz[s] - 1
         print(f"  max-min SDR gap, slot {s:3d}: bound {bound.value_db:8.4f} dB - achieved "
               f"{10 * np.log10(achieved):8.4f} dB = {bound.gap_db(achieved):.4f} dB "
@@ -119,10 +122,6 @@ def bench_deployment(name, irs_m, args):
 
 
 def bench_ao(args):
-    import pandas as pd
-
-    from irs_lib.design.schemes import run_scheme
-
     print("\nAlgorithm 2 (run_scheme, paper settings)")
     for name, irs in DEPLOYMENTS.items():
         walls = {}
@@ -134,7 +133,8 @@ def bench_ao(args):
             walls[method] = time.perf_counter() - t0
             h = pd.DataFrame(run.result.history)
             print(f"  {name} {method:<7} wall {walls[method]:6.1f} s, AO iterations {len(h) - 1:2d}, "
-                  f"P2 {h.time_p2_s.sum():5.1f} s, P3 {h.time_p3_s.sum():5.1f} s, evaluation {h.time_eval_s.sum():5.1f} s, "
+                  f"P2 {h.time_p2_s.sum():5.1f} s, P3 {h.time_p3_s.sum():5.1f} s, "
+                  f"evaluation {h.time_eval_s.sum():5.1f} s, "
                   f"objective {run.result.history[-1]['best_objective_bps_hz']:.4f} bit/s/Hz, "
                   f"SDR gap {run.result.sdr_gap_db:.4f} dB  (load {os.getloadavg()[0]:.2f})", flush=True)
         print(f"  {name}: maxmin / bcd wall = {walls['maxmin'] / walls['bcd']:.2f}")
@@ -168,7 +168,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--deployments", nargs="*", default=list(DEPLOYMENTS), choices=list(DEPLOYMENTS))
     parser.add_argument("--repeats", type=int, default=2, help="runs of each fast method (least time)")
-    parser.add_argument("--reference-slots", type=int, default=100, help="slots for the previous refinement")
+    parser.add_argument("--reference-slots", type=int, default=100, help="slots for the per-slot reference")
     parser.add_argument("--gap-slots", type=int, default=3, help="slots whose max-min SDR gap is computed")
     parser.add_argument("--ao", action="store_true", help="also time Algorithm 2 with bcd and maxmin")
     parser.add_argument("--large-slots", type=int, default=0, help="slots of the L = 1024 run (0: skip)")

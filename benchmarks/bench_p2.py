@@ -25,9 +25,11 @@ import time
 
 import cvxpy as cp
 import numpy as np
+import pandas as pd
 
 from irs_lib.core.units import linear_to_db
 from irs_lib.solvers.phases.bcd import solve_p23_bcd
+from irs_lib.solvers.phases.ipm import solve_p25_ipm, solve_p25_ipm_batch
 from irs_lib.solvers.phases.sdr import CLARABEL_OPTIONS, solve_p25_cvxpy_any_status
 from tests.helpers.instances import (
     blas_threads,
@@ -43,7 +45,8 @@ def cvxpy_p25(solver: str, **options):
     def solve(A, B, noise):
         result, status = solve_p25_cvxpy_any_status(A, B, noise, solver=solver, solver_options=options)
         ok = result is not None and status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
-        return (result.value if ok else float("nan")), status, (result.solve_time_s if result is not None else float("nan"))
+        seconds = result.solve_time_s if result is not None else float("nan")
+        return (result.value if ok else float("nan")), status, seconds
 
     return solve
 
@@ -86,10 +89,6 @@ def run(
     else SCS when optimal), max_rel_diff_vs_ipm (the same against the IPM's certified value),
     max_ipm_gap (the IPM's certified relative gap), bcd_gap_db_mean/max, statuses.
     """
-    import pandas as pd
-
-    from irs_lib.solvers.phases.ipm import solve_p25_ipm, solve_p25_ipm_batch
-
     rows = []
     with blas_threads(threads):
         for L in Ls:
@@ -158,8 +157,6 @@ def run(
 def summary_table(df):
     """One row per L and family: seconds per slot of each solver side by side, the IPM's speed-up
     over the fastest general solver (single-slot and batched), agreement and the BCD gap."""
-    import pandas as pd
-
     wide = df.pivot_table(index=["L", "family"], columns="solver", values="seconds_per_slot")
     general = [c for c in ("clarabel", "scs") if c in wide.columns]
     out = pd.DataFrame(index=wide.index)
@@ -197,9 +194,7 @@ def matmul_probe_us(n: int = 101, threads: int = 1, repeats: int = 50) -> float:
 
 
 def main():
-    """Run the benchmark with its defaults and print the summary table (about 2-4 minutes)."""
-    import pandas as pd
-
+    """Run the benchmark with its defaults and print the summary table (a few minutes)."""
     start = time.perf_counter()
     probe_before = matmul_probe_us()
     df = run()

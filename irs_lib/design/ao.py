@@ -21,7 +21,7 @@ Details: docs/algorithm2.md.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -29,6 +29,7 @@ from tqdm.auto import tqdm
 from irs_lib.config.schema import Params
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.design.initial_trajectory import initial_trajectory
+from irs_lib.design.settings import p2_settings
 from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
 from irs_lib.model.gains import (
     channel_gain,
@@ -41,6 +42,7 @@ from irs_lib.model.rate import sinr_gap_db, sinr_per_w
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
 from irs_lib.solvers.phases.algorithm1 import (
+    PhaseDesign,
     design_phases,
     maxmin_sdr_bounds_bps_hz,
     sdr_bounds_bps_hz,
@@ -62,7 +64,8 @@ class DesignResult:
     candidate_trajectories: the trajectory each P3 step proposed (None where it failed);
     events: failures recorded; status: "ok" or "degraded"; sdr_gap_db: the final phases' largest gap to the
     SDR bound on the checked slots (dB of SINR; NaN where none was computed); time_sdr_check_s: the
-    wall time of that check (O(L^3) per checked slot: about 20-35 s a slot at L = 1024).
+    wall time of that check (O(L^3) per interior-point iteration and checked slot; measured times in
+    docs/algorithm2.md, "Measured costs").
     """
 
     solution: Solution
@@ -79,6 +82,22 @@ class DesignResult:
         return "degraded" if self.events else "ok"
 
 
+@dataclass(frozen=True)
+class ConsistentStep:
+    """Phases, then power, optimised for one trajectory (the paper's P2 and P1 at this Q), by
+    :meth:`Designer.consistent`.
+
+    solution: the triple (q_m (N+1, 3) m, p_w (N,) W, theta (N, L) rad); phase_design: P2's
+    PhaseDesign (None without an IRS or with fixed phases); time_p2_s, time_p1_s: wall times of P2
+    and P1 (s).
+    """
+
+    solution: Solution
+    phase_design: PhaseDesign | None
+    time_p2_s: float
+    time_p1_s: float
+
+
 class StepFailed(Exception):
     """A sub-problem produced no usable output (wraps the reason)."""
 
@@ -90,19 +109,19 @@ def _finite(name: str, arr: np.ndarray) -> np.ndarray:
 
 
 class Designer:
-    """Holds the fixed data of one design run: system, parameters, jammer samples, P3 cache."""
+    """Holds the fixed data of one design run: system, parameters, jammer samples, P2 settings, P3 cache."""
 
-    def __init__(self, params: Params, system: System, *, p2_method: str | None = None, fixed_theta: np.ndarray | None = None,
-                 fixed_trajectory: np.ndarray | None = None, faults=None):
+    def __init__(self, params: Params, system: System, *, p2_method: str | None = None,
+                 fixed_theta: np.ndarray | None = None, fixed_trajectory: np.ndarray | None = None, faults=None):
         self.params = params
         self.system = system
-        d = params.design
-        self.p2_method = p2_method or d.p2_method
-        self.samples_m = design_samples(system, d.jammer_samples, d.seed)                 # (T, 3)
+        design_params = params.design
+        self.p2_settings = p2_settings(design_params, method=p2_method)
+        self.samples_m = design_samples(system, design_params.jammer_samples, design_params.seed)   # (T, 3)
         self.fixed_theta = fixed_theta
         self.fixed_trajectory = fixed_trajectory
-        self.faults = faults                                                              # test hook: callable(step) -> None or raises
-        self.rng = np.random.default_rng([d.seed, 2])
+        self.faults = faults                             # test hook: callable(step) -> None or raises
+        self.rng = np.random.default_rng([design_params.seed, 2])
         self._p3 = None
         self._outer_cache: list = []                     # the samples' outer-product table of P2, shared by every call
 
@@ -118,50 +137,49 @@ class Designer:
     def power(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """P1: capped water-filling on the worst sampled jamming of each slot."""
         self._fault("P1")
-        s = self.system
-        gain = sinr_per_w(signal_gain(s, uav_m, theta), self.worst_sample_jamming_gain(uav_m, theta), s.jammer_power_w, s.noise_w)
-        return _finite("P1", water_filling(gain, s.p_avg_w, s.p_max_w))
+        system = self.system
+        gain = sinr_per_w(signal_gain(system, uav_m, theta), self.worst_sample_jamming_gain(uav_m, theta),
+                          system.jammer_power_w, system.noise_w)
+        return _finite("P1", water_filling(gain, system.p_avg_w, system.p_max_w))
 
     def phases(self, uav_m: np.ndarray, p_w: np.ndarray):
         """P2 (Algorithm 1) for every slot at once; returns (theta (N, L), PhaseDesign or None)."""
-        s = self.system
-        if s.n_elements == 0:
-            return np.zeros((s.n_slots, 0)), None
+        system = self.system
+        if system.n_elements == 0:
+            return np.zeros((system.n_slots, 0)), None
         if self.fixed_theta is not None:
             return self.fixed_theta, None
         self._fault("P2")
 
-        d = self.params.design
         a, b = self._p2_data(uav_m, p_w)
-        pd = design_phases(a, b, np.full(s.n_slots, s.noise_w), method=self.p2_method, mu1=d.mu1,
-                           max_alpha_iterations=d.max_alpha_iterations, n_randomisations=d.n_randomisations,
-                           rng=self.rng)
-        return _finite("P2", np.asarray(pd.theta, dtype=float)), pd
+        phase_design = design_phases(a, b, np.full(system.n_slots, system.noise_w), self.p2_settings, rng=self.rng)
+        return _finite("P2", np.asarray(phase_design.theta, dtype=float)), phase_design
 
     def _p2_data(self, uav_m: np.ndarray, p_w: np.ndarray):
         """a (N, L+1) and the factored b (N, T, L+1) of P2 for trajectory uav_m and power p_w."""
-        s = self.system
-        a = np.sqrt(p_w)[:, None] * link_vectors(s, uav_m, s.gn_m)
-        b = factored_link_vectors(s, uav_m, self.samples_m, np.sqrt(s.jammer_power_w), outer_cache=self._outer_cache)
+        system = self.system
+        a = np.sqrt(p_w)[:, None] * link_vectors(system, uav_m, system.gn_m)
+        b = factored_link_vectors(system, uav_m, self.samples_m, np.sqrt(system.jammer_power_w),
+                                  outer_cache=self._outer_cache)
         return a, b
 
-    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, pd) -> float:
+    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, phase_design: PhaseDesign | None) -> float:
         """Largest gap (dB of SINR) between a phase design and the SDR bound (P2.5, by sdr_fast) on
         ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS.
-        For p2_method "maxmin": the gap of the worst-sample SINR to the max-min SDR bound."""
+        For the P2 method "maxmin": the gap of the worst-sample SINR to the max-min SDR bound."""
 
         k = min(self.params.design.sdr_check_slots, self.system.n_slots)
-        if pd is None or k == 0:
+        if phase_design is None or k == 0:
             return float("nan")
         slots = np.linspace(0, self.system.n_slots - 1, k).round().astype(int)
         a, b = self._p2_data(uav_m, p2_power_w)
         noise = np.full(self.system.n_slots, self.system.noise_w)
-        if self.p2_method == "maxmin":
-            bound = maxmin_sdr_bounds_bps_hz(a, b, noise, pd.s, slots)
-            got = np.asarray(pd.worst_sample_bps_hz)[slots]
+        if self.p2_settings.method == "maxmin":
+            bound = maxmin_sdr_bounds_bps_hz(a, b, noise, phase_design.s, slots)
+            got = np.asarray(phase_design.worst_sample_bps_hz)[slots]
         else:
-            bound = sdr_bounds_bps_hz(a, b, noise, pd.alpha, slots)
-            got = np.asarray(pd.objective_bps_hz)[slots]
+            bound = sdr_bounds_bps_hz(a, b, noise, phase_design.alpha, slots)
+            got = np.asarray(phase_design.objective_bps_hz)[slots]
         return float(np.max(sinr_gap_db(bound, got)))
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):
@@ -169,157 +187,187 @@ class Designer:
         self._fault("P3")
 
         model = frozen_coefficients(self.system, q_m, theta, self.samples_m)
-        res = solve_p3(self.system, q_m, p_w, model, trust_region_m=trust_region_m,
-                       max_sca_iterations=self.params.design.max_sca_iterations)
-        _finite("P3", res.q)
-        return res
+        p3_result = solve_p3(self.system, q_m, p_w, model, trust_region_m=trust_region_m,
+                             max_sca_iterations=self.params.design.max_sca_iterations)
+        _finite("P3", p3_result.q)
+        return p3_result
 
-    def consistent(self, q_m: np.ndarray, p_w: np.ndarray):
+    def consistent(self, q_m: np.ndarray, p_w: np.ndarray) -> ConsistentStep:
         """Phases, then power, optimised for trajectory q_m (the paper's P2 and P1 at this Q)."""
         uav = q_m[1:]
         t0 = time.perf_counter()
-        theta, pd = self.phases(uav, p_w)
+        theta, phase_design = self.phases(uav, p_w)
         _finite("P2", np.asarray(theta))
         t1 = time.perf_counter()
         p_new = _finite("P1", np.asarray(self.power(uav, theta)))
         t2 = time.perf_counter()
-        return Solution(q_m=np.array(q_m, dtype=float), p_w=p_new, theta=np.ascontiguousarray(theta, dtype=float)), pd, t1 - t0, t2 - t1
+        solution = Solution(q_m=np.array(q_m, dtype=float), p_w=p_new, theta=np.ascontiguousarray(theta, dtype=float))
+        return ConsistentStep(solution, phase_design, time_p2_s=t1 - t0, time_p1_s=t2 - t1)
 
     def evaluate(self, sol: Solution) -> Evaluation:
         """The design-side evaluation of a triple (the sampled search, seeded by design.acceptance_seed)."""
         self._fault("evaluate")
-        ev = sampled_evaluation(sol, self.system, self.params.evaluation, self.params.design.acceptance_seed)
-        if not np.isfinite(getattr(ev, OBJECTIVE)):
+        evaluation = sampled_evaluation(sol, self.system, self.params.evaluation, self.params.design.acceptance_seed)
+        if not np.isfinite(getattr(evaluation, OBJECTIVE)):
             raise StepFailed("evaluation: non-finite objective")
-        return ev
+        return evaluation
 
 
-def _phase_summary(pd) -> dict:
-    if pd is None:
+def _phase_summary(phase_design: PhaseDesign | None) -> dict:
+    if phase_design is None:
         return {"p2_objective_bps_hz": float("nan"), "p2_worst_sample_bps_hz": float("nan"), "p2_alpha_iterations": 0}
     return {
-        "p2_objective_bps_hz": float(np.mean(pd.objective_bps_hz)),
-        "p2_worst_sample_bps_hz": float(np.mean(pd.worst_sample_bps_hz)),
-        "p2_alpha_iterations": int(np.max(pd.alpha_iterations)),
+        "p2_objective_bps_hz": float(np.mean(phase_design.objective_bps_hz)),
+        "p2_worst_sample_bps_hz": float(np.mean(phase_design.worst_sample_bps_hz)),
+        "p2_alpha_iterations": int(np.max(phase_design.alpha_iterations)),
     }
 
 
-def run_design(params: Params, system: System, *, designer: Designer | None = None, progress: bool = False) -> DesignResult:
+def run_design(params: Params, system: System, *, designer: Designer | None = None,
+               progress: bool = False) -> DesignResult:
     """Algorithm 2 from Q^(0); see the module docstring. ``system`` is the system designed for."""
-    d = params.design
-    des = designer or Designer(params, system)
+    design_params = params.design
+    designer = designer or Designer(params, system)
     events: list[str] = []
-    if des.fixed_trajectory is not None:
-        q0 = np.array(des.fixed_trajectory, dtype=float)
+    if designer.fixed_trajectory is not None:
+        q0 = np.array(designer.fixed_trajectory, dtype=float)
     else:
-        q0 = initial_trajectory(system, d.initial_trajectory)
+        q0 = initial_trajectory(system, design_params.initial_trajectory)
     # start: p = p_avg, then P2 and P1 at Q^(0) (Algorithm 2, lines 3-6)
     p_start = np.full(system.n_slots, system.p_avg_w)
     try:
-        sol, pd, t_p2, t_p1 = des.consistent(q0, p_start)
+        first = designer.consistent(q0, p_start)
         # one more pass so that P2 sees the water-filled power (Algorithm 2 alternates P1 and P2)
-        p2_power = sol.p_w
-        sol, pd, t_p2b, t_p1b = des.consistent(q0, p2_power)
-        t_p2, t_p1 = t_p2 + t_p2b, t_p1 + t_p1b
+        p2_power = first.solution.p_w
+        second = designer.consistent(q0, p2_power)
+        start = replace(second, time_p2_s=first.time_p2_s + second.time_p2_s,
+                        time_p1_s=first.time_p1_s + second.time_p1_s)
     except Exception as exc:  # noqa: BLE001 - any failure at the start falls back to the closed forms
         events.append(f"iteration 0: {type(exc).__name__}: {exc}; start kept with p = p_avg and aligned phases")
 
         base = baseline_solution(system)
-        sol = Solution(q0, p_start, base.theta if des.fixed_theta is None else des.fixed_theta)
-        pd, t_p2, t_p1, p2_power = None, 0.0, 0.0, p_start
+        theta = base.theta if designer.fixed_theta is None else designer.fixed_theta
+        start, p2_power = ConsistentStep(Solution(q0, p_start, theta), None, 0.0, 0.0), p_start
+    sol, phase_design = start.solution, start.phase_design
     t0 = time.perf_counter()
-    ev = des.evaluate(sol)
+    evaluation = designer.evaluate(sol)
     t_eval = time.perf_counter() - t0
-    best = getattr(ev, OBJECTIVE)
-    trust = d.trust_region_m
-    history = [_history_row(0, True, ev, None, pd, trust, t_p1, t_p2, 0.0, t_eval, "start", "")]
+    best = getattr(evaluation, OBJECTIVE)
+    trust = design_params.trust_region_m
+    history = [_history_row(start, _IterationRecord(0, True, evaluation, None, trust, 0.0, t_eval, "start", ""))]
     history[0]["best_objective_bps_hz"] = best
     trajectories = [sol.q_m.copy()]
     candidates: list[np.ndarray | None] = [sol.q_m.copy()]
-    optimise_q = des.fixed_trajectory is None
-    iterator = range(1, d.max_ao_iterations + 1)
+    optimise_q = designer.fixed_trajectory is None
+    iterator = range(1, design_params.max_ao_iterations + 1)
     if progress:
 
         iterator = tqdm(iterator, desc=f"Algorithm 2 ({params.design.scheme})", leave=False)
-    for it in iterator:
+    for iteration in iterator:
         note, p3_status, surrogate = "", "", None
-        t_p1 = t_p2 = t_p3 = t_eval = 0.0
+        t_p3 = t_eval = 0.0
         if optimise_q:
             t0 = time.perf_counter()
             try:
-                res = des.trajectory(sol.q_m, sol.p_w, sol.theta, trust)
-                q_new, p3_status = res.q, res.status
-                surrogate = res.surrogate_bps_hz[-1] if len(res.surrogate_bps_hz) else None
+                p3_result = designer.trajectory(sol.q_m, sol.p_w, sol.theta, trust)
+                q_new, p3_status = p3_result.q, p3_result.status
+                surrogate = p3_result.surrogate_bps_hz[-1] if len(p3_result.surrogate_bps_hz) else None
             except Exception as exc:  # noqa: BLE001
                 q_new, p3_status = None, f"failed: {type(exc).__name__}"
-                events.append(f"iteration {it}: P3 {type(exc).__name__}: {exc}; previous iterate kept")
+                events.append(f"iteration {iteration}: P3 {type(exc).__name__}: {exc}; previous iterate kept")
             t_p3 = time.perf_counter() - t0
         else:
             q_new = sol.q_m
         candidates.append(None if q_new is None else np.array(q_new))
-        accepted, ev_new, pd_new = False, None, None
+        accepted, ev_new, step = False, None, None
         if q_new is not None:
             try:
                 cand_p2_power = sol.p_w
-                cand, pd_new, t_p2, t_p1 = des.consistent(q_new, cand_p2_power)
+                step = designer.consistent(q_new, cand_p2_power)
                 t0 = time.perf_counter()
-                ev_new = des.evaluate(cand)
+                ev_new = designer.evaluate(step.solution)
                 t_eval = time.perf_counter() - t0
                 accepted = getattr(ev_new, OBJECTIVE) > best
             except Exception as exc:  # noqa: BLE001
-                events.append(f"iteration {it}: {type(exc).__name__}: {exc}; previous iterate kept")
+                events.append(f"iteration {iteration}: {type(exc).__name__}: {exc}; previous iterate kept")
                 note = "sub-problem failed"
         change = float("nan")
         if accepted:
             change = getattr(ev_new, OBJECTIVE) - best
-            best, sol, ev, pd, p2_power = getattr(ev_new, OBJECTIVE), cand, ev_new, pd_new, cand_p2_power
+            best, sol, evaluation = getattr(ev_new, OBJECTIVE), step.solution, ev_new
+            phase_design, p2_power = step.phase_design, cand_p2_power
             note = note or "accepted"
         else:
             note = note or ("rejected: P3 failed" if q_new is None else "rejected: objective did not increase")
             if trust is not None:
                 trust = trust / 2.0
-        history.append(_history_row(it, accepted, ev_new if ev_new is not None else ev, surrogate, pd_new, trust,
-                                    t_p1, t_p2, t_p3, t_eval, p3_status, note))
+        record = _IterationRecord(iteration, accepted, ev_new if ev_new is not None else evaluation, surrogate, trust,
+                                  t_p3, t_eval, p3_status, note)
+        history.append(_history_row(step, record))
         history[-1]["objective_change_bps_hz"] = change
         history[-1]["best_objective_bps_hz"] = best
         trajectories.append(sol.q_m.copy())
-        if accepted and abs(change) <= d.mu2:
+        if accepted and abs(change) <= design_params.mu2:
             break
         if not optimise_q and accepted is False:
             break
-        if trust is not None and trust < d.min_trust_region_m:
+        if trust is not None and trust < design_params.min_trust_region_m:
             break
         if trust is None and not accepted:
             break
     t0 = time.perf_counter()
     try:
-        final_gap = des.sdr_gap_db(sol.q_m[1:], p2_power, pd)
+        final_gap = designer.sdr_gap_db(sol.q_m[1:], p2_power, phase_design)
     except Exception as exc:  # noqa: BLE001 - a failed certificate does not invalidate the design
         events.append(f"SDR check: {type(exc).__name__}: {exc}")
         final_gap = float("nan")
-    return DesignResult(solution=sol, evaluation=ev, history=history, trajectories=trajectories,
+    return DesignResult(solution=sol, evaluation=evaluation, history=history, trajectories=trajectories,
                         candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap,
                         time_sdr_check_s=time.perf_counter() - t0)
 
 
-def _history_row(it, accepted, ev: Evaluation, surrogate, pd, trust, t_p1, t_p2, t_p3, t_eval, p3_status, note) -> dict:
+@dataclass(frozen=True)
+class _IterationRecord:
+    """What a history row records besides the consistent step of the iteration.
+
+    iteration: 0 for the start; accepted; evaluation: the evaluation shown (the candidate's, or the
+    kept triple's when the candidate has none); surrogate_bps_hz: P3's last surrogate (None
+    without); trust_region_m: the trust radius after the update (None without a trust region);
+    time_p3_s, time_eval_s: wall times (s); p3_status: P3's status ("" without P3); note.
+    """
+
+    iteration: int
+    accepted: bool
+    evaluation: Evaluation
+    surrogate_bps_hz: float | None
+    trust_region_m: float | None
+    time_p3_s: float
+    time_eval_s: float
+    p3_status: str
+    note: str
+
+
+def _history_row(step: ConsistentStep | None, record: _IterationRecord) -> dict:
+    """One row of DesignResult.history from the iteration's consistent step (None when it had none:
+    P2 and P1 then took no time and the P2 summary is NaN) and its record."""
+    evaluation = record.evaluation
     row = {
-        "iteration": it,
-        "accepted": bool(accepted),
-        "objective_bps_hz": getattr(ev, OBJECTIVE),
-        "rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
-        "rate_per_slot_worst_bps_hz": ev.rate_per_slot_worst_bps_hz,
-        "rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
-        "rate_mc_mean_bps_hz": ev.rate_mc_mean_bps_hz,
-        "p3_surrogate_bps_hz": float("nan") if surrogate is None else float(surrogate),
-        "p3_status": p3_status,
-        "trust_region_m": float("nan") if trust is None else float(trust),
-        "time_p1_s": t_p1,
-        "time_p2_s": t_p2,
-        "time_p3_s": t_p3,
-        "time_eval_s": t_eval,
-        "note": note,
+        "iteration": record.iteration,
+        "accepted": bool(record.accepted),
+        "objective_bps_hz": getattr(evaluation, OBJECTIVE),
+        "rate_nominal_bps_hz": evaluation.rate_nominal_bps_hz,
+        "rate_per_slot_worst_bps_hz": evaluation.rate_per_slot_worst_bps_hz,
+        "rate_static_worst_bps_hz": evaluation.rate_static_worst_bps_hz,
+        "rate_mc_mean_bps_hz": evaluation.rate_mc_mean_bps_hz,
+        "p3_surrogate_bps_hz": float("nan") if record.surrogate_bps_hz is None else float(record.surrogate_bps_hz),
+        "p3_status": record.p3_status,
+        "trust_region_m": float("nan") if record.trust_region_m is None else float(record.trust_region_m),
+        "time_p1_s": 0.0 if step is None else step.time_p1_s,
+        "time_p2_s": 0.0 if step is None else step.time_p2_s,
+        "time_p3_s": record.time_p3_s,
+        "time_eval_s": record.time_eval_s,
+        "note": record.note,
         "objective_change_bps_hz": float("nan"),
     }
-    row.update(_phase_summary(pd))
+    row.update(_phase_summary(None if step is None else step.phase_design))
     return row

@@ -38,15 +38,15 @@ class SchemeRun:
 
     def metrics(self) -> dict:
         """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings)."""
-        h = self.result.history
+        history = self.result.history
         gap = self.result.sdr_gap_db
         return {
             "scheme": self.params.design.scheme,
             "p2_method": self.params.design.p2_method,
             "status": self.result.status,
             "events": list(self.result.events),
-            "ao_iterations": len(h) - 1,
-            "ao_accepted_iterations": int(sum(r["accepted"] for r in h[1:])),
+            "ao_iterations": len(history) - 1,
+            "ao_accepted_iterations": int(sum(row["accepted"] for row in history[1:])),
             # the design-side value Algorithm 2 selected on (sampled search, its own seed, on the design's own
             # system) beside the certified one; their difference shows how optimistic the in-sample figure was
             "design_objective_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"]),
@@ -112,5 +112,5 @@ def run_scheme(params: Params, *, progress: bool = False, faults=None) -> Scheme
     system = resolve(params)
     designer, design_system = designer_for(params, system, faults)
     result = run_design(params, design_system, designer=designer, progress=progress)
-    ev = evaluate(result.solution, system, params.evaluation)      # certified, on the true system: what is reported
-    return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=ev)
+    evaluation = evaluate(result.solution, system, params.evaluation)   # certified, on the true system: reported
+    return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=evaluation)

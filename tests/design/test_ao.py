@@ -1,13 +1,18 @@
-"""Algorithm 2: monotone evaluated objective, termination, feasibility, fault handling, physics."""
+"""Algorithm 2: monotone evaluated objective, termination, feasibility, fault handling, physics; the P2
+settings built from the parameter file."""
 
 import numpy as np
 import pytest
 
 from irs_lib.core.errors import SolverError
-from irs_lib.design.ao import Designer, run_design
+from irs_lib.design.ao import ConsistentStep, Designer, run_design
 from irs_lib.design.schemes import run_scheme
+from irs_lib.design.settings import p2_settings
 from irs_lib.evaluation.check import constraint_violations
+from irs_lib.evaluation.evaluate import evaluate, sampled_evaluation
+from irs_lib.io.atomic import to_json_text
 from irs_lib.model.gains import channel_gain, link_vectors
+from irs_lib.solvers.phases.settings import P2Settings
 from tests.conftest import IRS_M, system_for
 
 
@@ -31,12 +36,11 @@ def test_objective_never_decreases_and_the_result_is_feasible():
 def test_the_design_side_objective_is_the_sampled_evaluators_on_the_final_triple():
     """Algorithm 2's objective is the design-side (sampled, own seed) evaluation of the accepted triple;
     the certified evaluator brackets the true worst case below that in-sample figure."""
-    from irs_lib.evaluation.evaluate import evaluate, sampled_evaluation
-
     params, s = system_for("smoke.yaml")
     res = run_design(params, s)
     again = sampled_evaluation(res.solution, s, params.evaluation, params.design.acceptance_seed)
-    assert again.rate_per_slot_worst_bps_hz == res.evaluation.rate_per_slot_worst_bps_hz == res.history[-1]["best_objective_bps_hz"]
+    assert (again.rate_per_slot_worst_bps_hz == res.evaluation.rate_per_slot_worst_bps_hz
+            == res.history[-1]["best_objective_bps_hz"])
     certified = evaluate(res.solution, s, params.evaluation)
     assert certified.method == "certified" and res.evaluation.method == "sampled"
     # the sampled search's worst is a real position's rate, so it is never below the certified lower bound
@@ -47,9 +51,6 @@ def test_the_design_side_objective_is_the_sampled_evaluators_on_the_final_triple
 def test_the_acceptance_seed_changes_the_design_not_the_reported_evaluation(tmp_path):
     """Held out: another design-side seed gives another design; the certified evaluation of a fixed
     solution does not depend on it, and evaluating the same solution twice gives identical bytes."""
-    from irs_lib.evaluation.evaluate import evaluate
-    from irs_lib.io.atomic import to_json_text
-
     params_a, s = system_for("smoke.yaml")
     params_b, _ = system_for("smoke.yaml", "design.acceptance_seed=12345")
     res_a, res_b = run_design(params_a, s), run_design(params_b, s)
@@ -133,3 +134,25 @@ def test_a_design_does_not_depend_on_what_ran_before_it_in_the_process():
     again = run_design(pa, sa).solution
     for name in ("q_m", "p_w", "theta"):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name
+
+
+def test_the_p2_settings_come_from_the_design_section():
+    """One function builds P2's settings from params.design; the Designer uses them, with its method override."""
+    params, s = system_for("smoke.yaml", "design.mu1=0.002", "design.max_alpha_iterations=7",
+                           "design.n_randomisations=3", "design.p2_method=maxmin")
+    expected = P2Settings(method="maxmin", mu1=0.002, max_alpha_iterations=7, n_randomisations=3)
+    assert p2_settings(params.design) == expected
+    assert Designer(params, s).p2_settings == expected
+    assert Designer(params, s, p2_method="sdr_fast").p2_settings == P2Settings(
+        method="sdr_fast", mu1=0.002, max_alpha_iterations=7, n_randomisations=3)
+
+
+def test_the_consistent_step_is_one_named_result():
+    params, s = system_for("smoke.yaml")
+    designer = Designer(params, s)
+    q = run_design(params, s, designer=designer).trajectories[0]
+    step = designer.consistent(q, np.full(s.n_slots, s.p_avg_w))
+    assert isinstance(step, ConsistentStep)
+    assert np.array_equal(step.solution.q_m, q) and step.solution.theta.shape == (s.n_slots, s.n_elements)
+    assert step.phase_design is not None and np.array_equal(step.phase_design.theta, step.solution.theta)
+    assert step.time_p1_s > 0 and step.time_p2_s > 0

@@ -11,11 +11,9 @@ from irs_lib.solvers.phases.algorithm1 import (
     sample_powers,
     weighted_jamming_matrix,
 )
-from irs_lib.solvers.phases.bcd import (
-    aligned_unit_modulus,
-    bcd_maximise_ratio,
-    quadratic_form,
-)
+from irs_lib.solvers.phases.bcd import bcd_maximise_ratio
+from irs_lib.solvers.phases.settings import P2Settings
+from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, quadratic_form
 from tests.conftest import IRS_M, system_for
 
 
@@ -49,8 +47,8 @@ def test_design_is_the_same_with_either_form(rng):
     fac = factored_link_vectors(s, uav, samples, np.sqrt(s.jammer_power_w))
     noise = np.full(len(uav), s.noise_w)
     for method in ("bcd", "maxmin"):
-        d1 = design_phases(a, dense, noise, method=method, rng=np.random.default_rng(0))
-        d2 = design_phases(a, fac, noise, method=method, rng=np.random.default_rng(0))
+        d1 = design_phases(a, dense, noise, P2Settings(method=method), rng=np.random.default_rng(0))
+        d2 = design_phases(a, fac, noise, P2Settings(method=method), rng=np.random.default_rng(0))
         assert np.allclose(d1.objective_bps_hz, d2.objective_bps_hz, rtol=1e-9)
         assert np.allclose(d1.worst_sample_bps_hz, d2.worst_sample_bps_hz, rtol=1e-9)
 
@@ -114,7 +112,7 @@ def test_design_is_the_same_with_b_as_an_operator(rng, monkeypatch):
     a = link_vectors(s, uav, s.gn_m)
     fac = factored_link_vectors(s, uav, samples, np.sqrt(s.jammer_power_w))
     noise = np.full(len(uav), s.noise_w)
-    d1 = design_phases(a, fac, noise, method="bcd")
+    d1 = design_phases(a, fac, noise, P2Settings(method="bcd"))
     monkeypatch.setattr(jamming_samples, "CHUNK_BUDGET_BYTES", 0)
-    d2 = design_phases(a, fac, noise, method="bcd")
+    d2 = design_phases(a, fac, noise, P2Settings(method="bcd"))
     assert np.allclose(d1.objective_bps_hz, d2.objective_bps_hz, rtol=1e-6)

@@ -13,11 +13,13 @@ Algorithm 1 (per slot, all slots batched): from the signal-aligned phases, repea
 until |R_irs^(i) - R_irs^(i-1)| <= mu1 (R_irs^(0) = 0 as in the paper) or an iteration cap.
 The paper's initialisation "v = I_{L+1}" is a typo; the signal-aligned phases are used instead.
 
-P2.3 methods (``method``, the list :data:`irs_lib.solvers.phases.methods.P2_METHODS`): "bcd"
-(exact coordinate ascent, :mod:`irs_lib.solvers.phases.bcd`), "sdr" (the paper's SDR P2.5 through
-cvxpy, :mod:`irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by :mod:`irs_lib.solvers.phases.ipm`);
-closed-form and benchmark schemes "align" and "random"; and "maxmin" (beyond the paper: the worst
-sampled position maximised directly by :mod:`irs_lib.solvers.phases.maxmin`, started from Algorithm 1 with "bcd").
+P2.3 methods (``P2Settings.method``, the list :data:`irs_lib.solvers.phases.methods.P2_METHODS`):
+"bcd" (exact coordinate ascent, :mod:`irs_lib.solvers.phases.bcd`), "sdr" (the paper's SDR P2.5
+through cvxpy, :mod:`irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by
+:mod:`irs_lib.solvers.phases.ipm`); closed-form and benchmark schemes "align" and "random"; and
+"maxmin" (beyond the paper: the worst sampled position maximised directly by
+:mod:`irs_lib.solvers.phases.maxmin`, started from Algorithm 1 with "bcd"). Every setting of a
+design is one :class:`irs_lib.solvers.phases.settings.P2Settings`.
 
 Every solver sees noise-normalised data (a / sqrt(noise), b / sqrt(noise), noise = 1: SINR units);
 the SDR solvers rescale further themselves. Rates are log2(1 + SINR) in bit/s/Hz.
@@ -34,21 +36,21 @@ import numpy as np
 
 from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
+from irs_lib.model.gains import unit_modulus_vector
 from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.model.rate import rate_from_sinr_bps_hz
-from irs_lib.solvers.phases.bcd import (
-    TWO_PI,
-    aligned_unit_modulus,
-    phases_of,
-    signal_matrix,
-    solve_p23_bcd,
-    solve_p23_bcd_chunked,
-    unit_modulus_vector,
-)
+from irs_lib.solvers.phases.bcd import solve_p23_bcd, solve_p23_bcd_chunked
 from irs_lib.solvers.phases.ipm import solve_p25_ipm
-from irs_lib.solvers.phases.maxmin import design_maxmin_batched, maxmin_sdr_bound
+from irs_lib.solvers.phases.maxmin import (
+    MaxminBoundOptions,
+    MaxminOptions,
+    design_maxmin_batched,
+    maxmin_sdr_bound,
+)
 from irs_lib.solvers.phases.methods import P2_METHODS
 from irs_lib.solvers.phases.sdr import solve_p23_sdr, solve_p25_cvxpy
+from irs_lib.solvers.phases.settings import P2Settings
+from irs_lib.solvers.phases.unit_modulus import TWO_PI, aligned_unit_modulus, phases_of, signal_matrix
 
 METHODS = P2_METHODS
 
@@ -64,7 +66,7 @@ class PhaseDesign:
     worst_sample_bps_hz: (N,) log2(1 + |a@s|^2 / (max_t |b_t@s|^2 + sigma^2)) over the T samples.
     alpha_iterations: (N,) Algorithm-1 iterations (0 for "align", "random", L = 0).
     sdr_bound_bps_hz: (N,) log2(1 + SDR value of P2.5 with the same alpha) where an SDR was solved
-        for the slot ("sdr", "sdr_fast", or the slots in sdr_slots), NaN elsewhere. It bounds
+        for the slot ("sdr", "sdr_fast", or the slots in P2Settings.sdr_slots), NaN elsewhere. It bounds
         objective_bps_hz from above. For "maxmin" it is the max-min SDR bound instead
         (:func:`irs_lib.solvers.phases.maxmin.maxmin_sdr_bound`), which bounds worst_sample_bps_hz from above.
     status: per slot "converged" (|dR| <= mu1), "iteration_cap", or "closed_form" / "random" /
@@ -159,7 +161,7 @@ def _check(a, b, noise_w):
 
 
 def _sdr_solver(method: str, sdr_solver: str):
-    """The P2.5 solve(A, B, noise) -> SdrResult for "sdr" (cvxpy) or "sdr_fast" (sdr_ipm)."""
+    """The P2.5 solve(A, B, noise) -> SdrResult for "sdr" (cvxpy) or "sdr_fast" (the structured IPM)."""
     if method == "sdr_fast":
         return solve_p25_ipm
     return lambda A, B, noise: solve_p25_cvxpy(A, B, noise, solver=sdr_solver)
@@ -169,23 +171,16 @@ def _bound_bps_hz(results) -> np.ndarray:
     return rate_from_sinr_bps_hz(np.array([r.value for r in results], dtype=float))
 
 
-def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
-                  max_alpha_iterations: int = 50, n_randomisations: int = 100,
-                  rng: np.random.Generator | None = None, sdr_solver: str = "CLARABEL",
-                  sdr_slots=None, bound_method: str = "sdr", bcd_tol: float = 1e-9,
-                  bcd_max_sweeps: int = 500, maxmin_extra_starts: int = 0) -> PhaseDesign:
+def design_phases(a, b, noise_w, settings: P2Settings, rng: np.random.Generator | None = None) -> PhaseDesign:
     """Design the IRS phases of N slots, (P2) / Algorithm 1.
 
-    a: (N, L+1), b: (N, T, L+1) complex (W^0.5, powers included); noise_w: (N,) W.
-    method: one of METHODS (see the module docstring). mu1: stopping tolerance of Algorithm 1 on
-    R_irs (bit/s/Hz; the paper's 1e-3). max_alpha_iterations: cap on its iterations.
-    n_randomisations: Gaussian randomisations of the SDR recovery. rng: generator for "random" and
-    the randomisations (default: numpy.random.default_rng(0)). sdr_solver: cvxpy solver of "sdr".
-    sdr_slots: slot indices on which to also solve P2.5 with the final alpha (for "bcd", "maxmin",
-    "align", "random"), recorded in sdr_bound_bps_hz; bound_method: which P2.5 solver computes those
-    bounds, "sdr" (cvxpy with sdr_solver; Clarabel needs ~20 GB at L = 100) or "sdr_fast"
-    (`irs_lib.solvers.phases.ipm`). bcd_tol, bcd_max_sweeps: stopping rule of the
-    coordinate ascent. With L = 0 (no IRS) no solver is called.
+    a: (N, L+1), b: (N, T, L+1) complex (W^0.5, powers included) or a FactoredJamming; noise_w: (N,) W.
+    settings: the method (see the module docstring), Algorithm 1's stopping rule (mu1 in bit/s/Hz,
+    the paper's 1e-3; max_alpha_iterations), the SDR's randomisations and solver, the slots whose
+    SDR bound is recorded in sdr_bound_bps_hz and the solver of those bounds, the coordinate
+    ascent's stopping rule and the max-min refinement's extra starts (:class:`P2Settings`).
+    rng: generator for "random" and the randomisations (default: numpy.random.default_rng(0)).
+    With L = 0 (no IRS) no solver is called.
 
     Alignment ("align", theta_l = angle(a_{L+1}) - angle(a_l)) maximises |a@s|^2 exactly and is
     optimal for P2.3 when the jamming does not depend on the phases (no reflected jamming); with
@@ -193,20 +188,13 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
     Algorithm 1 and a baseline.
     """
     start_time = time.perf_counter()
-    if method not in METHODS:
-        raise ConfigError(f"unknown phase method {method!r}; choose one of {METHODS}")
-    if bound_method not in ("sdr", "sdr_fast"):
-        raise ConfigError(f"bound_method must be 'sdr' or 'sdr_fast', got {bound_method!r}")
-    if not (mu1 > 0) or int(max_alpha_iterations) < 1:
-        raise ConfigError("mu1 must be > 0 and max_alpha_iterations >= 1")
+    if not isinstance(settings, P2Settings):
+        raise ConfigError(f"settings must be a P2Settings, got {type(settings).__name__}")
+    method = settings.method
     a, b, noise_w = _check(a, b, noise_w)
     rng = rng if rng is not None else np.random.default_rng(0)
     n_slots, m = a.shape
-    idx_sdr = None
-    if sdr_slots is not None:
-        idx_sdr = np.asarray(list(sdr_slots), dtype=int).reshape(-1)
-        if np.any(idx_sdr < 0) or np.any(idx_sdr >= n_slots):
-            raise ConfigError(f"sdr_slots must lie in [0, {n_slots})")
+    idx_sdr = settings.sdr_slot_indices(n_slots)
     a_n, b_n = _normalise(a, b, noise_w)
     bounds = np.full(n_slots, np.nan)
 
@@ -222,21 +210,20 @@ def design_phases(a, b, noise_w, method: str = "bcd", mu1: float = 1e-3,
         statuses = [status] * n_slots
     else:
         p23_method = "bcd" if method == "maxmin" else method
-        s, alpha, iterations, statuses, sdr_results = _algorithm1(
-            a_n, b_n, p23_method, mu1, int(max_alpha_iterations), n_randomisations, rng, sdr_solver,
-            bcd_tol, bcd_max_sweeps)
+        s, alpha, iterations, statuses, sdr_results = _algorithm1(a_n, b_n, p23_method, settings, rng)
         if sdr_results is not None:
             bounds = _bound_bps_hz(sdr_results)
         if method == "maxmin":
-            refined = design_maxmin_batched(a_n, b_n, phases_of(s), n_extra_starts=maxmin_extra_starts)
+            refined = design_maxmin_batched(a_n, b_n, phases_of(s),
+                                            MaxminOptions(n_extra_starts=settings.maxmin_extra_starts))
             s, improved = refined.s, refined.improved
             alpha = jamming_weights(b_n, s)
             statuses = [st + "+maxmin_improved" if imp else st for st, imp in zip(statuses, improved)]
 
     if idx_sdr is not None and m > 1 and method == "maxmin":
-        bounds[idx_sdr] = _maxmin_bounds(a_n, b_n, s, idx_sdr, bound_method)
+        bounds[idx_sdr] = _maxmin_bounds(a_n, b_n, s, idx_sdr, settings.bound_method)
     elif idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
-        bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, bound_method, sdr_solver)
+        bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, settings.bound_method, settings.sdr_solver)
 
     objective, worst = _rates(a_n, b_n, s, alpha)
     return PhaseDesign(theta=phases_of(s), s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,
@@ -251,7 +238,8 @@ def _normalised_sdr_bounds(a_n, b_n, alpha, idx, bound_method, sdr_solver) -> np
     return _bound_bps_hz([solve(signal_matrix(a_n[n]), B[i], 1.0) for i, n in enumerate(idx)])
 
 
-def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast", sdr_solver: str = "CLARABEL") -> np.ndarray:
+def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast",
+                      sdr_solver: str = "CLARABEL") -> np.ndarray:
     """The SDR bound log2(1 + P2.5 value) of P2.3 on the given slots, for weights alpha (N, T).
 
     a, b, noise_w as in :func:`design_phases`; returns (len(slots),) bit/s/Hz. With the alpha of a
@@ -266,9 +254,10 @@ def sdr_bounds_bps_hz(a, b, noise_w, alpha, slots, bound_method: str = "sdr_fast
 def _maxmin_bounds(a_n, b_n, s, idx, bound_method) -> np.ndarray:
     """log2(1 + max-min SDR bound) of the slots idx at the phases s, noise-normalised data:
     "sdr_fast" the dual bound through the structured IPM, "sdr" the Charnes-Cooper SDP (cvxpy, SCS)."""
-    method = "dual" if bound_method == "sdr_fast" else "charnes_cooper"
-    return rate_from_sinr_bps_hz([maxmin_sdr_bound(a_n[n], b_n[n:n + 1] if isinstance(b_n, FactoredJamming) else b_n[n],
-                                                   s[n], method=method).value for n in idx])
+    options = MaxminBoundOptions(method="dual" if bound_method == "sdr_fast" else "charnes_cooper")
+    factored = isinstance(b_n, FactoredJamming)
+    return rate_from_sinr_bps_hz([maxmin_sdr_bound(a_n[n], b_n[n:n + 1] if factored else b_n[n], s[n], options).value
+                                  for n in idx])
 
 
 def maxmin_sdr_bounds_bps_hz(a, b, noise_w, s, slots, bound_method: str = "sdr_fast") -> np.ndarray:
@@ -285,13 +274,16 @@ def maxmin_sdr_bounds_bps_hz(a, b, noise_w, s, slots, bound_method: str = "sdr_f
     return _maxmin_bounds(a_n, b_n, np.asarray(s, dtype=complex), idx, bound_method)
 
 
-def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_solver, bcd_tol,
-                bcd_max_sweeps):
+def _algorithm1(a, b, method: str, settings: P2Settings, rng):
     """Algorithm 1 on noise-normalised data, batched; slots leave the batch when they converge.
 
+    a (N, M), b (N, T, M) or a FactoredJamming; method: the P2.3 solver, "bcd", "sdr" or "sdr_fast";
+    settings: its stopping rule (mu1, max_alpha_iterations), the SDR's randomisations (drawn from
+    rng) and solver, the coordinate ascent's bcd_tol and bcd_max_sweeps.
     Returns s (N, M), alpha (N, T) of the last P2.3 solve, iterations (N,), statuses, and the list
     of the last SdrResult per slot for the SDR methods (else None).
     """
+    mu1, max_iterations = settings.mu1, int(settings.max_alpha_iterations)
     n_slots = a.shape[0]
     s = aligned_unit_modulus(a)
     alpha = jamming_weights(b, s)
@@ -299,18 +291,18 @@ def _algorithm1(a, b, method, mu1, max_iterations, n_randomisations, rng, sdr_so
     iterations = np.zeros(n_slots, dtype=int)
     active = np.ones(n_slots, dtype=bool)
     sdr_results = [None] * n_slots if method in ("sdr", "sdr_fast") else None
-    solve = _sdr_solver(method, sdr_solver) if sdr_results is not None else None
+    solve = _sdr_solver(method, settings.sdr_solver) if sdr_results is not None else None
     for iteration in range(1, max_iterations + 1):
         idx = np.flatnonzero(active)
         b_i = b[idx]
         alpha_i = jamming_weights(b_i, s[idx])
         if method == "bcd":
-            s_i = _p23_bcd(a[idx], b_i, alpha_i, s[idx], bcd_tol, bcd_max_sweeps)
+            s_i = _p23_bcd(a[idx], b_i, alpha_i, s[idx], settings.bcd_tol, settings.bcd_max_sweeps)
         else:
             s_i = np.empty_like(s[idx])
             for sl in _explicit_chunks(b_i):
                 s_i[sl], results = solve_p23_sdr(a[idx[sl]], weighted_jamming_matrix(b_i[sl], alpha_i[sl]), 1.0,
-                                                 n_randomisations, rng, solve=solve)
+                                                 settings.n_randomisations, rng, solve=solve)
                 for n, result in zip(idx[sl], results):
                     sdr_results[n] = result
         s[idx] = s_i

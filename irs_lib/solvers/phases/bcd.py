@@ -1,9 +1,9 @@
-"""Unit-modulus phase vectors, quadratic ratios and the exact coordinate ascent for (P2.3).
+"""The exact element-wise coordinate ascent for (P2.3).
 
-For one slot, the IRS phases theta in R^L enter through s = [e^{j theta_1}, ..., e^{j theta_L}, 1]
-(length M = L + 1; the last entry is the direct path, fixed to 1). With Hermitian PSD matrices A
-(signal, A = conj(a) a^T so that s^H A s = |a @ s|^2) and B (alpha-weighted jamming,
-B = sum_t alpha_t conj(b_t) b_t^T) and the noise power sigma^2, (P2.3) of the paper is
+For one slot, with s = [e^{j theta_1}, ..., e^{j theta_L}, 1] (length M = L + 1; the last entry is
+the direct path, fixed to 1), Hermitian PSD matrices A (signal, A = conj(a) a^T so that
+s^H A s = |a @ s|^2) and B (alpha-weighted jamming, B = sum_t alpha_t conj(b_t) b_t^T) and the
+noise power sigma^2, (P2.3) of the paper is
 
     max_s  f(s) = s^H A s / (s^H B s + sigma^2)   s.t. |s_l| = 1, l = 1..L,  s_{L+1} = 1.
 
@@ -16,7 +16,8 @@ optimised; the direct-path entry stays exactly 1 (no rotation needed afterwards)
 
 All functions take batched arrays: s (N, M), A and B (N, M, M), noise (N,) or a scalar, in any
 consistent power units (the ratio is scale-free); callers normalise by the noise power first so
-that the numbers are near 1.
+that the numbers are near 1. The unit-modulus helpers and the quadratic forms are in
+:mod:`irs_lib.solvers.phases.unit_modulus`.
 
 Derivations: docs/p2_phases.md.
 """
@@ -28,47 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irs_lib.core.errors import ConfigError
-from irs_lib.model.gains import aligned_phases, unit_modulus_vector  # noqa: F401 (re-exported)
-
-TWO_PI = 2.0 * np.pi
-
-
-def phases_of(s: np.ndarray) -> np.ndarray:
-    """Phases theta_i = angle(s_i / s_{L+1}) in [0, 2 pi), i = 1..L: (..., L+1) -> (..., L).
-
-    Dividing by the last entry removes a free global rotation (the paper's v_i / v_{L+1}).
-    """
-    s = np.asarray(s)
-    theta = np.angle(s[..., :-1] * np.conj(s[..., -1:]))
-    return np.mod(theta, TWO_PI)
-
-
-def project_unit_modulus(x: np.ndarray) -> np.ndarray:
-    """Nearest unit-modulus vector with last entry 1: e^{j(angle(x_i) - angle(x_{L+1}))}.
-
-    x (..., M) complex -> (..., M). Zero entries get phase 0 relative to the last entry.
-    """
-    x = np.asarray(x, dtype=complex)
-    rotated = x * np.conj(x[..., -1:])
-    return unit_modulus_vector(np.angle(rotated[..., :-1]))
-
-
-def aligned_unit_modulus(a: np.ndarray) -> np.ndarray:
-    """Signal-aligned s (:func:`irs_lib.model.gains.aligned_phases`): every reflected path co-phased with the
-    direct one, which maximises |a @ s|^2 exactly. a (..., M) -> s (..., M)."""
-    return unit_modulus_vector(aligned_phases(np.asarray(a, dtype=complex)))
-
-
-def quadratic_form(s: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """Re(s^H Q s) for s (..., M), Q (..., M, M) Hermitian -> (...,)."""
-    s = np.asarray(s, dtype=complex)
-    Qs = np.matmul(Q, s[..., None])[..., 0]
-    return np.real(np.sum(np.conj(s) * Qs, axis=-1))
-
-
-def ratio(s: np.ndarray, A: np.ndarray, B: np.ndarray, noise) -> np.ndarray:
-    """The (P2.3) objective s^H A s / (s^H B s + noise), (...,)."""
-    return quadratic_form(s, A) / (quadratic_form(s, B) + noise)
+from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, project_unit_modulus, quadratic_form
 
 
 def best_phase_of_ratio(c1, z1, c2, z2):
@@ -126,7 +87,8 @@ class ExplicitJamming:
     B): ``shape``; ``diagonal()`` Re(B_ll) (N, M); ``quadratic_form(s)`` s^H B s (N,);
     ``start(s)`` takes s (N, M) as the current point and returns s^H B s; ``coordinate(l)``
     conj((B s)_l) (N,) at the current point; ``move(l, delta)`` the current point's element l
-    changes by delta (N,). Here conj(B s) is kept and updated with one row of B per move: O(N M).
+    changes by delta (N,) (the element index is passed by position). Here conj(B s) is kept and
+    updated with one row of B per move: O(N M).
     """
 
     def __init__(self, B: np.ndarray):
@@ -147,11 +109,11 @@ class ExplicitJamming:
         self.g = np.conj(np.matmul(self.B, s[:, :, None])[:, :, 0])     # conj(B s)
         return np.real(np.sum(s * self.g, axis=1))
 
-    def coordinate(self, l: int) -> np.ndarray:
-        return self.g[:, l]
+    def coordinate(self, element: int) -> np.ndarray:
+        return self.g[:, element]
 
-    def move(self, l: int, delta: np.ndarray) -> None:
-        self.g += self.B[:, l, :] * np.conj(delta)[:, None]
+    def move(self, element: int, delta: np.ndarray) -> None:
+        self.g += self.B[:, element, :] * np.conj(delta)[:, None]
 
 
 def _jamming_operator(B):
@@ -180,12 +142,13 @@ def bcd_maximise_ratio(a, B, noise, s0, tol: float = 1e-9, max_sweeps: int = 100
     factored one.
     """
     a = np.asarray(a, dtype=complex)
-    op = _jamming_operator(B)
+    jamming = _jamming_operator(B)
     s = np.array(s0, dtype=complex)
-    if a.ndim != 2 or tuple(op.shape) != a.shape + a.shape[-1:] or s.shape != a.shape:
-        raise ConfigError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {tuple(op.shape)}, {s.shape}")
+    if a.ndim != 2 or tuple(jamming.shape) != a.shape + a.shape[-1:] or s.shape != a.shape:
+        raise ConfigError(f"need a (N, M), B (N, M, M), s0 (N, M); got {a.shape}, {tuple(jamming.shape)}, {s.shape}")
     n_slots = a.shape[0]
-    return _sweep(a, op, noise, s, np.zeros(n_slots, dtype=int), np.zeros(n_slots, dtype=bool), tol, max_sweeps, True)
+    state = _SweepState(s, np.zeros(n_slots, dtype=int), np.zeros(n_slots, dtype=bool))
+    return _sweep(a, jamming, noise, state, tol, max_sweeps, True)
 
 
 def bcd_continue(a, B, noise, previous: BcdResult, n_sweeps: int, tol: float = 1e-9) -> BcdResult:
@@ -193,40 +156,53 @@ def bcd_continue(a, B, noise, previous: BcdResult, n_sweeps: int, tol: float = 1
     (same a, B, noise, tol): the slots end where one call that ran that many more sweeps leaves
     them. Lets a batch solved in chunks of slots give the numbers of one solve of all slots."""
     a = np.asarray(a, dtype=complex)
-    return _sweep(a, _jamming_operator(B), noise, np.array(previous.s, dtype=complex), previous.sweeps.copy(),
-                  previous.converged.copy(), tol, n_sweeps, False)
+    state = _SweepState(np.array(previous.s, dtype=complex), previous.sweeps.copy(), previous.converged.copy())
+    return _sweep(a, _jamming_operator(B), noise, state, tol, n_sweeps, False)
 
 
-def _sweep(a, op, noise, s, sweeps, converged, tol, max_sweeps, stop_when_converged) -> BcdResult:
-    """The sweeps of :func:`bcd_maximise_ratio` from s, counting into sweeps and converged."""
+@dataclass
+class _SweepState:
+    """What the sweeps of one batch carry, updated in place: s (N, M) the current point (unit modulus,
+    last entry 1), sweeps (N,) the sweeps each slot has counted, converged (N,) bool."""
+
+    s: np.ndarray
+    sweeps: np.ndarray
+    converged: np.ndarray
+
+
+def _sweep(a, jamming, noise, state: _SweepState, tol: float, max_sweeps: int, stop_when_converged: bool) -> BcdResult:
+    """Up to max_sweeps sweeps of :func:`bcd_maximise_ratio` from state.s, counting into state.sweeps and
+    state.converged (all slots sweep until every one has converged when stop_when_converged, else exactly
+    max_sweeps). jamming: B as the operator interface of :class:`ExplicitJamming`."""
+    s, sweeps, converged = state.s, state.sweeps, state.converged
     n_slots, m = a.shape
     noise = np.broadcast_to(np.asarray(noise, dtype=float), (n_slots,))
     a_t = np.ascontiguousarray(a.T)                        # a_t[l] = a[:, l]
     a_abs2_t = np.abs(a_t) ** 2
-    b_diag_t = np.ascontiguousarray(op.diagonal().T)
-    value = _ratio_rank_one(s, a, op, noise)
+    b_diag_t = np.ascontiguousarray(jamming.diagonal().T)
+    value = _ratio_rank_one(s, a, jamming, noise)
     if m == 1:
         converged[:] = True
         return BcdResult(s, value, sweeps, converged)
     for _ in range(max_sweeps):
         start = value
         u = np.sum(a * s, axis=1)                           # a @ s
-        den = op.start(s) + noise                           # s^H B s + noise
-        for l in range(m - 1):
-            s_l = s[:, l]
-            a_l = a_t[l]
+        den = jamming.start(s) + noise                      # s^H B s + noise
+        for element in range(m - 1):                        # l of the docstring
+            s_l = s[:, element]
+            a_l = a_t[element]
             u_rest = u - a_l * s_l
             z1 = np.conj(u_rest) * a_l                      # half of z1 of the docstring
-            z2 = op.coordinate(l) - b_diag_t[l] * np.conj(s_l)   # conj(g'), half of z2
-            c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[l]
+            z2 = jamming.coordinate(element) - b_diag_t[element] * np.conj(s_l)   # conj(g'), half of z2
+            c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[element]
             c2 = den - 2.0 * np.real(z2 * s_l)
             e = _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)), s_l)
             u = u_rest + a_l * e
             den = c2 + 2.0 * np.real(z2 * e)
-            op.move(l, e - s_l)
-            s[:, l] = e
+            jamming.move(element, e - s_l)
+            s[:, element] = e
         s[:, :-1] /= np.abs(s[:, :-1])                     # remove rounding drift of the moduli
-        value = _ratio_rank_one(s, a, op, noise)
+        value = _ratio_rank_one(s, a, jamming, noise)
         sweeps += ~converged
         gain = (value - start) / np.maximum(np.abs(start), np.finfo(float).tiny)
         converged |= gain < tol
@@ -235,10 +211,10 @@ def _sweep(a, op, noise, s, sweeps, converged, tol, max_sweeps, stop_when_conver
     return BcdResult(s, value, sweeps, converged)
 
 
-def _ratio_rank_one(s, a, op, noise):
-    """|a @ s|^2 / (s^H B s + noise) for s, a (N, M) and the operator of B."""
+def _ratio_rank_one(s, a, jamming, noise):
+    """|a @ s|^2 / (s^H B s + noise) for s, a (N, M) and B as the operator ``jamming``."""
     signal = np.abs(np.sum(a * s, axis=-1)) ** 2
-    return signal / (op.quadratic_form(s) + noise)
+    return signal / (jamming.quadratic_form(s) + noise)
 
 
 def generalised_eigen_start(a: np.ndarray, B: np.ndarray, noise) -> np.ndarray:
@@ -260,12 +236,6 @@ def generalised_eigen_start(a: np.ndarray, B: np.ndarray, noise) -> np.ndarray:
     return project_unit_modulus(x)
 
 
-def signal_matrix(a: np.ndarray) -> np.ndarray:
-    """A = conj(a) a^T, so that s^H A s = |a @ s|^2: a (..., M) -> (..., M, M)."""
-    a = np.asarray(a, dtype=complex)
-    return np.conj(a)[..., :, None] * a[..., None, :]
-
-
 def solve_p23_bcd(a: np.ndarray, B, noise, s_warm: np.ndarray | None = None,
                   tol: float = 1e-9, max_sweeps: int = 1000) -> BcdResult:
     """(P2.3) for N slots: the best start among the signal-aligned phases, the projected generalised
@@ -278,16 +248,16 @@ def solve_p23_bcd(a: np.ndarray, B, noise, s_warm: np.ndarray | None = None,
     """
     a = np.asarray(a, dtype=complex)
     noise = np.broadcast_to(np.asarray(noise, dtype=float), a.shape[:1])
-    op = _jamming_operator(B)
+    jamming = _jamming_operator(B)
     candidates = [aligned_unit_modulus(a)]
-    if isinstance(op, ExplicitJamming):
-        candidates.append(generalised_eigen_start(a, op.B, noise))
+    if isinstance(jamming, ExplicitJamming):
+        candidates.append(generalised_eigen_start(a, jamming.B, noise))
     if s_warm is not None:
         candidates.append(np.asarray(s_warm, dtype=complex))
-    values = np.stack([_ratio_rank_one(c, a, op, noise) for c in candidates])
+    values = np.stack([_ratio_rank_one(c, a, jamming, noise) for c in candidates])
     best = np.argmax(values, axis=0)
     s0 = np.stack(candidates)[best, np.arange(a.shape[0])]
-    return bcd_maximise_ratio(a, op, noise, s0, tol=tol, max_sweeps=max_sweeps)
+    return bcd_maximise_ratio(a, jamming, noise, s0, tol=tol, max_sweeps=max_sweeps)
 
 
 def solve_p23_bcd_chunked(a: np.ndarray, weighted, noise, s_warm: np.ndarray | None, chunks: list,

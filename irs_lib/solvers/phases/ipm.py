@@ -326,12 +326,22 @@ def _lower_bound(A: np.ndarray, B: np.ndarray, sigma: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class _Residuals:
+    """Residuals of the scaled P2.5 / D2.5 at one iterate, for a stack of N slots (module docstring):
+    r_p = b - calA(X, x) (N, n+1), R_D = t B + diag(u) - A - Z (N, n, n), r_z = sigma t - 1^T u - z (N,)."""
+
+    r_p: np.ndarray
+    R_D: np.ndarray
+    r_z: np.ndarray
+
+
+@dataclass(frozen=True)
 class _Linearisation:
     """Data of the HKM Newton system at one iterate, for a stack of N slots (shapes in brackets).
 
     X (N,n,n), x (N,), W = Z^{-1} (N,n,n), BW = B W, XBW = X B W (N,n,n), M Schur matrix (N,n+1,n+1)
     (ill-conditioned near the optimum: solved by LU each time, never inverted), w = x/z (N,),
-    B (N,n,n), sig (N,), r_p (N,n+1), R_D (N,n,n), r_z (N,).
+    B (N,n,n), sig (N,), residuals (:class:`_Residuals`).
     """
 
     X: np.ndarray
@@ -343,12 +353,10 @@ class _Linearisation:
     w: np.ndarray
     B: np.ndarray
     sig: np.ndarray
-    r_p: np.ndarray
-    R_D: np.ndarray
-    r_z: np.ndarray
+    residuals: _Residuals
 
 
-def _linearise(X, x, Z_inv, z, B, sig, r_p, R_D, r_z) -> _Linearisation:
+def _linearise(X, x, Z_inv, z, B, sig, residuals: _Residuals) -> _Linearisation:
     """Schur complement M of the HKM system (module docstring) at (X, x, Z, z); shapes above."""
     N, n, _ = X.shape
     BW = B @ Z_inv
@@ -359,7 +367,7 @@ def _linearise(X, x, Z_inv, z, B, sig, r_p, R_D, r_z) -> _Linearisation:
     M[:, 0, 1:] = _real_diag(XBW) - (sig * w)[:, None]
     M[:, 1:, 0] = M[:, 0, 1:]
     M[:, 1:, 1:] = np.real(X * np.swapaxes(Z_inv, 1, 2)) + w[:, None, None]
-    return _Linearisation(X, x, Z_inv, BW, XBW, M, w, B, sig, r_p, R_D, r_z)
+    return _Linearisation(X, x, Z_inv, BW, XBW, M, w, B, sig, residuals)
 
 
 def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
@@ -369,14 +377,14 @@ def _direction(lin: _Linearisation, GW: np.ndarray, g: np.ndarray):
     """
     h = np.concatenate(
         [(_real_trace_prod(lin.B, GW) + lin.sig * g)[:, None], _real_diag(GW) - g[:, None]], axis=1
-    ) - lin.r_p
+    ) - lin.residuals.r_p
     y = np.linalg.solve(lin.M, h[:, :, None])[:, :, 0]
     dt, du = y[:, 0], y[:, 1:]
     sum_du = du.sum(axis=1)
     dX = _herm(GW - dt[:, None, None] * lin.XBW - (lin.X * du[:, None, :]) @ lin.W)
     dx = g - lin.w * (lin.sig * dt - sum_du)
-    dZ = _plus_diag(dt[:, None, None] * lin.B + lin.R_D, du)
-    dz = lin.sig * dt - sum_du + lin.r_z
+    dZ = _plus_diag(dt[:, None, None] * lin.B + lin.residuals.R_D, du)
+    dz = lin.sig * dt - sum_du + lin.residuals.r_z
     return dX, dx, dt, du, dZ, dz
 
 
@@ -385,10 +393,11 @@ def _solve_scaled(A, B, sig, floor, xi, tol, max_iter, exact_steps):
 
     A, B: (N, n, n) scaled data; sig: (N,) scaled noise; floor: (N,) a positive lower bound on
     the scaled value (the gap is relative to max(floor, |primal|)); xi: (N,) start scale of X and
-    x (X0 = xi I); stopping rule and start in the module docstring. Returns a dict of final iterates X (N,n,n), x (N,), t (N,), u (N,n), and
-    status (N,) ("optimal", "max_iter", or "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 %
-    drop of it in _STALL_ITERATIONS iterations, as rounding ends the progress of ill-conditioned
-    slots near the optimum), gap (N,), iterations (N,).
+    x (X0 = xi I); stopping rule and start in the module docstring. Returns a dict of final
+    iterates X (N,n,n), x (N,), t (N,), u (N,n), and status (N,) ("optimal", "max_iter", or
+    "stalled": once max(|gap|, pinf, dinf) < sqrt(tol), no 10 % drop of it in _STALL_ITERATIONS
+    iterations, as rounding ends the progress of ill-conditioned slots near the optimum), gap (N,),
+    iterations (N,).
     """
     N, n, _ = A.shape
     eye = np.eye(n)
@@ -454,7 +463,7 @@ def _solve_scaled(A, B, sig, floor, xi, tol, max_iter, exact_steps):
         else:
             RDW = R_D @ W
             XRDW = Xa @ RDW
-        lin = _linearise(Xa, xa, W, za, Ba, sa, r_p, R_D, r_z)
+        lin = _linearise(Xa, xa, W, za, Ba, sa, _Residuals(r_p, R_D, r_z))
         inner_xz = _inner(Xa, Za)
         mu = (inner_xz + xa * za) / nc
 

@@ -5,10 +5,11 @@ Problem (one slot; noise-normalised data, so every ratio is an SINR):
     (P2-mm)  max_theta  min_{t = 1..T}  |a @ s|^2 / (|b_t @ s|^2 + 1),   s = [e^{j theta}, 1] in C^{L+1}
 
 a = a[n] (L+1,) is the GN link vector and b_t = b[n, t] (L+1,) the link vector of jammer sample t,
-both with the transmit powers included and divided by sqrt(noise power) (what `irs_lib.solvers.phases.algorithm1`
-passes to its solvers); log2(1 + the objective) is PhaseDesign.worst_sample_bps_hz. Algorithm 1
-of the paper replaces the min by the eq. (12)-weighted mean (P2.3), which is >= the min for any
-weights in the simplex, so its solution only approximates (P2-mm).
+both with the transmit powers included and divided by sqrt(noise power) (what
+:mod:`irs_lib.solvers.phases.algorithm1` passes to its solvers); log2(1 + the objective) is
+PhaseDesign.worst_sample_bps_hz. Algorithm 1 of the paper replaces the min by the eq.
+(12)-weighted mean (P2.3), which is >= the min for any weights in the simplex, so its solution
+only approximates (P2-mm).
 
 Method (`design_maxmin_batched`)
 --------------------------------
@@ -18,34 +19,36 @@ The min is smoothed in log units: with ell_t = log(|b_t @ s|^2 + 1),
                   in [log worst SINR - log(T)/beta, log worst SINR],
 
 a smooth lower bound of the log of the (P2-mm) objective. It is maximised by L-BFGS through a
-continuation in the sharpness beta (`DEFAULT_BETAS`, 4 to 4096), for all slots (and starts) at
-once: the iterates of P problems are one (P, L) array, the two-loop recursion and the
-backtracking (Armijo) line search run on all rows together. Each row climbs the beta ladder at
-its own pace: it moves to the next beta when one iteration gained less than
-stage_tol log(T)/beta (a fraction of the smoothing error), keeping its curvature pairs (F_beta
-changes little between neighbouring betas), and leaves the batch after the last one. Every
-evaluation uses all T samples: with the factored jammer vectors
-(`irs_lib.jamming_samples.FactoredJamming`) the amplitudes b_t @ s of all slots are one
-(N, L) @ (L, T) product and the gradient one (N, T) @ (T, L) product, about 3 ms for N = 100,
-T = 1000, L = 100 (no (N, T, L+1) or (N, L+1, L+1) array, nothing O(L^3); memory O(N (T + L))).
+continuation in the sharpness beta (`DEFAULT_BETAS`, 4 to 4096; the settings are one
+`MaxminOptions`), for all slots (and starts) at once: the iterates of P problems are one (P, L)
+array, the two-loop recursion and the backtracking (Armijo) line search run on all rows
+together. Each row climbs the beta ladder at its own pace: it moves to the next beta when one
+iteration gained less than stage_tol log(T)/beta (a fraction of the smoothing error), keeping
+its curvature pairs (F_beta changes little between neighbouring betas), and leaves the batch
+after the last one. Every evaluation uses all T samples: with the factored jammer vectors
+(:class:`irs_lib.model.jamming_samples.FactoredJamming`) the amplitudes b_t @ s of all slots are
+one (N, L) @ (L, T) product and the gradient one (N, T) @ (T, L) product, O(N T L) an evaluation
+(no (N, T, L+1) or (N, L+1, L+1) array, nothing O(L^3); memory O(N (T + L)); measured times in
+docs/p2_phases.md, "Measured costs").
 Every evaluated point is scored by its true worst sample over all T (which the evaluation gives
 for free) and replaces the incumbent of its row only if it is better, so the result is never
 worse than the start theta0 on the worst sample (monotone by construction).
 
 Why not an active set of the worst samples: at the paper's IRS-M deployment the max-min design
-equalises the jamming of hundreds of samples (at the previous refinement's optimum, 23-59
-samples were within 1 % of the worst and 230-430 within 10 % in 4 slots checked; in all 100
-slots every sample's jamming was above half the worst), so a few dozen samples miss binding
-ones, and the full factored product costs little more than gathering a few hundred vectors.
+equalises the jamming of hundreds of samples (at max-min optima of 4 slots checked, 23-59
+samples were within 1 % of the worst and 230-430 within 10 %; in all 100 slots every sample's
+jamming was above half the worst), so a few dozen samples miss binding ones, and the full
+factored product costs little more than gathering a few hundred vectors.
 Element-wise ascent on the exact min was not used: with many samples active at once a single
 phase can rarely raise all of them, so it can stall at a kink of the min.
 
-Optional extra starts (``n_extra_starts``): the solutions of P2.3 against each of the k samples
-that jam hardest at theta0 alone (max |a@s|^2 / (|b_t@s|^2 + 1), by `phase_bcd`'s exact
-coordinate ascent), the starts of the previous per-slot refinement. (P2-mm) has local maxima on
-i.i.d. channels, where they matter (4 starts: a single start lost up to 0.44 bit/s/Hz against
-the previous refinement at L = 4-16); in line of sight they gained nothing measurable (IRS-M,
-L = 100, 2 extra starts: +2e-5 bit/s/Hz for 4.4x the time), so the default is 0.
+Optional extra starts (``MaxminOptions.n_extra_starts``): the solutions of P2.3 against each of
+the k samples that jam hardest at theta0 alone (max |a@s|^2 / (|b_t@s|^2 + 1), by the exact
+coordinate ascent of :mod:`irs_lib.solvers.phases.bcd`). Each start adds one L-BFGS row per slot
+(k starts: about k + 1 times the cost, plus their P2.3 solves). (P2-mm) has local maxima on
+i.i.d. channels, where they matter (at L = 4-16 a single start ended up to 0.44 bit/s/Hz below
+the best of five); in line of sight they gained nothing measurable (IRS-M, L = 100, 2 extra
+starts: +2e-5 bit/s/Hz), so the default is 0.
 
 Certificate (`maxmin_sdr_bound`)
 --------------------------------
@@ -74,9 +77,10 @@ the max-min over all T samples: the SDP stays small. Three ways to compute it:
   (lambda_k ~ pi_k / (|b_k@s|^2 + 1), pi the softmax weights at beta = 4096) and is improved by
   trust-region cutting planes (each relaxed solution V_i gives h(lambda) >=
   tr(A V_i) / sum_k lambda_k (tr(B_k V_i) + 1); the model's minimiser is a small LP), keeping the
-  smallest bound. The only practical option at L = 100: at IRS-M (L = 100, K = 32) 20 solves
-  took 2-3 s a slot and left 0.002-0.006 dB to the design; on i.i.d. channels with L = 6-12 it
-  stayed 0.1-0.8 dB above the exact relaxation (the cutting planes converge slowly there).
+  smallest bound. The only practical option at L = 100 (at most ``dual_solves`` P2.5 solves,
+  O(L^3) an iteration each): at IRS-M (L = 100, K = 32) 20 solves left 0.002-0.006 dB to the
+  design; on i.i.d. channels with L = 6-12 it stayed 0.1-0.8 dB above the exact relaxation (the
+  cutting planes converge slowly there).
 
 cvxpy sees well-scaled data: the jamming and the noise divided by d = the worst jamming plus
 noise at the design, and A by d times the design's worst SINR, so every constraint is of size
@@ -84,7 +88,8 @@ one at the design and the scaled optimum is >= 1 (tooling notes: in raw units th
 return wrong "optimal" answers). The default solver is SCS: Clarabel stopped "optimal_inaccurate"
 on 3 of 6 i.i.d. problems tried (L = 6, T = 20; on all 6 with its default tolerances), where SCS
 at 1e-8 was optimal and agreed with the bisection.
-Statuses other than cp.OPTIMAL raise irs_lib.errors.SolverError("P2", status).
+Statuses other than cp.OPTIMAL raise irs_lib.core.errors.SolverError("P2", status). The settings
+of a bound are one `MaxminBoundOptions`.
 """
 
 from __future__ import annotations
@@ -99,28 +104,29 @@ from scipy.optimize import linprog
 
 from irs_lib.core.errors import ConfigError, SolverError
 from irs_lib.core.units import linear_to_db
+from irs_lib.model.gains import unit_modulus_vector
 from irs_lib.model.jamming_samples import FactoredJamming
-from irs_lib.solvers.phases.bcd import (
+from irs_lib.solvers.phases.bcd import bcd_maximise_ratio
+from irs_lib.solvers.phases.ipm import solve_p25_ipm
+from irs_lib.solvers.phases.sdr import DEFAULT_OPTIONS
+from irs_lib.solvers.phases.unit_modulus import (
     aligned_unit_modulus,
-    bcd_maximise_ratio,
     phases_of,
     project_unit_modulus,
     signal_matrix,
-    unit_modulus_vector,
 )
-from irs_lib.solvers.phases.ipm import solve_p25_ipm
-from irs_lib.solvers.phases.sdr import DEFAULT_OPTIONS
 
 #: Sharpness stages of the smoothed min (log units), 4 to 4096: log(T)/beta = 0.0017 nats
 #: (0.007 dB) at the last one for T = 1000. Starting low matters on i.i.d. channels: over 72 slots
-#: (L = 4-16, 4 extra starts) a ladder from 32 ended up to 0.053 bit/s/Hz below the previous
-#: refinement (6 slots by more than 1e-3), the ladder from 4 at most 0.0018 below (2 slots); in
-#: line of sight the low stages cost about one iteration each.
+#: (L = 4-16, 4 extra starts) a ladder from 32 ended up to 0.053 bit/s/Hz below the five-start
+#: per-slot reference of tests/solvers/phases/reference_maxmin.py (6 slots by more than 1e-3), the
+#: ladder from 4 at most 0.0018 below (2 slots); in line of sight the low stages cost about one
+#: iteration each.
 DEFAULT_BETAS = tuple(4.0 * 2.0**k for k in range(11))
-#: Stage rule (`design_maxmin_batched`). Measured at IRS-M (N = L = 100, T = 1000, from Algorithm
-#: 1's phases, mean worst-sample rate 0.9729 bit/s/Hz), mean rate and L-BFGS iterations a slot:
-#: 0.01 -> 1.0849 (36), 0.003 -> 1.0855 (50), 0.001 -> 1.0857 (68; every slot at or above the
-#: previous per-slot scipy refinement, 1.0854 in 32-39 s against 0.8-1.7 s), 0.0003 -> 1.0857 (107).
+#: Stage rule (`MaxminOptions.stage_tol`). At IRS-M (N = L = 100, T = 1000, from Algorithm 1's
+#: phases, mean worst-sample rate 0.9729 bit/s/Hz), mean rate and L-BFGS iterations a slot (the
+#: cost is linear in them): 0.01 -> 1.0849 (36), 0.003 -> 1.0855 (50), 0.001 -> 1.0857 (68; every
+#: slot at or above the per-slot reference), 0.0003 -> 1.0857 (107).
 DEFAULT_STAGE_TOL = 1e-3
 DEFAULT_STAGE_ITER = 50
 DEFAULT_MAX_ITER = 400
@@ -131,6 +137,72 @@ _ARMIJO = 1e-4
 _BACKTRACKS = 30
 _FIRST_STEP_RAD = 0.1  # largest phase change of the first (steepest-descent) step
 _START_BATCH_ENTRIES = 1 << 23   # entries of the (M, M) matrices of the extra starts held at once (128 MiB)
+BOUND_METHODS = ("charnes_cooper", "bisection", "dual")
+
+
+@dataclass(frozen=True)
+class MaxminOptions:
+    """Settings of `design_maxmin_batched` (module docstring, "Method").
+
+    betas: increasing sharpness stages of the smoothed min (log units). A slot moves to the next
+    stage when one L-BFGS iteration raised F_beta by less than stage_tol log(T+1)/beta (nats;
+    log(T)/beta is the smoothing error), after stage_iter iterations in the stage, or when
+    max|grad| < gtol (1/rad); max_iter caps its iterations over all stages. n_extra_starts: P2.3
+    solutions against the k samples jamming hardest at theta0, as further starts (each multiplies
+    the cost). chunk_slots: slots solved together; the memory is O(chunk (T + memory L)) a start
+    (no O(L^2) array per slot, nothing O(L^3)).
+    """
+
+    betas: tuple = DEFAULT_BETAS
+    stage_tol: float = DEFAULT_STAGE_TOL
+    stage_iter: int = DEFAULT_STAGE_ITER
+    max_iter: int = DEFAULT_MAX_ITER
+    n_extra_starts: int = 0
+    gtol: float = 1e-7
+    chunk_slots: int = 256
+
+    def __post_init__(self):
+        betas = np.asarray(self.betas, dtype=float)
+        if betas.ndim != 1 or betas.size == 0 or not np.all(betas > 0) or np.any(np.diff(betas) <= 0):
+            raise ConfigError(f"MaxminOptions.betas must be positive and increasing, got {self.betas!r}")
+        for name, low in (("stage_iter", 1), ("max_iter", 0), ("n_extra_starts", 0), ("chunk_slots", 1)):
+            if getattr(self, name) < low:
+                raise ConfigError(f"MaxminOptions.{name} must be >= {low}, got {getattr(self, name)!r}")
+        if not (self.stage_tol >= 0 and self.gtol >= 0):
+            raise ConfigError(f"MaxminOptions.stage_tol and gtol must be >= 0, got {self.stage_tol!r}, {self.gtol!r}")
+
+
+@dataclass(frozen=True)
+class MaxminBoundOptions:
+    """Settings of `maxmin_sdr_bound` (module docstring, "Certificate").
+
+    n_samples: how many of the samples jamming hardest at the design the relaxation keeps (None:
+    all T; any subset gives a valid bound). method: one of BOUND_METHODS, "charnes_cooper" (one
+    cvxpy SDP), "bisection" (cvxpy, ~20 feasibility SDPs) or "dual" (P2.5 by
+    irs_lib.solvers.phases.ipm for weighted jamming, at most dual_solves solves, the first with the
+    smoothed-min multipliers at the design at sharpness dual_beta; None: start from the LP).
+    solver, solver_options: the cvxpy solver and its options (default:
+    :data:`irs_lib.solvers.phases.sdr.DEFAULT_OPTIONS` of the solver). rel_tol: relative width of the
+    bisection bracket, and of the dual's bound-to-model gap at which it stops.
+    """
+
+    n_samples: int | None = DEFAULT_BOUND_SAMPLES
+    method: str = "charnes_cooper"
+    solver: str = "SCS"
+    solver_options: dict | None = None
+    rel_tol: float = 1e-4
+    dual_solves: int = 20
+    dual_beta: float | None = DEFAULT_BETAS[-1]
+
+    def __post_init__(self):
+        if self.method not in BOUND_METHODS:
+            raise ConfigError(f"MaxminBoundOptions.method must be one of {BOUND_METHODS}, got {self.method!r}")
+        if self.n_samples is not None and self.n_samples < 0:
+            raise ConfigError(f"MaxminBoundOptions.n_samples must be >= 0 or None, got {self.n_samples!r}")
+        if not self.rel_tol > 0:
+            raise ConfigError(f"MaxminBoundOptions.rel_tol must be > 0, got {self.rel_tol!r}")
+        if self.dual_solves < 1:
+            raise ConfigError(f"MaxminBoundOptions.dual_solves must be >= 1, got {self.dual_solves!r}")
 
 
 @dataclass(frozen=True)
@@ -190,7 +262,7 @@ class _Jammer:
         self.n_rows = slot_of.size
         self.factored = isinstance(b, FactoredJamming)
         if self.factored:
-            self.h_mr_conj = np.ascontiguousarray(b.f_mr)        # (T, L): the cascade factors conj(h_mr) of the paper's form
+            self.h_mr_conj = np.ascontiguousarray(b.f_mr)   # (T, L): the cascade factors conj(h_mr) of the paper's form
             self.h_mr_conj_t = np.ascontiguousarray(self.h_mr_conj.T)     # (L, T)
             self.h_ru = b.h_ru[slot_of]                                    # (P, L)
             self.h_mu = b.h_mu[slot_of]                                    # (P, T)
@@ -203,7 +275,8 @@ class _Jammer:
     def amplitudes(self, s: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """b[row, t] @ s for s (p, L+1): (p, T)."""
         if self.factored:
-            return (self._take(self.h_ru, rows) * s[:, :-1]) @ self.h_mr_conj_t + self._take(self.h_mu, rows) * s[:, -1:]
+            reflected = (self._take(self.h_ru, rows) * s[:, :-1]) @ self.h_mr_conj_t
+            return reflected + self._take(self.h_mu, rows) * s[:, -1:]
         return np.matmul(self._take(self.b, rows), s[:, :, None])[:, :, 0]
 
     def reflected_adjoint(self, c: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -380,20 +453,12 @@ def _check_inputs(a, b, theta0):
     return a, b, theta0
 
 
-def design_maxmin_batched(a, b, theta0, betas=DEFAULT_BETAS, stage_tol: float = DEFAULT_STAGE_TOL,
-                          stage_iter: int = DEFAULT_STAGE_ITER, max_iter: int = DEFAULT_MAX_ITER,
-                          n_extra_starts: int = 0, gtol: float = 1e-7, chunk_slots: int = 256) -> MaxminResult:
+def design_maxmin_batched(a, b, theta0, options: MaxminOptions = MaxminOptions()) -> MaxminResult:
     """Maximise the worst sampled SINR (P2-mm) of N slots from theta0 (see the module docstring).
 
     a: (N, L+1) signal vectors; b: (N, T, L+1) jammer vectors or a FactoredJamming, both
     noise-normalised (SINR units); theta0: (N, L) start phases (rad), e.g. Algorithm 1's.
-    betas: increasing sharpness stages of the smoothed min. A slot moves to the next stage when
-    one L-BFGS iteration raised F_beta by less than stage_tol log(T+1)/beta (nats; log(T)/beta is
-    the smoothing error), after stage_iter iterations in the stage, or when max|grad| < gtol
-    (1/rad); max_iter caps its iterations over all stages. n_extra_starts: P2.3 solutions against
-    the k samples jamming hardest at theta0, as further starts (each multiplies the cost).
-    chunk_slots: slots solved together; the memory is O(chunk (T + memory L)) a start (no
-    O(L^2) array per slot, nothing O(L^3)).
+    options: the stages, stopping rules, extra starts and chunking (:class:`MaxminOptions`).
 
     The result is never worse than theta0 on the worst of all T samples; slots without signal
     (a = 0), without samples (T = 0) or without IRS (L = 0) keep theta0.
@@ -406,9 +471,9 @@ def design_maxmin_batched(a, b, theta0, betas=DEFAULT_BETAS, stage_tol: float = 
     best = start_worst.copy()
     iterations = np.zeros(n_slots, dtype=int)
     work = np.flatnonzero(start_worst > 0) if (m > 1 and b.shape[1] > 0) else np.zeros(0, dtype=int)
-    k_extra = min(int(n_extra_starts), b.shape[1])
-    for lo in range(0, work.size, int(chunk_slots)):
-        chunk = work[lo:lo + int(chunk_slots)]
+    k_extra = min(int(options.n_extra_starts), b.shape[1])
+    for lo in range(0, work.size, int(options.chunk_slots)):
+        chunk = work[lo:lo + int(options.chunk_slots)]
         starts = [theta0[chunk]]
         if k_extra > 0:
             starts += _harmful_sample_starts(a, b, chunk, s_best[chunk], k_extra)
@@ -424,10 +489,10 @@ def design_maxmin_batched(a, b, theta0, betas=DEFAULT_BETAS, stage_tol: float = 
             row_best[rows[better]] = worst[better]
             x_best[rows[better]] = x_rows[better]
 
-        betas_arr = np.asarray(betas, dtype=float)
+        betas_arr = np.asarray(options.betas, dtype=float)
         x, its = _lbfgs(lambda th, rows, stage: _smoothed(th, a_p[rows], jammer, rows, betas_arr[stage]),
-                        x, on_eval, stage_tol * np.log(b.shape[1] + 1.0) / betas_arr, int(stage_iter), gtol,
-                        int(max_iter))
+                        x, on_eval, options.stage_tol * np.log(b.shape[1] + 1.0) / betas_arr,
+                        int(options.stage_iter), options.gtol, int(options.max_iter))
         np.add.at(iterations, slot_of, its)
         pick = np.argmax(row_best.reshape(len(starts), n_chunk), axis=0)          # best start per slot
         rows = pick * n_chunk + np.arange(n_chunk)
@@ -454,7 +519,8 @@ def _harmful_sample_starts(a, b, chunk, s, k) -> list[np.ndarray]:
     slots = np.repeat(chunk, k)
     v = _sample_vectors(b, slots, top.reshape(-1, 1))[:, 0, :]                # (n k, M)
     a_r = a[slots]
-    eig = np.conj(a_r) - np.conj(v) * (np.sum(v * np.conj(a_r), axis=1) / (1.0 / m + np.sum(np.abs(v) ** 2, axis=1)))[:, None]
+    projection = np.sum(v * np.conj(a_r), axis=1) / (1.0 / m + np.sum(np.abs(v) ** 2, axis=1))
+    eig = np.conj(a_r) - np.conj(v) * projection[:, None]
     candidates = np.stack([aligned_unit_modulus(a_r), project_unit_modulus(eig)])     # (2, n k, M)
     value = np.abs(np.sum(a_r * candidates, axis=2)) ** 2 / (np.abs(np.sum(v * candidates, axis=2)) ** 2 + 1.0)
     s0 = candidates[np.argmax(value, axis=0), np.arange(n * k)]
@@ -489,33 +555,24 @@ def _slot_samples(b_slot, s: np.ndarray, n_samples: int | None):
     return b_slot[idx], idx
 
 
-def maxmin_sdr_bound(a_slot, b_slot, s=None, n_samples: int | None = DEFAULT_BOUND_SAMPLES,
-                     method: str = "charnes_cooper", solver: str = "SCS", solver_options: dict | None = None,
-                     rel_tol: float = 1e-4, dual_solves: int = 20,
-                     dual_beta: float | None = DEFAULT_BETAS[-1]) -> MaxminBound:
+def maxmin_sdr_bound(a_slot, b_slot, s=None, options: MaxminBoundOptions = MaxminBoundOptions()) -> MaxminBound:
     """Upper bound on the (P2-mm) value of one slot by its SDR (module docstring, "Certificate").
 
     a_slot: (L+1,) signal vector; b_slot: (T, L+1) jammer vectors or a one-slot FactoredJamming,
     both noise-normalised. s: (L+1,) the design whose worst samples are kept (default: the
-    signal-aligned phases); n_samples: how many (None: all T; any subset gives a valid bound).
-    method: "charnes_cooper" (one cvxpy SDP), "bisection" (cvxpy, ~20 feasibility SDPs) or
-    "dual" (P2.5 by irs_lib.solvers.phases.ipm for weighted jamming, at most dual_solves solves, the first
-    with the smoothed-min multipliers at s at sharpness dual_beta; None: start from the LP).
-    solver, solver_options: the cvxpy solver and its options (default: phase_sdr's defaults).
-    rel_tol: relative width of the bisection bracket, and of the dual's bound-to-model gap at
-    which it stops.
+    signal-aligned phases). options: the samples kept, the method and its solver
+    (:class:`MaxminBoundOptions`).
     Returns a MaxminBound (value in linear SINR; value_db). Raises SolverError("P2", status) when a
     cvxpy solve is not cp.OPTIMAL.
     """
-    if method not in ("charnes_cooper", "bisection", "dual"):
-        raise ConfigError(f"method must be 'charnes_cooper', 'bisection' or 'dual', got {method!r}")
+    method = options.method
     start_time = time.perf_counter()
     a_slot = np.asarray(a_slot, dtype=complex).reshape(-1)
     m = a_slot.size
     s = aligned_unit_modulus(a_slot) if s is None else np.asarray(s, dtype=complex).reshape(-1)
     if s.size != m or (not isinstance(b_slot, FactoredJamming) and np.shape(b_slot)[-1] != m):
         raise ConfigError("a_slot, b_slot and s must have L+1 entries")
-    vectors, idx = _slot_samples(b_slot, s, n_samples)
+    vectors, idx = _slot_samples(b_slot, s, options.n_samples)
     if vectors.shape[0] == 0 or m == 1:
         # no samples: the max of |a@s|^2 is (sum |a_l|)^2; no IRS: s = [1] (the kept samples' min)
         if vectors.shape[0] == 0:
@@ -525,21 +582,24 @@ def maxmin_sdr_bound(a_slot, b_slot, s=None, n_samples: int | None = DEFAULT_BOU
         return MaxminBound(value, float(linear_to_db(max(value, 1e-300))), idx, method, "closed_form", 0,
                            time.perf_counter() - start_time)
     # the value attained by V = s s^H (or by the aligned phases when better, e.g. no signal at s)
-    s_low = max((s, aligned_unit_modulus(a_slot)), key=lambda x: abs(a_slot @ x) ** 2 / np.max(np.abs(vectors @ x) ** 2 + 1.0))
+    s_low = max((s, aligned_unit_modulus(a_slot)),
+                key=lambda x: abs(a_slot @ x) ** 2 / np.max(np.abs(vectors @ x) ** 2 + 1.0))
     lower = float(abs(a_slot @ s_low) ** 2 / np.max(np.abs(vectors @ s_low) ** 2 + 1.0))
     if not lower > 0:                   # no signal at all
         return MaxminBound(0.0, -np.inf, idx, method, "no_signal", 0, time.perf_counter() - start_time)
     if method == "dual":
-        value, status, solves = _dual_bound(a_slot, vectors, s_low, rel_tol, dual_solves, dual_beta)
+        value, status, solves = _dual_bound(a_slot, vectors, s_low, options.rel_tol, options.dual_solves,
+                                            options.dual_beta)
     else:
         d = float(abs(a_slot @ s_low) ** 2 / lower)       # the worst den there: scaled to 1
         A_s = signal_matrix(a_slot) / (d * lower)
         b_s = vectors / np.sqrt(d)
-        options = _solver_options(solver, solver_options)
+        solver = options.solver
+        solver_options = _solver_options(solver, options.solver_options)
         if method == "charnes_cooper":
-            value_s, status, solves = _charnes_cooper(A_s, b_s, 1.0 / d, solver, options)
+            value_s, status, solves = _charnes_cooper(A_s, b_s, 1.0 / d, solver, solver_options)
         else:
-            value_s, status, solves = _bisection(A_s, b_s, 1.0 / d, solver, options, rel_tol)
+            value_s, status, solves = _bisection(A_s, b_s, 1.0 / d, solver, solver_options, options.rel_tol)
         value = value_s * lower
     return MaxminBound(float(value), float(linear_to_db(value)), idx, method, status, solves,
                        time.perf_counter() - start_time)
@@ -657,24 +717,24 @@ def _dual_bound(a_slot, vectors, s, rel_tol, max_solves, beta=None):
     lam_best, radius = None, 1.0
     cost = np.r_[np.zeros(k), -1.0]
     while solves < max_solves:
-        lp = linprog(cost, A_ub=np.c_[-np.array(cuts), np.ones(len(cuts))], b_ub=np.zeros(len(cuts)),
-                     A_eq=np.r_[np.ones(k), 0.0][None], b_eq=[1.0], bounds=[(0, None)] * k + [(None, None)],
-                     method="highs")
-        if lp.status != 0:
-            raise SolverError("P2", f"linprog status {lp.status}", "max-min SDR dual weights")
-        model = 1.0 / lp.x[-1]                     # lower bound on the SDR value
+        lp_result = linprog(cost, A_ub=np.c_[-np.array(cuts), np.ones(len(cuts))], b_ub=np.zeros(len(cuts)),
+                            A_eq=np.r_[np.ones(k), 0.0][None], b_eq=[1.0], bounds=[(0, None)] * k + [(None, None)],
+                            method="highs")
+        if lp_result.status != 0:
+            raise SolverError("P2", f"linprog status {lp_result.status}", "max-min SDR dual weights")
+        model = 1.0 / lp_result.x[-1]                     # lower bound on the SDR value
         if np.isfinite(best) and best - model <= rel_tol * best:
             break
-        lam = lp.x[:k]
+        lam = lp_result.x[:k]
         if solves == 0 and beta is not None:       # first: the smoothed min's multipliers at s
             den = np.abs(vectors @ s) ** 2 + 1.0                    # alpha_t ~ pi_t / den_t
             lam = np.exp(beta * (np.log(den) - np.log(den.max()))) / den
         elif lam_best is not None:                   # the model's minimiser within a box around the best
-            box = [(max(0.0, l - radius), l + radius) for l in lam_best] + [(None, None)]
-            lp = linprog(cost, A_ub=np.c_[-np.array(cuts), np.ones(len(cuts))], b_ub=np.zeros(len(cuts)),
-                         A_eq=np.r_[np.ones(k), 0.0][None], b_eq=[1.0], bounds=box, method="highs")
-            if lp.status == 0:
-                lam = lp.x[:k]
+            box = [(max(0.0, lam_k - radius), lam_k + radius) for lam_k in lam_best] + [(None, None)]
+            lp_result = linprog(cost, A_ub=np.c_[-np.array(cuts), np.ones(len(cuts))], b_ub=np.zeros(len(cuts)),
+                                A_eq=np.r_[np.ones(k), 0.0][None], b_eq=[1.0], bounds=box, method="highs")
+            if lp_result.status == 0:
+                lam = lp_result.x[:k]
         lam = np.clip(lam, 0.0, None)
         lam /= lam.sum()
         result = solve_p25_ipm(A, (np.conj(vectors).T * lam) @ vectors, 1.0)

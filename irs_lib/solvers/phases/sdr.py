@@ -16,9 +16,10 @@ P2.5 solver of the signature solve(A, B, noise) -> SdrResult.
 Scaling: the caller's A, B and noise may be in watts (~1e-12). Before the solver sees them, B and
 noise are divided by tr(B) + noise (so V_tilde = I / (tr B + noise), k = 1 / (tr B + noise) is
 feasible with entries of size one) and A by that factor times the value of a good feasible point
-(`feasible_lower_bound`), so the scaled optimum is >= 1 and near it. (Scaling by an upper bound such as the pencil eigenvalue lambda_max(A, B + noise/M I) is
-no good: with strong low-rank jamming it exceeds the value by 1e4 and Clarabel then stops
-"optimal" 0.2 % low.) Results are mapped back to the caller's units.
+(`feasible_lower_bound`), so the scaled optimum is >= 1 and near it. (Scaling by an upper bound
+such as the pencil eigenvalue lambda_max(A, B + noise/M I) is no good: with strong low-rank
+jamming it exceeds the value by 1e4 and Clarabel then stops "optimal" 0.2 % low.) Results are
+mapped back to the caller's units.
 
 Derivations: docs/p2_phases.md.
 """
@@ -34,8 +35,8 @@ import cvxpy as cp
 import numpy as np
 
 from irs_lib.core.errors import ConfigError, SolverError
-from irs_lib.solvers.phases.bcd import project_unit_modulus, ratio, signal_matrix
 from irs_lib.solvers.phases.result import SdrResult
+from irs_lib.solvers.phases.unit_modulus import project_unit_modulus, ratio, signal_matrix
 
 #: Default solver options. Clarabel's default gap tolerance 1e-8 stalls ("AlmostSolved", i.e.
 #: optimal_inaccurate) on ~4 % of small instances with a rank-one optimum; at 1e-7 none failed in

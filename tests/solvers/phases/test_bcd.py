@@ -1,26 +1,28 @@
-"""Tests of the exact coordinate ascent for (P2.3) and its helpers."""
+"""Tests of the exact coordinate ascent for (P2.3) and the unit-modulus helpers."""
 
 import numpy as np
 import pytest
 from scipy.linalg import eigh
 from scipy.optimize import minimize
 
+from irs_lib.model.gains import unit_modulus_vector
 from irs_lib.solvers.phases.bcd import (
     ExplicitJamming,
-    aligned_unit_modulus,
     bcd_continue,
     bcd_maximise_ratio,
     best_phase_of_ratio,
     generalised_eigen_start,
+    solve_p23_bcd,
+    solve_p23_bcd_chunked,
+)
+from irs_lib.solvers.phases.sdr import solve_p25_cvxpy
+from irs_lib.solvers.phases.unit_modulus import (
+    aligned_unit_modulus,
     phases_of,
     project_unit_modulus,
     ratio,
     signal_matrix,
-    solve_p23_bcd,
-    solve_p23_bcd_chunked,
-    unit_modulus_vector,
 )
-from irs_lib.solvers.phases.sdr import solve_p25_cvxpy
 
 
 def _rayleigh(rng, n_slots, n_elements, n_samples, jam_scale=0.7):
@@ -81,7 +83,7 @@ def test_exact_update_special_cases():
 def test_bcd_matches_brute_force_on_tiny_rayleigh_instances(n_elements):
     # L = 1 is one exact coordinate step; on L = 2 i.i.d. instances BCD found the global maximum
     # in all seeds tried (on L = 3 i.i.d. instances it stopped at a local maximum in 2 of 120:
-    # L = 3 is tested on line-of-sight instances in test_phases.py)
+    # L = 3 is tested on line-of-sight instances in test_algorithm1.py)
     rng = np.random.default_rng(10 + n_elements)
     a, B = _rayleigh(rng, 6, n_elements, 3)
     result = solve_p23_bcd(a, B, 1.0)

@@ -2,29 +2,32 @@
 
 Instances: the paper's line-of-sight geometry (tests.helpers.instances, IRS-G and IRS-M, a UPA of up to
 4 x 4 elements, jammer samples uniform in the D_m = 20 m ball) and i.i.d. Rayleigh vectors; all
-seeded. The reference is the previous per-slot refinement of irs_lib.solvers.phases.algorithm1 (scipy L-BFGS-B per
-slot, start and sharpness), kept here only for the comparison.
+seeded. The reference is an independent per-slot refinement (scipy L-BFGS-B per slot, start and
+sharpness: tests/solvers/phases/reference_maxmin.py).
 """
 
 import zlib
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize
 
 from irs_lib.config.loading import load_params, params_from_dict
 from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError, SolverError
-from irs_lib.model.gains import factored_link_vectors, link_vectors
+from irs_lib.design.ao import Designer
+from irs_lib.design.initial_trajectory import initial_trajectory
+from irs_lib.model.gains import factored_link_vectors, link_vectors, unit_modulus_vector
 from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.pipeline.sweeps import sweep_points
 from irs_lib.solvers.phases.algorithm1 import design_phases, maxmin_sdr_bounds_bps_hz
-from irs_lib.solvers.phases.bcd import phases_of, solve_p23_bcd, unit_modulus_vector
 from irs_lib.solvers.phases.maxmin import (
+    MaxminBoundOptions,
+    MaxminOptions,
     design_maxmin_batched,
     maxmin_sdr_bound,
     worst_sample_sinr,
 )
+from irs_lib.solvers.phases.settings import P2Settings
 from tests.conftest import PARAMS
 from tests.helpers.instances import (
     IRS_G_M,
@@ -35,10 +38,11 @@ from tests.helpers.instances import (
     paper_system,
     rayleigh_p2_instance,
 )
+from tests.solvers.phases.reference_maxmin import reference_maxmin
 
 
-def _rate(sinr):
-    return np.log2(1.0 + np.asarray(sinr))
+def _rate(sinr_linear):
+    return np.log2(1.0 + np.asarray(sinr_linear))
 
 
 def los_instance(rng, lx=4, lz=4, n_samples=40, irs=IRS_M_M):
@@ -57,59 +61,22 @@ def rayleigh_instance(rng, n_slots, n_elements, n_samples, jam_scale=1.5):
 
 def algorithm1_theta(a, b):
     """Algorithm 1 with "bcd" on noise-normalised data (noise 1): the start of "maxmin"."""
-    return design_phases(a, b, np.ones(len(a)), method="bcd", max_alpha_iterations=10).theta
-
-
-# -- the previous per-slot refinement (reference) -----------------------------------------------
-
-def _reference_objective(theta, a, b, beta):
-    s = unit_modulus_vector(theta)
-    u, w = a @ s, b @ s
-    log_den = np.log(np.abs(w) ** 2 + 1.0)
-    weights = np.exp(beta * (log_den - log_den.max()))
-    smax = log_den.max() + np.log(weights.sum()) / beta
-    weights /= weights.sum()
-    d_signal = -2.0 * np.imag(np.conj(u) * a[:-1] * s[:-1]) / abs(u) ** 2
-    d_den = -2.0 * np.imag((weights / np.exp(log_den) * np.conj(w)) @ b[:, :-1] * s[:-1])
-    return -(np.log(abs(u) ** 2) - smax), -(d_signal - d_den)
-
-
-def _reference_maxmin(a, b, theta0, n_extra_starts=4, betas=(4.0, 16.0, 64.0, 256.0, 1024.0)):
-    """The previous `irs_lib.phases.maxmin_refine`: per slot, from theta0 and the P2.3 solutions
-    against the n_extra_starts hardest samples, scipy L-BFGS-B per sharpness; best worst sample."""
-    s0 = unit_modulus_vector(theta0)
-    best = worst_sample_sinr(a, b, s0)
-    s_best = s0.copy()
-    k = min(n_extra_starts, b.shape[1])
-    top = np.argsort(-np.abs(np.matmul(b, s0[:, :, None])[:, :, 0]) ** 2, axis=1, kind="stable")[:, :k]
-    b_top = b[np.arange(len(a))[:, None], top].reshape(len(a) * k, -1)
-    extra = solve_p23_bcd(np.repeat(a, k, axis=0), np.conj(b_top)[:, :, None] * b_top[:, None, :], 1.0).s
-    starts = np.concatenate([s0[:, None], extra.reshape(len(a), k, -1)], axis=1)
-    for n in range(len(a)):
-        for start in starts[n]:
-            theta = phases_of(start)
-            for beta in betas:
-                theta = minimize(_reference_objective, theta, args=(a[n], b[n], beta), jac=True,
-                                 method="L-BFGS-B", options={"maxiter": 300}).x
-                value = worst_sample_sinr(a[n:n + 1], b[n:n + 1], unit_modulus_vector(theta)[None])[0]
-                if value > best[n]:
-                    best[n], s_best[n] = value, unit_modulus_vector(theta)
-    return s_best, best
+    return design_phases(a, b, np.ones(len(a)), P2Settings(method="bcd", max_alpha_iterations=10)).theta
 
 
 # -- quality ---------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("irs", [IRS_G_M, IRS_M_M], ids=["IRS-G", "IRS-M"])
-def test_matches_or_beats_the_previous_refinement_in_line_of_sight(irs):
+def test_matches_or_beats_the_per_slot_reference_in_line_of_sight(irs):
     a, b = los_instance(np.random.default_rng(20), irs=irs)
     theta0 = algorithm1_theta(a, b)
     fast = design_maxmin_batched(a, b, theta0)                   # default: one start
-    _, reference = _reference_maxmin(a, b, theta0)               # five starts
+    _, reference = reference_maxmin(a, b, theta0)                # five starts
     assert np.all(_rate(fast.worst_sinr) >= _rate(reference) - 1e-4)
     assert np.all(fast.worst_sinr >= fast.start_worst_sinr)
 
 
-def test_matches_the_previous_refinement_on_iid_channels_with_its_starts():
+def test_matches_the_per_slot_reference_on_iid_channels_with_its_starts():
     # (P2-mm) has local maxima here; with the same 4 extra starts the two methods can still end in
     # different ones (the largest loss seen in 72 slots was 1.8e-3 bit/s/Hz), so the per-slot
     # tolerance is 5e-3 and the mean must not be lower
@@ -118,8 +85,8 @@ def test_matches_the_previous_refinement_on_iid_channels_with_its_starts():
     for n_elements, n_samples in ((4, 8), (8, 30), (16, 60)):
         a, b = rayleigh_instance(rng, 4, n_elements, n_samples)
         theta0 = algorithm1_theta(a, b)
-        fast = design_maxmin_batched(a, b, theta0, n_extra_starts=4)
-        _, reference = _reference_maxmin(a, b, theta0)
+        fast = design_maxmin_batched(a, b, theta0, MaxminOptions(n_extra_starts=4))
+        _, reference = reference_maxmin(a, b, theta0)
         fast_rates.append(_rate(fast.worst_sinr))
         reference_rates.append(_rate(reference))
         start_rates.append(_rate(fast.start_worst_sinr))
@@ -151,7 +118,7 @@ def test_agrees_with_brute_force_for_two_elements():
     rng = np.random.default_rng(22)
     instances = [rayleigh_instance(rng, 4, 2, 6, jam_scale=0.8), los_instance(rng, 2, 1, n_samples=20)]
     for a, b in instances:
-        result = design_maxmin_batched(a, b, algorithm1_theta(a, b), n_extra_starts=4)
+        result = design_maxmin_batched(a, b, algorithm1_theta(a, b), MaxminOptions(n_extra_starts=4))
         for n in range(len(a)):
             optimum = _grid_max_min(a[n], b[n])
             assert abs(_rate(result.worst_sinr[n]) - _rate(optimum)) <= 1e-3
@@ -202,13 +169,14 @@ def test_factored_and_dense_jammer_vectors_give_the_same_design():
     factored = factored_link_vectors(system, uav, samples, 1.0 / root)
     assert isinstance(factored, FactoredJamming)
     theta0 = algorithm1_theta(a, dense)
-    one = design_maxmin_batched(a, dense, theta0, n_extra_starts=2)
-    other = design_maxmin_batched(a, factored, theta0, n_extra_starts=2)
+    two_starts = MaxminOptions(n_extra_starts=2)
+    one = design_maxmin_batched(a, dense, theta0, two_starts)
+    other = design_maxmin_batched(a, factored, theta0, two_starts)
     assert np.allclose(one.worst_sinr, other.worst_sinr, rtol=1e-9)
     # chunks of slots and repeated runs give the same result
-    chunked = design_maxmin_batched(a, factored, theta0, n_extra_starts=2, chunk_slots=2)
+    chunked = design_maxmin_batched(a, factored, theta0, MaxminOptions(n_extra_starts=2, chunk_slots=2))
     assert np.allclose(chunked.worst_sinr, other.worst_sinr, rtol=1e-12)
-    assert np.array_equal(design_maxmin_batched(a, factored, theta0, n_extra_starts=2).s, other.s)
+    assert np.array_equal(design_maxmin_batched(a, factored, theta0, two_starts).s, other.s)
 
 
 # -- the certificate -------------------------------------------------------------------------------
@@ -217,17 +185,17 @@ def test_never_exceeds_the_max_min_sdr_bound():
     rng = np.random.default_rng(26)
     (a_los, b_los), (a_iid, b_iid) = los_instance(rng, 2, 2, n_samples=30), rayleigh_instance(rng, 2, 6, 20)
     for a, b in ((a_los[:2], b_los[:2]), (a_iid, b_iid)):
-        result = design_maxmin_batched(a, b, algorithm1_theta(a, b), n_extra_starts=4)
+        result = design_maxmin_batched(a, b, algorithm1_theta(a, b), MaxminOptions(n_extra_starts=4))
         for n in range(len(a)):
-            full = maxmin_sdr_bound(a[n], b[n], result.s[n], n_samples=None)
-            subset = maxmin_sdr_bound(a[n], b[n], result.s[n], n_samples=8)
+            full = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=None))
+            subset = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8))
             assert full.status == "optimal" and full.samples.size == b.shape[1] and subset.samples.size == 8
             assert result.worst_sinr[n] <= full.value * (1 + 1e-6)
             assert subset.value >= full.value * (1 - 1e-5)          # fewer samples: a larger relaxation
             assert full.gap_db(result.worst_sinr[n]) >= -1e-5
-            bisection = maxmin_sdr_bound(a[n], b[n], result.s[n], n_samples=8, method="bisection")
+            bisection = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8, method="bisection"))
             assert bisection.value == pytest.approx(subset.value, rel=1e-3)
-            dual = maxmin_sdr_bound(a[n], b[n], result.s[n], n_samples=8, method="dual")
+            dual = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8, method="dual"))
             assert dual.value >= subset.value * (1 - 1e-5)          # any weights bound the relaxation
 
 
@@ -236,7 +204,7 @@ def test_the_relaxation_is_tight_in_line_of_sight():
     result = design_maxmin_batched(a, b, algorithm1_theta(a, b))
     for n in range(2):
         exact = maxmin_sdr_bound(a[n], b[n], result.s[n])
-        dual = maxmin_sdr_bound(a[n], b[n], result.s[n], method="dual")
+        dual = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(method="dual"))
         assert 0 <= exact.gap_db(result.worst_sinr[n]) <= 0.01
         assert -1e-5 <= dual.gap_db(result.worst_sinr[n]) <= 0.01
 
@@ -245,9 +213,13 @@ def test_the_relaxation_is_tight_in_line_of_sight():
 def test_a_failed_sdr_solve_raises():
     a, b = los_instance(np.random.default_rng(28), 2, 2, n_samples=10)
     with pytest.raises(SolverError):
-        maxmin_sdr_bound(a[0], b[0], solver="SCS", solver_options={"max_iters": 2})
-    with pytest.raises(ConfigError):
-        maxmin_sdr_bound(a[0], b[0], method="nope")
+        maxmin_sdr_bound(a[0], b[0], options=MaxminBoundOptions(solver="SCS", solver_options={"max_iters": 2}))
+    with pytest.raises(ConfigError, match="MaxminBoundOptions.method"):
+        MaxminBoundOptions(method="nope")
+    with pytest.raises(ConfigError, match="MaxminOptions.betas"):
+        MaxminOptions(betas=(16.0, 4.0))
+    with pytest.raises(ConfigError, match="MaxminOptions.chunk_slots"):
+        MaxminOptions(chunk_slots=0)
 
 
 def test_design_phases_records_the_max_min_bound():
@@ -255,8 +227,8 @@ def test_design_phases_records_the_max_min_bound():
     system = paper_system(2, 2, IRS_M_M)
     uav = np.column_stack([UAV_XY_M, np.full(len(UAV_XY_M), 100.0)])
     a, b, noise = los_p2_instance(system, uav, jammer_ball_samples(system, (20,), rng))
-    design = design_phases(a, b, noise, method="maxmin", sdr_slots=[0, 3])
-    paper = design_phases(a, b, noise, method="bcd")
+    design = design_phases(a, b, noise, P2Settings(method="maxmin", sdr_slots=[0, 3]))
+    paper = design_phases(a, b, noise, P2Settings(method="bcd"))
     assert np.all(design.worst_sample_bps_hz >= paper.worst_sample_bps_hz)
     assert np.all(np.isnan(design.sdr_bound_bps_hz[[1, 2, 4]]))
     assert np.all(design.sdr_bound_bps_hz[[0, 3]] >= design.worst_sample_bps_hz[[0, 3]] - 1e-7)
@@ -266,25 +238,19 @@ def test_design_phases_records_the_max_min_bound():
 
 
 def test_algorithm2_records_the_max_min_gap_of_its_phases():
-    from irs_lib.config.loading import load_params
-    from irs_lib.config.resolve import resolve
-    from irs_lib.design.ao import Designer
-    from irs_lib.design.initial_trajectory import initial_trajectory
-    from tests.conftest import PARAMS
-
     params = load_params(PARAMS / "smoke.yaml", ["design.p2_method=maxmin"])
     system = resolve(params)
     designer = Designer(params, system)
     q = initial_trajectory(system, params.design.initial_trajectory)
     p_w = np.full(system.n_slots, system.p_avg_w)
-    theta, pd = designer.phases(q[1:], p_w)
-    assert pd.method == "maxmin" and theta.shape == (system.n_slots, system.n_elements)
-    gap = designer.sdr_gap_db(q[1:], p_w, pd)
+    theta, phase_design = designer.phases(q[1:], p_w)
+    assert phase_design.method == "maxmin" and theta.shape == (system.n_slots, system.n_elements)
+    gap = designer.sdr_gap_db(q[1:], p_w, phase_design)
     # the max-min SDR gap of the worst sample (dB) on the checked slots, not the eq. (12) one
     slots = np.linspace(0, system.n_slots - 1, params.design.sdr_check_slots).round().astype(int)
     a, b = designer._p2_data(q[1:], p_w)
-    bound = maxmin_sdr_bounds_bps_hz(a, b, np.full(system.n_slots, system.noise_w), pd.s, slots)
-    got = pd.worst_sample_bps_hz[slots]
+    bound = maxmin_sdr_bounds_bps_hz(a, b, np.full(system.n_slots, system.noise_w), phase_design.s, slots)
+    got = phase_design.worst_sample_bps_hz[slots]
     assert gap == pytest.approx(np.max(10 * np.log10((2 ** bound - 1) / (2 ** got - 1))), rel=1e-9)
     assert 0.0 <= gap <= 0.05
 
@@ -307,6 +273,6 @@ def test_never_worse_than_eq12_on_the_worst_design_sample_at_the_ablation_points
     uav = np.column_stack([UAV_XY_M, np.full(len(UAV_XY_M), system.uav_height_m)])
     a, b, noise = los_p2_instance(system, uav, jammer_ball_samples(system, (len(uav), 30), rng),
                                   p_w=system.p_avg_w, p_jam_w=system.jammer_power_w)
-    eq12 = design_phases(a, b, noise, method="bcd", max_alpha_iterations=10, rng=np.random.default_rng(0))
-    maxmin = design_phases(a, b, noise, method="maxmin", max_alpha_iterations=10, rng=np.random.default_rng(0))
+    eq12 = design_phases(a, b, noise, P2Settings(method="bcd", max_alpha_iterations=10))
+    maxmin = design_phases(a, b, noise, P2Settings(method="maxmin", max_alpha_iterations=10))
     assert np.all(maxmin.worst_sample_bps_hz >= eq12.worst_sample_bps_hz - 1e-9)

@@ -5,13 +5,8 @@ import pytest
 from scipy.optimize import minimize
 
 from irs_lib.core.errors import SolverError
-from irs_lib.solvers.phases.bcd import (
-    aligned_unit_modulus,
-    ratio,
-    signal_matrix,
-    solve_p23_bcd,
-    unit_modulus_vector,
-)
+from irs_lib.model.gains import unit_modulus_vector
+from irs_lib.solvers.phases.bcd import solve_p23_bcd
 from irs_lib.solvers.phases.sdr import (
     _p25_problem,
     feasible_lower_bound,
@@ -19,6 +14,7 @@ from irs_lib.solvers.phases.sdr import (
     solve_p23_sdr,
     solve_p25_cvxpy,
 )
+from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, ratio, signal_matrix
 
 
 def _instance(rng, n_elements, n_samples, jam_scale=0.7, power_w=1.0):
