@@ -20,6 +20,11 @@ from irs_lib.core.geometry import (
 )
 from irs_lib.model.system import System
 
+# The one tolerance of every admissibility test, metres: it absorbs the rounding of positions computed on the
+# region's boundary (a few units in the last place of coordinates up to ~1e5 m) and nothing more. The certified
+# evaluator projects every position it reports onto the region, so those lie inside up to that rounding.
+ADMISSIBLE_TOL_M = 1e-10
+
 
 def _upper_directions(n: int, rng: np.random.Generator) -> np.ndarray:
     """n unit vectors uniform on the upper half sphere (z >= 0): (n, 3)."""
@@ -54,16 +59,18 @@ class JammerRegion:
     def excludes(self) -> bool:
         return self.irs_m is not None and self.min_irs_distance_m > 0.0
 
-    def in_hemisphere(self, points_m: np.ndarray, tol_m: float = 1e-9) -> np.ndarray:
+    def in_hemisphere(self, points_m: np.ndarray) -> np.ndarray:
+        """Boolean mask (...,): |x - c| <= D_m and x_z >= c_z, each within ADMISSIBLE_TOL_M."""
         rel = np.asarray(points_m, dtype=float) - self.center_m
         r = np.sqrt(np.einsum("...k,...k->...", rel, rel))
-        return (r <= self.radius_m + tol_m) & (rel[..., 2] >= -tol_m)
+        return (r <= self.radius_m + ADMISSIBLE_TOL_M) & (rel[..., 2] >= -ADMISSIBLE_TOL_M)
 
-    def admissible(self, points_m: np.ndarray, tol_m: float = 1e-9) -> np.ndarray:
-        """Boolean mask (...,): inside the hemisphere and at least the minimum distance from the IRS."""
-        ok = self.in_hemisphere(points_m, tol_m)
+    def admissible(self, points_m: np.ndarray) -> np.ndarray:
+        """Boolean mask (...,): inside the hemisphere and at least the minimum distance from the IRS, each
+        within ADMISSIBLE_TOL_M."""
+        ok = self.in_hemisphere(points_m)
         if self.excludes:
-            ok &= distance_m(points_m, self.irs_m) >= self.min_irs_distance_m - tol_m
+            ok &= distance_m(points_m, self.irs_m) >= self.min_irs_distance_m - ADMISSIBLE_TOL_M
         return ok
 
     def project_to_hemisphere(self, points_m: np.ndarray) -> np.ndarray:
@@ -126,7 +133,7 @@ class JammerRegion:
         v = rng.normal(size=(8 * n, 3))
         v /= np.linalg.norm(v, axis=1, keepdims=True)
         pts = self.irs_m + self.min_irs_distance_m * v
-        return pts[self.admissible(pts, tol_m=1e-7)][:n]
+        return pts[self.admissible(pts)][:n]
 
     # -- distances ------------------------------------------------------------------------------
     def closest_distance_m(self, points_m: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from irs_lib.model.jammer import JammerRegion, design_samples
+from irs_lib.model.jammer import ADMISSIBLE_TOL_M, JammerRegion, design_samples
 from tests.conftest import IRS_M, system_for
 
 
@@ -67,3 +67,21 @@ def test_zero_radius_is_the_centre():
     assert np.allclose(pts, reg.center_m)
     _, s = system_for("paper.yaml", "scenario.jammer_radius_m=0")
     assert np.array_equal(design_samples(s, 1000, 1), s.jammer_center_m[None, :])
+
+
+def test_admissibility_has_one_tolerance():
+    """A point beyond the cap, below the base or inside the exclusion ball by half the tolerance is admissible;
+    by twice the tolerance it is refused (and so are exclusion-sphere samples outside the hemisphere)."""
+    reg = _region(irs=IRS_M, rmin=2.0)
+    c, r = reg.center_m, reg.irs_m
+    up = np.array([0.6, 0.0, 0.8])                      # a cap direction away from the IRS
+    for k, ok in ((0.5, True), (2.0, False)):
+        d = k * ADMISSIBLE_TOL_M
+        cap = c + (20.0 + d) * up
+        base = c + np.array([3.0, -4.0, -d])
+        ball = r + (2.0 - d) * np.array([0.0, 1.0, 0.0])
+        assert reg.admissible(np.stack([cap, base, ball])).tolist() == [ok] * 3
+        assert reg.in_hemisphere(np.stack([cap, base])).tolist() == [ok] * 2
+    sph = reg.sample_exclusion_sphere(500, np.random.default_rng(4))
+    rel = sph - c
+    assert np.all(np.linalg.norm(rel, axis=1) <= 20.0 + ADMISSIBLE_TOL_M) and np.all(rel[:, 2] >= -ADMISSIBLE_TOL_M)

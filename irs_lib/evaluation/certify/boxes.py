@@ -12,6 +12,7 @@ import numpy as np
 from irs_lib.model.jammer import JammerRegion
 
 INITIAL_BOXES_PER_RADIUS = 4     # the first partition: cubes of side D_m / 4
+EXACT_STEPS = 10                 # inward steps of a projected point (the last one 2^9 units in the last place)
 
 
 def unit_and_distance(points_m: np.ndarray, origin_m: np.ndarray):
@@ -41,15 +42,58 @@ def meets_region(region: JammerRegion, lo_m: np.ndarray, hi_m: np.ndarray) -> np
     return ok
 
 
+def _outside_exactly(region: JammerRegion, y_m: np.ndarray):
+    """Where the points (P, 3) violate the cap or the exclusion ball with no tolerance, in the arithmetic of
+    :meth:`JammerRegion.admissible`: (beyond the cap (P,), inside the ball (P,))."""
+    rel = y_m - region.center_m
+    beyond = np.sqrt(np.einsum("pk,pk->p", rel, rel)) > region.radius_m
+    if not region.excludes:
+        return beyond, np.zeros(len(y_m), dtype=bool)
+    return beyond, unit_and_distance(y_m, region.irs_m)[1] < region.min_irs_distance_m
+
+
 def project_admissible(region: JammerRegion, x_m: np.ndarray):
     """A nearby admissible point for each x (P, 3): the hemisphere projection, pushed out of the
-    exclusion ball radially. Returns (points (P, 3), ok (P,)); ok is False where the result is not admissible."""
-    y = region.project_to_hemisphere(x_m)
+    exclusion ball radially; a point that already satisfies the region's constraints exactly is kept
+    as it is. Returns (points (P, 3), ok (P,)); ok is False where the result is not admissible.
+
+    The projection rounds, so a projected point can land a few units in the last place beyond the cap or
+    inside the ball; such points are stepped inwards by 1, 2, 4, ... units in the last place of their
+    coordinates (at most EXACT_STEPS steps, far below ADMISSIBLE_TOL_M) until they satisfy the
+    constraints exactly, so that an admissible result lies in the region itself, not only within the
+    tolerance of :meth:`JammerRegion.admissible`.
+    """
+    rel = x_m - region.center_m
+    r = np.sqrt(np.einsum("pk,pk->p", rel, rel))
+    in_hemisphere = (r <= region.radius_m) & (rel[:, 2] >= 0.0)
+    y = np.where(in_hemisphere[:, None], x_m, region.project_to_hemisphere(x_m))
     if region.excludes:
         u, d = unit_and_distance(y, region.irs_m)
         inside = d < region.min_irs_distance_m
         y = np.where(inside[:, None], region.irs_m + region.min_irs_distance_m * u, y)
+    ok = region.admissible(y)
+    ulp = np.spacing(np.max(np.abs(y), axis=1))
+    for step in range(EXACT_STEPS):
+        beyond, inside = _outside_exactly(region, y)
+        beyond, inside = beyond & ok, inside & ok
+        if not np.any(beyond | inside):
+            break
+        shift = 2.0**step * ulp
+        u_c, d_c = unit_and_distance(y[beyond], region.center_m)
+        y[beyond] = region.center_m + u_c * (d_c - shift[beyond])[:, None]
+        if np.any(inside):
+            u_r, d_r = unit_and_distance(y[inside], region.irs_m)
+            y[inside] = region.irs_m + u_r * (d_r + shift[inside])[:, None]
     return y, region.admissible(y)
+
+
+def onto_region(region: JammerRegion, x_m: np.ndarray):
+    """Candidate positions (P, 3) made exactly admissible: those admissible within the region's tolerance
+    are projected onto it (:func:`project_admissible`, the identity on points already inside), the others
+    are returned unchanged. Returns (points (P, 3), admissible (P,))."""
+    ok = region.admissible(x_m)
+    y, _ = project_admissible(region, x_m)
+    return np.where(ok[:, None], y, x_m), ok
 
 
 def initial_boxes(region: JammerRegion):

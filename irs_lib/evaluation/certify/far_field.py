@@ -288,16 +288,11 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
     ub_taylor = np.where(np.isfinite(ub_taylor), ub_taylor, np.inf)
     ub = np.minimum(ub_env, ub_taylor) + ROUNDING_ALLOWANCE * scale
 
-    # incumbent: the centre where admissible, else a projection (evaluated separately)
+    # incumbent: the centre where it lies in the region, else its projection onto it (evaluated separately)
     g_point = t.gain(model)
-    point = x0.copy()
-    centre_ok = model.region.admissible(x0)
-    g_point[~centre_ok] = -np.inf
-    need = np.nonzero(~centre_ok)[0]
-    if len(need):
-        y, ok = project_admissible(model.region, x0[need])
-        sel = need[ok]
-        if len(sel):
-            g_point[sel] = point_terms(model, slot[sel], y[ok], gradient=False).gain(model)
-            point[sel] = y[ok]
+    point, ok = project_admissible(model.region, x0)
+    g_point[~ok] = -np.inf
+    sel = np.nonzero(ok & np.any(point != x0, axis=1))[0]
+    if len(sel):
+        g_point[sel] = point_terms(model, slot[sel], point[sel], gradient=False).gain(model)
     return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irs_lib.core.errors import ConfigError
-from irs_lib.evaluation.certify.boxes import project_admissible
+from irs_lib.evaluation.certify.boxes import onto_region, project_admissible
 from irs_lib.evaluation.certify.far_field import FarFieldGain
 from irs_lib.evaluation.certify.gain_bound import GainBound
 from irs_lib.evaluation.certify.rates import SlotRates
@@ -87,27 +87,32 @@ def default_seeds(region: JammerRegion, settings: CertifySettings) -> np.ndarray
 
 def slot_seeds(problem: Problem, seed_points_m) -> np.ndarray:
     """Seeds per slot, (N, K + 1, 3): the given ((K, 3) for all slots or (N, K, 3)) or default ones,
-    plus each slot's closest admissible point to its UAV. Inadmissible seeds are evaluated as -inf."""
+    plus each slot's closest admissible point to its UAV. Seeds admissible within the region's tolerance
+    are projected onto the region (:func:`onto_region`); the others are evaluated as -inf."""
     region, n = problem.region, problem.n_slots
     if seed_points_m is None:
-        default = default_seeds(region, problem.settings)
+        default = onto_region(region, default_seeds(region, problem.settings))[0]
         seeds = np.broadcast_to(default, (n,) + default.shape)
     else:
         seeds = np.asarray(seed_points_m, dtype=float)
         if seeds.ndim == 2 and seeds.shape[1] == 3:
-            seeds = np.broadcast_to(seeds, (n,) + seeds.shape)
-        elif not (seeds.ndim == 3 and seeds.shape[0] == n and seeds.shape[2] == 3):
+            seeds = np.broadcast_to(onto_region(region, seeds)[0], (n,) + seeds.shape)
+        elif seeds.ndim == 3 and seeds.shape[0] == n and seeds.shape[2] == 3:
+            seeds = onto_region(region, seeds.reshape(-1, 3))[0].reshape(seeds.shape)
+        else:
             raise ConfigError(f"seed_points_m: expected (K, 3) or ({n}, K, 3) positions, got shape {seeds.shape}")
     closest, _ = project_admissible(region, problem.uav_m)
     return np.concatenate([seeds, closest[:, None, :]], axis=1)
 
 
 def static_seeds(problem: Problem, seed_points_m) -> np.ndarray:
-    """The admissible seeds of the static search, (K', 3): the given (K, 3) or the default ones."""
+    """The admissible seeds of the static search, (K', 3): the given (K, 3) or the default ones, those
+    admissible within the region's tolerance, projected onto the region (:func:`onto_region`)."""
     if seed_points_m is None:
         seeds = default_seeds(problem.region, problem.settings)
     else:
         seeds = np.asarray(seed_points_m, dtype=float)
         if seeds.ndim != 2 or seeds.shape[1] != 3:
             raise ConfigError(f"seed_points_m: expected (K, 3) positions, got shape {seeds.shape}")
-    return seeds[problem.region.admissible(seeds)]
+    points, ok = onto_region(problem.region, seeds)
+    return points[ok]

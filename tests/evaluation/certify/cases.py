@@ -83,3 +83,14 @@ def small_case():
     rates = np.concatenate([rates_of(system, p, g0, channel_gain(system, uav, theta, part))
                             for part in np.array_split(grid, 20)], axis=1)              # (3, M)
     return system, (uav, theta, p, g0), grid, rates
+
+
+def region_excess_m(region, x_m):
+    """How far each position (P, 3) lies outside the region, metres (<= 0 inside): the largest of
+    |x - c| - D_m, c_z - x_z and rho_0 - |x - r|, in the arithmetic of JammerRegion.admissible."""
+    rel = np.asarray(x_m, dtype=float) - region.center_m
+    excess = np.maximum(np.sqrt(np.einsum("pk,pk->p", rel, rel)) - region.radius_m, -rel[:, 2])
+    if region.excludes:
+        d = np.sqrt(np.einsum("pk,pk->p", x_m - region.irs_m, x_m - region.irs_m))
+        excess = np.maximum(excess, region.min_irs_distance_m - d)
+    return excess

@@ -9,6 +9,7 @@ import pytest
 from irs_lib.evaluation.certify.boxes import initial_boxes, meets_region, project_admissible, split_octants
 from irs_lib.model.jammer import JammerRegion
 from tests.conftest import IRS_M
+from tests.evaluation.certify.cases import region_excess_m
 
 
 @pytest.mark.parametrize("centre, radius", [((250.3, 50.1, 0.0), 17.3), ((250.0, 50.0, 0.0), 20.0),
@@ -58,3 +59,20 @@ def test_projection_is_admissible_and_keeps_admissible_points(rng):
     assert ok.mean() > 0.95 and np.all(region.admissible(proj[ok]))
     inside = region.admissible(pts)
     np.testing.assert_allclose(proj[inside], pts[inside], rtol=0, atol=4 * np.spacing(300.0))   # c + (x - c) rounds
+
+
+def test_projected_points_satisfy_the_constraints_exactly(rng):
+    """Points beyond the cap, below the base and inside the exclusion ball (IRS-M, rho_0 = 2 m) project onto
+    points that satisfy every constraint with no tolerance."""
+    region = JammerRegion(np.array([250.3, 50.1, 0.0]), 17.3, np.array(IRS_M), 2.0)
+    dirs = rng.normal(size=(3000, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    pts = np.concatenate([region.center_m + dirs * rng.uniform(17.3, 30.0, (3000, 1)),
+                          region.irs_m + dirs * rng.uniform(0.0, 2.0, (3000, 1)),
+                          region.center_m + dirs * 17.3, region.irs_m + dirs * 2.0])
+    y, ok = project_admissible(region, pts)
+    assert ok.mean() > 0.9
+    assert np.all(region_excess_m(region, y[ok]) <= 0.0)
+    inside = region.sample_volume(500, rng)                      # already in the region: left as they are
+    inside = inside[region_excess_m(region, inside) <= 0.0]
+    assert np.array_equal(project_admissible(region, inside)[0], inside)
