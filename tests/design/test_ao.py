@@ -44,8 +44,10 @@ def test_the_design_side_objective_is_the_sampled_evaluators_on_the_final_triple
     certified = evaluate(res.solution, s, params.evaluation)
     assert certified.method == "certified" and res.evaluation.method == "sampled"
     # the sampled search's worst is a real position's rate, so it is never below the certified lower bound
+    # (up to rounding); the certified worst is within its bracket of that lower bound in every slot
+    bracket = params.evaluation.certify_tolerance_bps_hz
     assert certified.rate_per_slot_worst_lower_bound_bps_hz <= res.evaluation.rate_per_slot_worst_bps_hz + 1e-12
-    assert np.all(certified.slot_worst_rate_bps_hz - 1e-3 - 1e-12 <= res.evaluation.slot_worst_rate_bps_hz)
+    assert np.all(certified.slot_worst_rate_bps_hz - bracket - 1e-12 <= res.evaluation.slot_worst_rate_bps_hz)
 
 
 def test_the_acceptance_seed_changes_the_design_not_the_reported_evaluation(tmp_path):

@@ -9,7 +9,8 @@ from tests.conftest import system_for
 
 
 @pytest.mark.parametrize("scheme, extra", [
-    ("proposed", []), ("no_irs", ["scenario.irs=null"]), ("non_robust", []), ("straight_line", []), ("random_phases", []),
+    ("proposed", []), ("no_irs", ["scenario.irs=null"]), ("non_robust", []), ("straight_line", []),
+    ("random_phases", []),
 ])
 def test_every_scheme_runs_and_is_feasible(scheme, extra):
     params, s = system_for("smoke.yaml", f"design.scheme={scheme}", *extra)
@@ -32,10 +33,14 @@ def test_every_scheme_runs_and_is_feasible(scheme, extra):
 
 
 def test_robust_design_beats_the_non_robust_one_on_the_worst_case():
+    """The reported per-slot worst rates are certified to lie within a bracket above the true ones
+    (evaluation.certify_tolerance_bps_hz), so the comparison allows that bracket."""
     params, _ = system_for("smoke.yaml")
     robust = run_scheme(params).metrics()
-    naive = run_scheme(params.model_copy(update={"design": params.design.model_copy(update={"scheme": "non_robust"})})).metrics()
-    assert robust["rate_per_slot_worst_bps_hz"] >= naive["rate_per_slot_worst_bps_hz"] - 1e-9
+    non_robust = params.model_copy(update={"design": params.design.model_copy(update={"scheme": "non_robust"})})
+    naive = run_scheme(non_robust).metrics()
+    bracket = params.evaluation.certify_tolerance_bps_hz
+    assert robust["rate_per_slot_worst_bps_hz"] >= naive["rate_per_slot_worst_bps_hz"] - bracket
 
 
 def test_same_parameters_same_numbers():

@@ -1,4 +1,7 @@
-"""Tests of the phase design entry point (P2, Algorithm 1) on synthetic line-of-sight and i.i.d. data."""
+"""Tests of the phase design entry point (P2, Algorithm 1) on synthetic line-of-sight and i.i.d. data.
+
+Tolerances: tests/solvers/phases/tolerances.py.
+"""
 
 import numpy as np
 import pytest
@@ -26,6 +29,7 @@ from tests.helpers.instances import (
     paper_system,
     rayleigh_p2_instance,
 )
+from tests.solvers.phases.tolerances import CLARABEL_REL, IPM_REL, ROUNDING_BPS_HZ, sinr
 
 
 def los_instance(rng, lx=4, lz=4, n_samples=20, irs=IRS_G_M, p_w=1.0, p_jam_w=1.0):
@@ -53,10 +57,10 @@ def _brute_force_max(a, B, points_per_phase):
 def test_bcd_reaches_the_sdr_bound_on_line_of_sight(irs):
     a, b, noise = los_instance(np.random.default_rng(0), irs=irs)
     design = design_phases(a, b, noise, P2Settings(method="bcd", sdr_slots=range(len(a))))
-    sinr = 2.0 ** design.objective_bps_hz - 1
-    bound = 2.0 ** design.sdr_bound_bps_hz - 1
-    assert np.all(sinr <= bound * (1 + 2e-6))
-    assert np.all(10 * np.log10(bound / sinr) <= 0.01)
+    achieved = sinr(design.objective_bps_hz)
+    bound = sinr(design.sdr_bound_bps_hz)                 # P2.5 by Clarabel (bound_method "sdr")
+    assert np.all(achieved <= bound * (1 + CLARABEL_REL))
+    assert np.all(10 * np.log10(bound / achieved) <= 0.01)
 
 
 @pytest.mark.parametrize("shape", [(1, 2), (1, 3)])
@@ -72,8 +76,8 @@ def test_bcd_and_sdr_match_brute_force_on_tiny_line_of_sight(shape):
         sdr = solve_p25_cvxpy(signal_matrix(a_n[n]), B[n], 1.0)
         s = recover_unit_modulus(sdr.V, signal_matrix(a_n[n]), B[n], 1.0, 20, rng)
         recovered = ratio(s, signal_matrix(a_n[n]), B[n], 1.0)
-        assert sdr.value >= grid_best * (1 - 2e-6)                  # a bound
-        assert bcd.value[n] >= grid_best * (1 - 1e-9)               # no grid point is better
+        assert sdr.value >= grid_best * (1 - CLARABEL_REL)         # a bound, to Clarabel's accuracy
+        assert bcd.value[n] >= grid_best * (1 - 1e-9)               # no grid point is better (its tol)
         assert recovered >= grid_best * (1 - 1e-9)
         assert bcd.value[n] == pytest.approx(sdr.value, rel=1e-5)   # tight here
 
@@ -104,7 +108,7 @@ def test_algorithm1_improves_on_its_starting_point():
     a_n, b_n = a / np.sqrt(noise)[:, None], b / np.sqrt(noise)[:, None, None]
     B = weighted_jamming_matrix(b_n, bcd.alpha)
     aligned = np.log2(1 + ratio(align.s, signal_matrix(a_n), B, 1.0))
-    assert np.all(bcd.objective_bps_hz >= aligned - 1e-12)
+    assert np.all(bcd.objective_bps_hz >= aligned - ROUNDING_BPS_HZ)
     assert np.mean(bcd.objective_bps_hz - aligned) > 1e-3
     assert np.mean(bcd.objective_bps_hz) > np.mean(random.objective_bps_hz)
 
@@ -122,7 +126,7 @@ def test_outputs_are_consistent_with_the_raw_data():
     assert np.allclose(design.objective_bps_hz, expected, rtol=1e-10)
     assert np.allclose(design.worst_sample_bps_hz, worst, rtol=1e-10)
     assert np.allclose(worst_sample_rate_bps_hz(a, b, noise, design.s), worst, rtol=1e-10)
-    assert np.all(design.worst_sample_bps_hz <= design.objective_bps_hz + 1e-12)
+    assert np.all(design.worst_sample_bps_hz <= design.objective_bps_hz + ROUNDING_BPS_HZ)
     assert np.all(np.isnan(design.sdr_bound_bps_hz)) and design.time_s > 0
 
 
@@ -141,7 +145,8 @@ def test_maxmin_is_never_worse_than_algorithm1_on_the_worst_sample():
     for a, b, noise in instances:
         paper = design_phases(a, b, noise, P2Settings(method="bcd", max_alpha_iterations=10))
         maxmin = design_phases(a, b, noise, P2Settings(method="maxmin", max_alpha_iterations=10))
-        assert np.all(maxmin.worst_sample_bps_hz >= paper.worst_sample_bps_hz)
+        # never worse by construction; the rates are recomputed from phases that went through angle()
+        assert np.all(maxmin.worst_sample_bps_hz >= paper.worst_sample_bps_hz - ROUNDING_BPS_HZ)
         gains.append(maxmin.worst_sample_bps_hz - paper.worst_sample_bps_hz)
     # on i.i.d. channels with many samples the alpha-weighted design leaves a lot on the table
     assert np.mean(gains[0]) > 0.1
@@ -205,7 +210,7 @@ def test_sdr_method_matches_bcd_and_records_bounds():
     bcd = design_phases(a, b, noise, P2Settings(method="bcd"))
     assert np.allclose(sdr.objective_bps_hz, bcd.objective_bps_hz, rtol=1e-5)
     assert np.all(np.isfinite(sdr.sdr_bound_bps_hz))
-    assert np.all(sdr.objective_bps_hz <= sdr.sdr_bound_bps_hz + 1e-6)
+    assert np.all(sinr(sdr.objective_bps_hz) <= sinr(sdr.sdr_bound_bps_hz) * (1 + CLARABEL_REL))
 
 
 def test_sdr_fast_dispatch():
@@ -214,7 +219,7 @@ def test_sdr_fast_dispatch():
     fast = design_phases(a, b, noise, P2Settings(method="sdr_fast"), rng=np.random.default_rng(0))
     bcd = design_phases(a, b, noise, P2Settings(method="bcd"))
     assert np.allclose(fast.objective_bps_hz, bcd.objective_bps_hz, rtol=1e-5)
-    assert np.all(fast.objective_bps_hz <= fast.sdr_bound_bps_hz + 1e-6)
+    assert np.all(sinr(fast.objective_bps_hz) <= sinr(fast.sdr_bound_bps_hz) * (1 + IPM_REL))
 
 
 def test_bcd_reaches_the_sdr_bound_at_l100():
@@ -222,10 +227,10 @@ def test_bcd_reaches_the_sdr_bound_at_l100():
     for irs in (IRS_G_M, IRS_M_M):
         a, b, noise = los_instance(np.random.default_rng(16), 10, 10, irs=irs)
         design = design_phases(a, b, noise, P2Settings(method="bcd", sdr_slots=range(len(a)), bound_method="sdr_fast"))
-        sinr = 2.0 ** design.objective_bps_hz - 1
-        bound = 2.0 ** design.sdr_bound_bps_hz - 1
-        assert np.all(sinr <= bound * (1 + 1e-6))
-        assert np.all(10 * np.log10(bound / sinr) <= 0.01)
+        achieved = sinr(design.objective_bps_hz)
+        bound = sinr(design.sdr_bound_bps_hz)             # certified by the IPM
+        assert np.all(achieved <= bound * (1 + IPM_REL))
+        assert np.all(10 * np.log10(bound / achieved) <= 0.01)
 
 
 def test_invalid_inputs_raise():
@@ -275,7 +280,8 @@ def test_without_jamming_samples_every_method_aligns():
         design = design_phases(a, b, noise, P2Settings(method=method, sdr_slots=[0]))
         assert np.allclose(design.objective_bps_hz, optimum, rtol=1e-9), method
         assert np.allclose(design.worst_sample_bps_hz, optimum, rtol=1e-9), method
-        assert design.sdr_bound_bps_hz[0] == pytest.approx(optimum[0], rel=1e-6)
+        # the recorded bound: P2.5 by Clarabel ("sdr"; also bound_method "sdr"), closed form for "maxmin"
+        assert sinr(design.sdr_bound_bps_hz[0]) == pytest.approx(sinr(optimum[0]), rel=CLARABEL_REL)
 
 
 def test_a_slot_without_signal_keeps_valid_phases():

@@ -1,4 +1,7 @@
-"""Tests of the exact coordinate ascent for (P2.3) and the unit-modulus helpers."""
+"""Tests of the exact coordinate ascent for (P2.3) and the unit-modulus helpers.
+
+Tolerances: tests/solvers/phases/tolerances.py.
+"""
 
 import numpy as np
 import pytest
@@ -23,6 +26,7 @@ from irs_lib.solvers.phases.unit_modulus import (
     ratio,
     signal_matrix,
 )
+from tests.solvers.phases.tolerances import CLARABEL_REL, ROUNDING_REL
 
 
 def _rayleigh(rng, n_slots, n_elements, n_samples, jam_scale=0.7):
@@ -102,7 +106,7 @@ def test_bcd_is_monotone_and_keeps_unit_modulus():
     previous = ratio(s, A, B, 1.0)
     for _ in range(15):
         result = bcd_maximise_ratio(a, B, 1.0, s, tol=0.0, max_sweeps=1)
-        assert np.all(result.value >= previous * (1 - 1e-12))
+        assert np.all(result.value >= previous * (1 - ROUNDING_REL))
         assert np.allclose(np.abs(result.s), 1.0, atol=1e-14)
         assert np.all(result.s[:, -1] == 1.0)
         assert np.allclose(result.value, ratio(result.s, A, B, 1.0), rtol=1e-12)
@@ -119,7 +123,7 @@ def test_bcd_never_exceeds_the_sdr_bound():
     for n in range(len(a)):
         bound = solve_p25_cvxpy(signal_matrix(a[n]), B[n], 1.0).value
         # Clarabel (gap tolerance 1e-7) stops up to ~1e-6 below the true SDR optimum
-        assert result.value[n] <= bound * (1 + 2e-6)
+        assert result.value[n] <= bound * (1 + CLARABEL_REL)
 
 
 def test_starting_points():
@@ -138,10 +142,11 @@ def test_starting_points():
         assert quotient == pytest.approx(top, rel=1e-10)
         assert np.allclose(generalised_eigen_start(a[n:n + 1], B[n:n + 1], noise)[0],
                            project_unit_modulus(x), atol=1e-12)
-    # the solver starts from the better candidate, so it is never below either start
+    # the solver starts from the better candidate and never decreases, so it is never below either
+    # start (up to the rounding of two different evaluations of the ratio)
     result = solve_p23_bcd(a, B, noise)
     for start in (aligned_unit_modulus(a), generalised_eigen_start(a, B, noise)):
-        assert np.all(result.value >= ratio(start, signal_matrix(a), B, noise))
+        assert np.all(result.value >= ratio(start, signal_matrix(a), B, noise) * (1 - ROUNDING_REL))
 
 
 def test_phase_helpers_round_trip():

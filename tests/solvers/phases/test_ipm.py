@@ -2,12 +2,16 @@
 
 References are written here independently: P2.5 and its dual D2.5 in cvxpy (Clarabel, SCS), brute
 force over the phases for n = 2, the closed form for B = 0, and random unit-modulus points.
+Two values of the IPM, or one against an exact reference, agree to IPM_REL: each is a certified
+upper bound within 10 tol of its primal value when the status is "optimal"
+(tests/solvers/phases/tolerances.py).
 """
 
 import cvxpy as cp
 import numpy as np
 import pytest
 
+from benchmarks.bench_p2 import run, summary_table
 from irs_lib.solvers.phases.ipm import (
     _certificate,
     _jamming_floor,
@@ -18,8 +22,9 @@ from irs_lib.solvers.phases.ipm import (
     solve_p25_ipm_certified,
 )
 from tests.helpers.instances import blas_threads, los_instance, rayleigh_instance
+from tests.solvers.phases.tolerances import IPM_REL, IPM_TOL
 
-TOL = 1e-9
+TOL = IPM_TOL
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -109,7 +114,7 @@ def test_agrees_with_clarabel_and_scs(case, solved):
     d_scs = cvxpy_d25(A, B, noise, "SCS", eps=1e-10, max_iters=200_000)
     for ref in (v_clar, v_scs, d_scs):
         assert abs(ref - res.value) <= 1e-6 * res.value
-    assert abs(v_scs - res.value) <= 1e-8 * res.value  # SCS at eps 1e-10 is tighter still
+    assert abs(v_scs - res.value) <= IPM_REL * res.value  # SCS at eps 1e-10 is tighter still
     # any feasible V of the other solvers stays below the certified bound
     for V in (V_clar, V_scs):
         assert ratio(A, B, noise, V) <= res.value * (1 + 1e-12)
@@ -177,7 +182,7 @@ def test_scaling_invariance(scale):
         ref = solve_p25_ipm(A, B, noise)
         scaled = solve_p25_ipm(A * scale, B * scale, noise * scale)
         assert scaled.status == "optimal"
-        assert scaled.value == pytest.approx(ref.value, rel=TOL)
+        assert scaled.value == pytest.approx(ref.value, rel=IPM_REL)
         assert scaled.k * scale == pytest.approx(ref.k, rel=1e-6)
 
 
@@ -189,7 +194,7 @@ def test_no_jamming_closed_form():
         noise = 10.0 ** rng.uniform(-3, 3)
         res = solve_p25_ipm(np.outer(a.conj(), a), np.zeros((n, n)), noise)
         assert res.status == "optimal"
-        assert res.value == pytest.approx(np.sum(np.abs(a)) ** 2 / noise, rel=3 * TOL)
+        assert res.value == pytest.approx(np.sum(np.abs(a)) ** 2 / noise, rel=IPM_REL)
         s = np.exp(-1j * np.angle(a))
         assert np.linalg.norm(res.V - np.outer(s, s.conj())) <= 1e-3 * n
 
@@ -220,7 +225,7 @@ def test_two_elements_brute_force():
         best = float(f(np.array(0.5 * (lo + hi))))
         res = solve_p25_ipm(A, B, noise)
         assert res.status == "optimal"
-        assert res.value == pytest.approx(best, rel=1e-8)
+        assert res.value == pytest.approx(best, rel=IPM_REL)
 
 
 def test_ritz_and_eigen_step_rules_agree():
@@ -230,7 +235,7 @@ def test_ritz_and_eigen_step_rules_agree():
         (r_ritz,), _ = solve_p25_ipm_certified(A, B, noise, step_rule="ritz")
         (r_eig,), _ = solve_p25_ipm_certified(A, B, noise, step_rule="eig")
         assert r_ritz.status == r_eig.status == "optimal"
-        assert r_ritz.value == pytest.approx(r_eig.value, rel=3 * TOL)
+        assert r_ritz.value == pytest.approx(r_eig.value, rel=IPM_REL)
         assert r_ritz.duality_gap <= 10 * TOL
 
 
@@ -246,7 +251,7 @@ def test_batch_equals_single_and_is_deterministic():
     for i, (Ai, Bi, ni) in enumerate(cases):
         single = solve_p25_ipm(Ai, Bi, ni)
         assert batch[i].status == single.status == "optimal"
-        assert batch[i].value == pytest.approx(single.value, rel=3 * TOL)
+        assert batch[i].value == pytest.approx(single.value, rel=IPM_REL)
         assert again[i].value == batch[i].value
         np.testing.assert_array_equal(again[i].V, batch[i].V)
 
@@ -300,8 +305,6 @@ def test_regimes_all_certified_optimal():
 
 def test_benchmark_smoke():
     """benchmarks.bench_p2.run on one tiny L: every solver present, same values to solver accuracy."""
-    from benchmarks.bench_p2 import run, summary_table
-
     df = run(Ls=(4,), n_slots=1, repeats=1)
     assert {"clarabel", "scs", "ipm", "ipm_batch"} <= set(df.solver)
     assert (df[df.solver.str.startswith("ipm")].statuses == "optimal").all()

@@ -3,7 +3,7 @@
 Instances: the paper's line-of-sight geometry (tests.helpers.instances, IRS-G and IRS-M, a UPA of up to
 4 x 4 elements, jammer samples uniform in the D_m = 20 m ball) and i.i.d. Rayleigh vectors; all
 seeded. The reference is an independent per-slot refinement (scipy L-BFGS-B per slot, start and
-sharpness: tests/solvers/phases/reference_maxmin.py).
+sharpness: tests/solvers/phases/reference_maxmin.py). Tolerances: tests/solvers/phases/tolerances.py.
 """
 
 import zlib
@@ -39,6 +39,17 @@ from tests.helpers.instances import (
     rayleigh_p2_instance,
 )
 from tests.solvers.phases.reference_maxmin import reference_maxmin
+from tests.solvers.phases.tolerances import (
+    IPM_GAP_DB,
+    IPM_REL,
+    ROUNDING_BPS_HZ,
+    SCS_GAP_DB,
+    SCS_REL,
+    sinr,
+)
+
+#: The bisection's bracket width (relative) and the dual bound's stopping gap to its model.
+BOUND_REL_TOL = MaxminBoundOptions().rel_tol
 
 
 def _rate(sinr_linear):
@@ -190,23 +201,28 @@ def test_never_exceeds_the_max_min_sdr_bound():
             full = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=None))
             subset = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8))
             assert full.status == "optimal" and full.samples.size == b.shape[1] and subset.samples.size == 8
-            assert result.worst_sinr[n] <= full.value * (1 + 1e-6)
-            assert subset.value >= full.value * (1 - 1e-5)          # fewer samples: a larger relaxation
-            assert full.gap_db(result.worst_sinr[n]) >= -1e-5
+            # SCS values: each within SCS_REL of its relaxation's optimum
+            assert result.worst_sinr[n] <= full.value * (1 + SCS_REL)
+            assert full.gap_db(result.worst_sinr[n]) >= SCS_GAP_DB
+            assert subset.value >= full.value * (1 - 2 * SCS_REL)     # fewer samples: a larger relaxation
+            # the bisection's bracket is BOUND_REL_TOL wide (relative), its feasibility tests by SCS
             bisection = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8, method="bisection"))
-            assert bisection.value == pytest.approx(subset.value, rel=1e-3)
+            assert bisection.value == pytest.approx(subset.value, rel=BOUND_REL_TOL + SCS_REL)
+            # any weights bound the relaxation; the dual's value is certified by the IPM
             dual = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(n_samples=8, method="dual"))
-            assert dual.value >= subset.value * (1 - 1e-5)          # any weights bound the relaxation
+            assert dual.value >= subset.value * (1 - SCS_REL - IPM_REL)
 
 
 def test_the_relaxation_is_tight_in_line_of_sight():
+    """The bound is at most 0.01 dB above the design, and below it by no more than its solver's
+    accuracy: SCS_GAP_DB for the Charnes-Cooper SDP (SCS), IPM_GAP_DB for the dual bound (IPM)."""
     a, b = los_instance(np.random.default_rng(27), 2, 2, n_samples=30)
     result = design_maxmin_batched(a, b, algorithm1_theta(a, b))
     for n in range(2):
         exact = maxmin_sdr_bound(a[n], b[n], result.s[n])
         dual = maxmin_sdr_bound(a[n], b[n], result.s[n], MaxminBoundOptions(method="dual"))
-        assert 0 <= exact.gap_db(result.worst_sinr[n]) <= 0.01
-        assert -1e-5 <= dual.gap_db(result.worst_sinr[n]) <= 0.01
+        assert SCS_GAP_DB <= exact.gap_db(result.worst_sinr[n]) <= 0.01
+        assert IPM_GAP_DB <= dual.gap_db(result.worst_sinr[n]) <= 0.01
 
 
 @pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
@@ -229,11 +245,14 @@ def test_design_phases_records_the_max_min_bound():
     a, b, noise = los_p2_instance(system, uav, jammer_ball_samples(system, (20,), rng))
     design = design_phases(a, b, noise, P2Settings(method="maxmin", sdr_slots=[0, 3]))
     paper = design_phases(a, b, noise, P2Settings(method="bcd"))
-    assert np.all(design.worst_sample_bps_hz >= paper.worst_sample_bps_hz)
+    # never worse by construction; the rates are recomputed from phases that went through angle()
+    assert np.all(design.worst_sample_bps_hz >= paper.worst_sample_bps_hz - ROUNDING_BPS_HZ)
     assert np.all(np.isnan(design.sdr_bound_bps_hz[[1, 2, 4]]))
-    assert np.all(design.sdr_bound_bps_hz[[0, 3]] >= design.worst_sample_bps_hz[[0, 3]] - 1e-7)
+    # the recorded bound (bound_method "sdr": the Charnes-Cooper SDP by SCS) and the dual one (IPM)
+    recorded = sinr(design.sdr_bound_bps_hz[[0, 3]])
+    assert np.all(recorded >= sinr(design.worst_sample_bps_hz[[0, 3]]) * (1 - SCS_REL))
     fast = maxmin_sdr_bounds_bps_hz(a, b, noise, design.s, [0, 3])
-    assert np.all(fast >= design.sdr_bound_bps_hz[[0, 3]] - 1e-6)
+    assert np.all(sinr(fast) >= recorded * (1 - SCS_REL - IPM_REL))
     assert np.all(fast - design.worst_sample_bps_hz[[0, 3]] <= 1e-3)
 
 
@@ -251,8 +270,8 @@ def test_algorithm2_records_the_max_min_gap_of_its_phases():
     a, b = designer._p2_data(q[1:], p_w)
     bound = maxmin_sdr_bounds_bps_hz(a, b, np.full(system.n_slots, system.noise_w), phase_design.s, slots)
     got = phase_design.worst_sample_bps_hz[slots]
-    assert gap == pytest.approx(np.max(10 * np.log10((2 ** bound - 1) / (2 ** got - 1))), rel=1e-9)
-    assert 0.0 <= gap <= 0.05
+    assert gap == pytest.approx(np.max(10 * np.log10(sinr(bound) / sinr(got))), rel=1e-9)
+    assert IPM_GAP_DB <= gap <= 0.05                 # the dual bound (IPM), certified
 
 
 def _ablation_systems():
@@ -275,4 +294,5 @@ def test_never_worse_than_eq12_on_the_worst_design_sample_at_the_ablation_points
                                   p_w=system.p_avg_w, p_jam_w=system.jammer_power_w)
     eq12 = design_phases(a, b, noise, P2Settings(method="bcd", max_alpha_iterations=10))
     maxmin = design_phases(a, b, noise, P2Settings(method="maxmin", max_alpha_iterations=10))
-    assert np.all(maxmin.worst_sample_bps_hz >= eq12.worst_sample_bps_hz - 1e-9)
+    # never worse by construction; the rates are recomputed from phases that went through angle()
+    assert np.all(maxmin.worst_sample_bps_hz >= eq12.worst_sample_bps_hz - ROUNDING_BPS_HZ)

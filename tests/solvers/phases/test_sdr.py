@@ -1,4 +1,7 @@
-"""Tests of the SDR (P2.5) through cvxpy and of the rank-one recovery."""
+"""Tests of the SDR (P2.5) through cvxpy and of the rank-one recovery.
+
+Tolerances: tests/solvers/phases/tolerances.py.
+"""
 
 import numpy as np
 import pytest
@@ -15,6 +18,7 @@ from irs_lib.solvers.phases.sdr import (
     solve_p25_cvxpy,
 )
 from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, ratio, signal_matrix
+from tests.solvers.phases.tolerances import CLARABEL_REL, ROUNDING_REL
 
 
 def _instance(rng, n_elements, n_samples, jam_scale=0.7, power_w=1.0):
@@ -49,7 +53,7 @@ def test_sdr_bounds_brute_force_and_recovery_matches_it(n_elements):
         a, B = _instance(rng, n_elements, 3)
         optimum = _brute_force(a, B, 1.0, points_per_phase=128 if n_elements < 3 else 64)
         result = solve_p25_cvxpy(signal_matrix(a), B, 1.0)
-        assert result.value >= optimum * (1 - 2e-6)
+        assert result.value >= optimum * (1 - CLARABEL_REL)
         s = recover_unit_modulus(result.V, signal_matrix(a), B, 1.0, 20, rng)
         assert ratio(s, signal_matrix(a), B, 1.0) == pytest.approx(optimum, rel=1e-5)
         assert result.value == pytest.approx(optimum, rel=1e-5)
@@ -67,7 +71,7 @@ def test_result_satisfies_p25_in_caller_units():
     assert np.real(np.trace(B @ V_tilde)) + result.k * noise == pytest.approx(1.0, rel=1e-6)
     assert np.real(np.trace(signal_matrix(a) @ V_tilde)) == pytest.approx(result.value, rel=1e-6)
     assert result.duality_gap < 1e-6
-    assert result.value >= feasible_lower_bound(signal_matrix(a), B, noise) * (1 - 1e-7)
+    assert result.value >= feasible_lower_bound(signal_matrix(a), B, noise) * (1 - CLARABEL_REL)
     # the bound is a property of the SINR: the same slot in SINR units gives the same value
     unit = solve_p25_cvxpy(signal_matrix(a) / noise, B / noise, 1.0)
     assert unit.value == pytest.approx(result.value, rel=1e-6)
@@ -81,7 +85,7 @@ def test_clarabel_and_scs_agree_at_l16():
         clarabel = solve_p25_cvxpy(signal_matrix(a), B, noise, solver="CLARABEL")
         scs = solve_p25_cvxpy(signal_matrix(a), B, noise, solver="SCS")
         assert clarabel.value == pytest.approx(scs.value, rel=1e-5)
-        assert clarabel.value >= feasible_lower_bound(signal_matrix(a), B, noise)
+        assert clarabel.value >= feasible_lower_bound(signal_matrix(a), B, noise) * (1 - CLARABEL_REL)
 
 
 def test_problem_is_dpp_and_built_once_per_size():
@@ -104,7 +108,7 @@ def test_recovery_of_a_rank_one_matrix_and_determinism():
     s2 = recover_unit_modulus(noisy_V, signal_matrix(a), B, 1.0, 50, np.random.default_rng(9))
     s0 = recover_unit_modulus(noisy_V, signal_matrix(a), B, 1.0, 0, None)
     assert np.array_equal(s1, s2)
-    assert ratio(s1, signal_matrix(a), B, 1.0) >= ratio(s0, signal_matrix(a), B, 1.0)
+    assert ratio(s1, signal_matrix(a), B, 1.0) >= ratio(s0, signal_matrix(a), B, 1.0) * (1 - ROUNDING_REL)
 
 
 def test_batched_sdr_matches_bcd_on_tight_slots():
@@ -115,7 +119,7 @@ def test_batched_sdr_matches_bcd_on_tight_slots():
     s, results = solve_p23_sdr(a, B, 1.0, 10, rng)
     bcd = solve_p23_bcd(a, B, 1.0)
     values = ratio(s, signal_matrix(a), B, 1.0)
-    assert np.all(values <= np.array([r.value for r in results]) * (1 + 2e-6))
+    assert np.all(values <= np.array([r.value for r in results]) * (1 + CLARABEL_REL))
     assert np.allclose(values, bcd.value, rtol=1e-5)
     assert np.all(values >= ratio(aligned_unit_modulus(a), signal_matrix(a), B, 1.0) * (1 - 1e-9))
 
