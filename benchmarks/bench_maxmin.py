@@ -22,7 +22,10 @@ IPM of irs_lib.solvers.phases.ipm, 32 samples). --ao also runs Algorithm 2
 Both P2 designs use the settings Algorithm 2 uses (irs_lib.design.settings.p2_settings).
 --large-slots n times one max-min refinement at L = 32 x 32 = 1024 on n slots, from the aligned
 phases (Algorithm 1 is not run at that size: its factored weighted matrix caches T L^2 outer
-products, 16 GiB at T = 1000, L = 1024).
+products, 16 GiB at T = 1000, L = 1024). --kernels times, at IRS-M, one evaluation of the smoothed
+min for all N slots (amplitudes and gradient, :mod:`irs_lib.solvers.phases.maxmin`) and the
+outer-product table of B that P2 computes once per run and B of all slots from it
+(:class:`irs_lib.model.jamming_samples.FactoredJamming`).
 Timings are wall times on one BLAS thread (the least of --repeats runs where cheap); the load
 average is printed because other processes share the machine.
 """
@@ -46,8 +49,15 @@ from irs_lib.design.schemes import run_scheme
 from irs_lib.design.settings import p2_settings
 from irs_lib.model.gains import factored_link_vectors, link_vectors
 from irs_lib.model.jammer import design_samples
+from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.solvers.phases.algorithm1 import design_phases
-from irs_lib.solvers.phases.maxmin import MaxminBoundOptions, design_maxmin_batched, maxmin_sdr_bound
+from irs_lib.solvers.phases.maxmin import (
+    MaxminBoundOptions,
+    _Jammer,
+    _smoothed,
+    design_maxmin_batched,
+    maxmin_sdr_bound,
+)
 from irs_lib.solvers.phases.unit_modulus import aligned_unit_modulus, phases_of
 from tests.solvers.phases.reference_maxmin import reference_maxmin
 
@@ -164,6 +174,26 @@ def bench_large(args):
     # sample outer products (16 GiB at T = 1000, L = 1024) and holds (N, L+1, L+1) matrices.
 
 
+def bench_kernels(args):
+    a, b, noise, params = p2_instance(DEPLOYMENTS["IRS-M"])
+    n, t, m = b.shape
+    a_n, b_n = a / np.sqrt(noise)[:, None], b.scaled(1.0 / np.sqrt(noise))
+    theta = phases_of(aligned_unit_modulus(a_n))
+    rows = np.arange(n)
+    jammer = _Jammer(b_n, rows)
+    beta = np.full(n, 64.0)
+    _, t_eval = least_time(lambda: _smoothed(theta, a_n, jammer, rows, beta), max(args.repeats, 20))
+    print(f"\nKernels at IRS-M, N = {n}, L = {m - 1}, T = {t}   (load average {os.getloadavg()[0]:.2f})")
+    print(f"  smoothed min, value and gradient of all slots: {1e3 * t_eval:.2f} ms (least of {max(args.repeats, 20)})")
+    fresh = lambda: FactoredJamming(b.f_mr, b.h_ru, b.h_mu, 1.0)            # noqa: E731 - an empty table cache
+    _, t_table = least_time(lambda: fresh()._outer_products(), args.repeats)
+    print(f"  outer-product table of B (T x L^2), computed once a run: {t_table:.2f} s (least of {args.repeats})")
+    alpha = np.full((n, t), 1.0 / t)
+    b.weighted_matrix(alpha)                                                   # the table, once
+    _, t_matrix = least_time(lambda: b.weighted_matrix(alpha), args.repeats)
+    print(f"  B of all slots from the table, one (N, T) x (T, L^2) product: {t_matrix:.2f} s (least of {args.repeats})")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--deployments", nargs="*", default=list(DEPLOYMENTS), choices=list(DEPLOYMENTS))
@@ -172,7 +202,11 @@ def main(argv=None) -> int:
     parser.add_argument("--gap-slots", type=int, default=3, help="slots whose max-min SDR gap is computed")
     parser.add_argument("--ao", action="store_true", help="also time Algorithm 2 with bcd and maxmin")
     parser.add_argument("--large-slots", type=int, default=0, help="slots of the L = 1024 run (0: skip)")
+    parser.add_argument("--kernels", action="store_true", help="only time the smoothed min and the outer-product table")
     args = parser.parse_args(argv)
+    if args.kernels:
+        bench_kernels(args)
+        return 0
     for name in args.deployments:
         bench_deployment(name, DEPLOYMENTS[name], args)
     if args.large_slots > 0:

@@ -177,8 +177,8 @@ def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, s
     without forming the array (far-field channels, the system's cascade convention).
 
     outer_cache: an optional list that calls with the same transmitters share, so that the
-    slot-independent table of outer products of B (:meth:`FactoredJamming._outer_products`) is
-    computed once for all of them (0.4 s a call at L = 100, T = 10^3)."""
+    slot-independent table of outer products of B (:meth:`FactoredJamming._outer_products`, T x L^2
+    entries) is computed once for all of them."""
 
     uav = np.asarray(uav_m, dtype=float)
     tx = np.asarray(tx_m, dtype=float)

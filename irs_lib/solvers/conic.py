@@ -6,8 +6,8 @@ variables, p parameter entries (the last column is the constant). Before a solve
 each second-order cone interleaved, the zero cone negated) by one sparse product
 R @ A.reshape(m, (n+1)(p+1)). scipy's sparse product keeps work arrays as long as the number of
 columns, (n+1)(p+1); when both the variables and the parameters grow with N (P3.4: about 25 N of
-each) that is O(N^2) memory and time for a tensor with O(N) non-zeros: 2.7 GB and 11 s at N = 200,
-measured (tracemalloc, cvxpy 1.9.3, scipy sparse).
+each) that is O(N^2) memory and time for a tensor with O(N) non-zeros (the measured cost:
+docs/algorithm2.md, "Measured costs").
 
 R is a signed permutation (one entry +-1 per column: identity for the linear and semidefinite cones,
 -1 for the zero cone, a row interleaving for the other cones), so R applied to A only moves each

@@ -3,15 +3,14 @@
 
 Compiled by cvxpy's COO backend and formatted for Clarabel by :mod:`irs_lib.solvers.conic`: with
 Parameters of length N, the SCIPY backend's row selections (the LMI's stacking) and cvxpy's stock
-cone formatting each cost O(N^2) time and memory (the LMI alone 28 s at N = 1000; 2.7 GB at
-N = 200, measured); both are O(N) this way, with bit-identical solver data.
+cone formatting each cost O(N^2) time and memory; both are O(N) this way, with bit-identical
+solver data.
 
 What stays superlinear is Clarabel's own solve: it splits each 4x4 LMI into three 2x2 cones
-(chordal decomposition), and its iterations then cost about N^1.7 (one solve, 14 iterations:
-0.05, 0.13, 0.39, 1.9 s at N = 100, 200, 400, 1000; the factorisation is not the cause, qdldl and
-faer take the same time). ``chordal_decomposition_enable=False`` solves the undecomposed LMIs in
-linear time (0.09, 0.20, 0.56 s at N = 200, 400, 1000) but moves the solutions by ~1e-7
-(relative, the smoke sweep's metrics), so the default is kept.
+(chordal decomposition), and its iterations then cost about N^1.7 (the factorisation is not the
+cause, qdldl and faer take the same time). ``chordal_decomposition_enable=False`` solves the
+undecomposed LMIs in time linear in N but moves the solutions by ~1e-7 (relative, the smoke
+sweep's metrics), so the default is kept. Measured times: docs/algorithm2.md, "Measured costs".
 """
 
 from __future__ import annotations
