@@ -43,7 +43,8 @@ def cascade_factor(system: System, h_xr: np.ndarray) -> np.ndarray:
         return np.conj(h_xr)
     if system.cascade_convention == "physical":
         return h_xr
-    raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, got {system.cascade_convention!r}")
+    raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, "
+                      f"got {system.cascade_convention!r}")
 
 
 def phases_for_convention(system: System, theta: np.ndarray, convention: str) -> np.ndarray:

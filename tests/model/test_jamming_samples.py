@@ -35,7 +35,8 @@ def test_factored_form_equals_the_explicit_vectors(rng, convention):
     sv = np.exp(1j * rng.uniform(0, 2 * np.pi, size=(len(uav), dense.shape[2])))
     assert np.allclose(sample_powers(fac, sv), sample_powers(dense, sv), rtol=1e-12)
     alpha = rng.uniform(size=dense.shape[:2])
-    assert np.allclose(weighted_jamming_matrix(fac, alpha), weighted_jamming_matrix(dense, alpha), rtol=1e-12, atol=1e-30)
+    assert np.allclose(weighted_jamming_matrix(fac, alpha), weighted_jamming_matrix(dense, alpha),
+                       rtol=1e-12, atol=1e-30)
     idx = np.array([4, 1])
     assert np.allclose(fac[idx].dense(), dense[idx])
 
@@ -83,11 +84,11 @@ def test_weighted_operator_equals_the_explicit_matrix(rng):
     assert np.allclose(op.diagonal(), np.real(np.diagonal(B, axis1=1, axis2=2)), rtol=1e-12)
     assert np.allclose(op.quadratic_form(s), quadratic_form(s, B), rtol=1e-12)
     assert np.allclose(op.start(s), quadratic_form(s, B), rtol=1e-12)
-    for l in (0, 3, 1):
-        assert np.allclose(op.coordinate(l), np.conj(np.einsum("nij,nj->ni", B, s)[:, l]), rtol=1e-11)
-        delta = np.exp(1j * rng.uniform(0, 2 * np.pi, len(B))) - s[:, l]
-        op.move(l, delta)
-        s[:, l] += delta
+    for element in (0, 3, 1):
+        assert np.allclose(op.coordinate(element), np.conj(np.einsum("nij,nj->ni", B, s)[:, element]), rtol=1e-11)
+        delta = np.exp(1j * rng.uniform(0, 2 * np.pi, len(B))) - s[:, element]
+        op.move(element, delta)
+        s[:, element] += delta
     assert np.allclose(op.coordinate(2), np.conj(np.einsum("nij,nj->ni", B, s)[:, 2]), rtol=1e-11)
 
 
