@@ -42,10 +42,9 @@ from irs_lib.evaluation.evaluate import evaluate, slot_worst_case
 from irs_lib.io import atomic
 from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
-from irs_lib.pipeline.ablations import CHANNEL_MODEL_SWEEPS, channel_model_sweep
+from irs_lib.pipeline.channel_model_cache import CHANNEL_MODEL_SWEEPS, channel_model_sweep
 from irs_lib.pipeline.report import write_report
 from irs_lib.pipeline.sweeps import (
-    last_run_counts,
     reevaluate_min_distance,
     run_sweep,
     write_summary,
@@ -118,14 +117,15 @@ def cmd_solve(args) -> int:
 def cmd_sweep(args) -> int:
     params = load_params(args.params, args.overrides, base=args.base)
     t0 = time.perf_counter()
-    rows = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
+    run = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
+    rows = run.rows
     write_summary(rows, args.summary)
     if args.min_distance_csv:
         extra = reevaluate_min_distance(params, args.out)
         atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
-    damaged = last_run_counts["damaged"]
-    print(f"{params.name}: {len(rows)} points ({last_run_counts['computed']} computed, {last_run_counts['reused']} reused; "
+    damaged = run.damaged
+    print(f"{params.name}: {len(rows)} points ({run.computed} computed, {run.reused} reused; "
           f"{len(damaged)} damaged{': ' + ', '.join(damaged) if damaged else ''}; "
           f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), {time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0

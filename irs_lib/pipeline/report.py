@@ -1,7 +1,7 @@
 """The report: one self-contained HTML page (figures embedded) written from the result files.
 
 Sections: the paper's claims with the numbers that decide them and computed verdicts
-(:mod:`irs_lib.pipeline.claims`), the figures, where the noise- and jamming-limited regimes lie, what
+(:mod:`irs_lib.analysis.claims`), the figures, where the noise- and jamming-limited regimes lie, what
 robustness buys, the assumptions table (generated from ``params/``), per-run solver statuses,
 iterations, wall times and SDR gaps, the deviations from the printed paper, and the environment.
 """
@@ -22,11 +22,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 
-from irs_lib.config.loading import load_params
-from irs_lib.core.units import w_to_dbm
-from irs_lib.io import atomic
-from irs_lib.pipeline.ablations import (
+from irs_lib.analysis.ablations import (
     ABLATIONS,
     ablation_sentence,
     ablations_from_results,
@@ -35,15 +33,19 @@ from irs_lib.pipeline.ablations import (
     claims_sentence,
     search_excess,
 )
-from irs_lib.pipeline.claims import VERDICT_COLOR, all_claims
-from irs_lib.pipeline.claims_map import claims_map_from_results, holding_ranges
-from irs_lib.pipeline.mechanisms import (
+from irs_lib.analysis.claims import all_claims
+from irs_lib.analysis.claims_map import claims_map_from_results, holding_ranges
+from irs_lib.analysis.mechanisms import (
     above_gn_m,
     context_from_results,
     jamming_noise_crossover_dbm,
     mechanisms,
 )
-from irs_lib.pipeline.results import read_csv, read_json, read_point, read_summary
+from irs_lib.analysis.vocabulary import VERDICT_COLOR
+from irs_lib.config.loading import load_params
+from irs_lib.core.units import w_to_dbm
+from irs_lib.io import atomic
+from irs_lib.io.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
     ("fig2_trajectories", "Fig. 2: UAV trajectories (D_m = 0 left, D_m = 20 m right)"),
@@ -51,14 +53,16 @@ FIGURES = [
     ("fig4_rate_vs_L", "Fig. 4: rate versus the number of IRS elements L"),
     ("convergence", "Convergence of Algorithm 2 (Fig. 2 runs)"),
     ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
-    ("claims_map", "The paper's claims over every regime point: verdict per claim and p_m (Fig. 2, 3 claims) or L (Fig. 4)"),
+    ("claims_map", "The paper's claims over every regime point: verdict per claim and p_m (Fig. 2, 3 claims) or L "
+                   "(Fig. 4)"),
     ("ablations", "Ablations of the paper's choices: max-min phases, robustness along p_m, the cascade convention, the "
                   "spherical-wave channel"),
 ]
 SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
-PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc", "rerun-sdk", "dask", "distributed"]
+PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc",
+            "rerun-sdk", "dask", "distributed"]
 
 
 def _table(df: pd.DataFrame, cls: str = "") -> str:
@@ -92,7 +96,7 @@ def assumptions_table(params_dir: str | Path) -> pd.DataFrame:
             continue
         p = load_params(f)
         flat = _flatten(p.model_dump(mode="json"))
-        own = __import__("yaml").safe_load(f.read_text()).get("assumptions", {}) or {}
+        own = yaml.safe_load(f.read_text()).get("assumptions", {}) or {}
         for path, reason in own.items():
             rows.append({"file": f.name, "parameter": path, "value": json.dumps(flat.get(path)), "reason": reason})
     return pd.DataFrame(rows)
@@ -152,9 +156,9 @@ def regime_note(results_dir: Path) -> str:
     above_gn = above_gn_m(s)
     d = float(np.linalg.norm(above_gn - s.jammer_center_m))
     pm_star_dbm = float(jamming_noise_crossover_dbm(s, above_gn))
-    return (f"With the UAV above the GN ({d:.0f} m from the jammer's centre) the direct jamming p_m rho / d^2 equals the "
-            f"noise power {float(w_to_dbm(s.noise_w)):.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link is "
-            f"noise-limited, above it jamming-limited. The Fig. 3 axis spans {ok['jammer_power_dbm'].min():g} to "
+    return (f"With the UAV above the GN ({d:.0f} m from the jammer's centre) the direct jamming p_m rho / d^2 equals "
+            f"the noise power {float(w_to_dbm(s.noise_w)):.1f} dBm at p_m = {pm_star_dbm:.1f} dBm: below it the link "
+            f"is noise-limited, above it jamming-limited. The Fig. 3 axis spans {ok['jammer_power_dbm'].min():g} to "
             f"{ok['jammer_power_dbm'].max():g} dBm.")
 
 
@@ -171,7 +175,8 @@ def _md_table_to_html(md: str) -> str:
 
 
 def environment_table() -> pd.DataFrame:
-    rows = [{"package": "python", "version": sys.version.split()[0]}, {"package": "platform", "version": platform.platform()}]
+    rows = [{"package": "python", "version": sys.version.split()[0]},
+            {"package": "platform", "version": platform.platform()}]
     for p in PACKAGES:
         try:
             rows.append({"package": p, "version": metadata.version(p)})
@@ -187,13 +192,15 @@ def provenance(repo_dir: str | Path = ".") -> dict[str, str]:
 
     def git(*args) -> str:
         try:
-            return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, timeout=30, check=True).stdout.strip()
+            return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, timeout=30,
+                                  check=True).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return ""
 
     commit = git("rev-parse", "HEAD") or "unknown (not a git checkout)"
     # what DVC itself rewrites while the pipeline runs (dvc.lock, the outputs' .gitignore files) is not a change
-    dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!dvc.lock", ":!**/.gitignore", ":!.gitignore")
+    dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!dvc.lock", ":!**/.gitignore",
+                ":!.gitignore")
     lock = repo / LOCK_FILE
     return {
         "git commit": commit + (" (with uncommitted changes)" if dirty else ""),
@@ -214,12 +221,12 @@ def reproduce_one_number(results_dir: Path) -> str:
         return ""
     row = ok.iloc[0]
     point = results_dir.name + "/fig2/" + str(row["point"])
-    return (f"<p>Every rate is recomputed from a saved design by the evaluator. For the Fig. 2 point "
-            f"<code>{html.escape(str(row['label']))}</code> at D_m = {row['jammer_radius_m']:g} m:</p>"
-            f"<pre>python -m irs_lib evaluate {html.escape(point)}</pre>"
-            f"<p>prints the metrics as JSON, among them <code>rate_per_slot_worst_bps_hz</code> = "
-            f"{row['rate_per_slot_worst_bps_hz']:.6g} and <code>rate_nominal_bps_hz</code> = {row['rate_nominal_bps_hz']:.6g} "
-            f"(this page's numbers); <code>python -m irs_lib check {html.escape(point)}</code> checks every constraint.</p>")
+    return ("<p>Every rate is recomputed from a saved design by the evaluator. For the Fig. 2 point "
+            f"<code>{html.escape(str(row['label']))}</code> at D_m = {row['jammer_radius_m']:g} m:</p><pre>python -m "
+            f"irs_lib evaluate {html.escape(point)}</pre><p>prints the metrics as JSON, among them "
+            f"<code>rate_per_slot_worst_bps_hz</code> = {row['rate_per_slot_worst_bps_hz']:.6g} and "
+            f"<code>rate_nominal_bps_hz</code> = {row['rate_nominal_bps_hz']:.6g} (this page's numbers); <code>python "
+            f"-m irs_lib check {html.escape(point)}</code> checks every constraint.</p>")
 
 
 def claims_map_section(results_dir: Path) -> str:
@@ -248,25 +255,26 @@ PAIR_COLUMNS = ["scheme", "jammer_radius_m", "jammer_power_dbm", "n_elements", "
 
 
 def ablations_section(results_dir: Path) -> str:
-    """The ablations of the paper's choices (:mod:`irs_lib.pipeline.ablations`): per ablation a computed
+    """The ablations of the paper's choices (:mod:`irs_lib.analysis.ablations`): per ablation a computed
     sentence, the paired points and, where it changes a claim's points, the claim decided again; the
     cascade trajectories' shift; the spherical-wave re-evaluation with every flagged design."""
     ab = ablations_from_results(results_dir)
     if all(p is None for p in ab.pairs.values()) and ab.channel_models is None:
         return ""
     out = ["<h2>Ablations of the paper's choices (figure: ablations)</h2>",
-           "<p>Each ablation is a sweep of its own (<code>params/ablation_*.yaml</code>: a figure's file with one choice "
-           "changed) compared point by point with the figure's design it changes; the rate is the per-slot worst case, "
-           "with its certified lower bound where the evaluator certifies it. A row's verdict tests the relation in the "
-           "section's title in the claims' vocabulary. docs/ablations.md explains each.</p>"]
+           "<p>Each ablation is a sweep of its own (<code>params/ablation_*.yaml</code>: a figure's file with one "
+           "choice changed) compared point by point with the figure's design it changes; the rate is the per-slot "
+           "worst case, with its certified lower bound where the evaluator certifies it. A row's verdict tests the "
+           "relation in the section's title in the claims' vocabulary. docs/ablations.md explains each.</p>"]
     for a in ABLATIONS:
         pairs = ab.pairs.get(a.name)
         if pairs is None:
             continue
-        out += [f"<h3>{html.escape(a.title)}</h3>", f"<p>{html.escape(ablation_sentence(pairs, a))} Columns: reference = "
-                f"{html.escape(a.reference_name)}, ablation = {html.escape(a.ablation_name)}; verdict of "
-                f"&quot;{html.escape(a.ablation_name)} {html.escape(a.expect)} {html.escape(a.reference_name)}&quot;; the true "
-                "difference lies in [difference_low, difference_high] by the two designs' lower bounds.</p>"]
+        out += [f"<h3>{html.escape(a.title)}</h3>",
+                f"<p>{html.escape(ablation_sentence(pairs, a))} Columns: reference = {html.escape(a.reference_name)}, "
+                f"ablation = {html.escape(a.ablation_name)}; verdict of &quot;{html.escape(a.ablation_name)} "
+                f"{html.escape(a.expect)} {html.escape(a.reference_name)}&quot;; the true difference lies in "
+                "[difference_low, difference_high] by the two designs' lower bounds.</p>"]
         out.append(_table(pairs[[c for c in PAIR_COLUMNS if c in pairs]]) if len(pairs) else "<p>no paired points</p>")
         claims = ab.claims.get(a.name)
         if claims is not None and len(claims):
@@ -276,9 +284,9 @@ def ablations_section(results_dir: Path) -> str:
                     _table(claims[["claim", "design", "statement", "smallest_margin", "largest_margin"]])]
         if a.name == "cascade":
             excess = search_excess(ab.channel_models)[0] if ab.channel_models is not None else float("nan")
-            out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is derived "
-                       "for the paper's convention); their lower bound is that evaluator's coarse one (the sum of the path "
-                       "amplitudes), so no verdict here is certified"
+            out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is "
+                       "derived for the paper's convention); their lower bound is that evaluator's coarse one (the sum "
+                       "of the path amplitudes), so no verdict here is certified"
                        + (f"; on the figures' far-field designs the same search finds worst cases at most {excess:.4f} "
                           "bit/s/Hz above the certified ones" if excess == excess else "") + ".</p>")
         if a.name == "cascade" and ab.shift is not None:
@@ -288,8 +296,8 @@ def ablations_section(results_dir: Path) -> str:
         pts = channel_model_points(ab.channel_models)
         out += ["<h3>Model validity: every final design under the exact spherical-wave channel</h3>",
                 f"<p>{html.escape(channel_model_summary(ab.channel_models))} The designs are not recomputed: each is "
-                "evaluated as it was designed (far field), under the channel with each element's own distance, amplitude "
-                "and phase. Designs that differ by more than 5 % in some rate:</p>"]
+                "evaluated as it was designed (far field), under the channel with each element's own distance, "
+                "amplitude and phase. Designs that differ by more than 5 % in some rate:</p>"]
         flagged = pts[pts["differs"] != ""] if len(pts) else pts
         out.append(_table(flagged) if len(flagged) else "<p>none</p>")
     return "\n".join(out)
@@ -309,17 +317,22 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         claims_html = claims_html.replace(f"<td>{v}</td>", f'<td class="verdict" style="background:{col}">{v}</td>')
     counts = ct["verdict"].value_counts().to_dict() if len(ct) else {}
     parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>IRS-assisted UAV under jamming: reproduction report</title>",
-        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}table{border-collapse:collapse;"
-        "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee;text-align:left}"
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>IRS-assisted UAV under jamming: reproduction "
+        "report</title>",
+        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse;font-size:0.85em;margin:1em 0}"
+        "td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee;text-align:left}"
         "img{max-width:100%;border:1px solid #ddd}figure{margin:1.5em 0}.missing{color:#b00}</style></head><body>",
-        "<h1>Robust trajectory and communication design in IRS-assisted UAV communication under jamming: reproduction report</h1>",
+        "<h1>Robust trajectory and communication design in IRS-assisted UAV communication under jamming: reproduction "
+        "report</h1>",
         "<p>Every number on this page was computed by the pipeline from the result files: rates are the certified "
         "evaluator's, recomputed from each final design (q, p, theta) with the true channel model. Unless an axis says "
-        "otherwise the rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer position, "
-        "found by branch and bound and certified to within the stated tolerance (the lower bound beside it).</p>",
+        "otherwise the rate is the <b>per-slot worst-case</b> rate: for each slot the worst admissible jammer "
+        "position, found by branch and bound and certified to within the stated tolerance (the lower bound beside "
+        "it).</p>",
         "<table class='provenance'>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
-                                               for k, v in provenance(Path(params_dir).resolve().parent).items()) + "</table>",
+                                               for k, v in provenance(Path(params_dir).resolve().parent).items())
+        + "</table>",
         "<h2>The paper's claims</h2>",
         f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}.</p>",
         claims_html,
@@ -343,13 +356,15 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         parts += ["<h2>Noise- and jamming-limited regimes</h2>", f"<p>{html.escape(note)}</p>"]
     if (results_dir / "robustness.csv").is_file():
         rb = read_summary(results_dir / "robustness.csv")
-        cols = [c for c in ["label", "status", "rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
+        cols = [c for c in ["label", "status", "rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz",
+                            "rate_per_slot_worst_lower_bound_bps_hz",
                             "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz", "rate_mc_p05_bps_hz"] if c in rb]
         parts += ["<h2>What robustness buys (D_m = 20 m)</h2>", _table(rb[cols])]
     if (results_dir / MIN_DISTANCE_CSV).is_file():
         md = read_csv(results_dir / MIN_DISTANCE_CSV)
         if len(md):
-            cols = [c for c in ["label", "min_irs_distance_m", "rate_per_slot_worst_bps_hz", "rate_per_slot_worst_lower_bound_bps_hz",
+            cols = [c for c in ["label", "min_irs_distance_m", "rate_per_slot_worst_bps_hz",
+                                "rate_per_slot_worst_lower_bound_bps_hz",
                                 "rate_static_worst_bps_hz"] if c in md]
             parts += ["<h3>Worst cases versus the minimum admissible jammer-IRS distance</h3>", _table(md[cols])]
     parts.append(ablations_section(results_dir))

@@ -2,10 +2,11 @@
 
 ``run_sweep`` computes the points a figure needs, in parallel (local processes by default, or a Dask
 distributed cluster when a scheduler address is given), and reuses a point whose directory already
-holds a result for exactly the same resolved parameters and algorithm code (its ``key.json``). DVC
-decides when a figure's sweep stage must run; the key decides which of its points must be recomputed,
-so adding or changing one axis value computes only the new points. A point that fails is recorded
-with status ``failed`` and its reason; the others complete.
+holds a result for exactly the same resolved parameters, algorithm code and environment (its
+``key.json``; the fingerprints and the executor are :mod:`irs_lib.pipeline.reuse`'s). DVC decides
+when a figure's sweep stage must run; the key decides which of its points must be recomputed, so
+adding or changing one axis value computes only the new points. A point that fails is recorded with
+status ``failed`` and its reason; the others complete.
 
 Each point runs single-threaded (BLAS threads pinned to 1), so its numbers do not depend on where it runs.
 """
@@ -14,14 +15,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing as mp
 import os
 import shutil
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
-from importlib import metadata
 from itertools import product
 from pathlib import Path
 
@@ -36,21 +34,29 @@ from irs_lib.core.errors import ConfigError
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
+from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
 from irs_lib.io.run import write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
 from irs_lib.model.jammer import same_admissible_region
+from irs_lib.pipeline.reuse import (
+    KEY_FILE,
+    SCHEDULER_ENV,
+    close_executor,
+    code_fingerprint,
+    environment_fingerprint,
+    make_executor,
+)
 
-SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx", "irs_lz",
-                         "n_elements", "status"]
-SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
-last_run_counts: dict = {"computed": 0, "reused": 0, "damaged": []}   # of the latest run_sweep in this process (its log line)
-KEY_FILE = "key.json"
-LOCK_FILE = "environment.lock"
-# Code that changes no number of a design run (orchestration, presentation, the command line), named
-# by path relative to the package: a folder excludes everything under it. Every other module of the
-# package, in any subpackage, is in the fingerprint, so a moved or new file can never be left out.
-FINGERPRINT_EXCLUDED = ("pipeline/", "io/recording.py", "cli.py", "__main__.py")
-PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
+@dataclass(frozen=True)
+class SweepRun:
+    """What :func:`run_sweep` did: the summary rows in point order, how many points it computed and
+    reused, and the ids of the points it found damaged (and recomputed)."""
+
+    rows: list[dict]
+    computed: int
+    reused: int
+    damaged: list[str]
 
 
 @dataclass(frozen=True)
@@ -116,35 +122,6 @@ def sweep_points(params: Params) -> list[Point]:
         params_from_dict(d)  # validate every point before any work
         out.setdefault(pid, Point(pid, label, scheme, dep or None, d))
     return list(out.values())
-
-
-def fingerprinted_modules() -> list[Path]:
-    """The package's source files that compute designs and rates (all but FINGERPRINT_EXCLUDED), sorted."""
-    out = []
-    for f in sorted(PACKAGE_DIR.rglob("*.py")):
-        rel = f.relative_to(PACKAGE_DIR).as_posix()
-        if not any(rel == ex or (ex.endswith("/") and rel.startswith(ex)) for ex in FINGERPRINT_EXCLUDED):
-            out.append(f)
-    return out
-
-
-def code_fingerprint() -> str:
-    """sha256 over the relative path and source of every fingerprinted module."""
-    h = hashlib.sha256()
-    for f in fingerprinted_modules():
-        h.update(f.relative_to(PACKAGE_DIR).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
-def environment_fingerprint() -> str:
-    """sha256 of the repository's ``environment.lock`` (the exact packages every number was computed
-    with); where the package runs without the repository, of the installed distributions and versions."""
-    lock = PACKAGE_DIR.parent / LOCK_FILE
-    if lock.is_file():
-        return hashlib.sha256(lock.read_bytes()).hexdigest()
-    installed = sorted(f"{d.metadata['Name']}=={d.version}" for d in metadata.distributions())
-    return hashlib.sha256("\n".join(installed).encode()).hexdigest()
 
 
 def point_key(point: Point, fingerprint: str, environment: str | None = None) -> str:
@@ -221,30 +198,10 @@ def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
     return {"status": m.get("status", "ok"), **_metric_columns(m)}, []
 
 
-def make_executor(workers: int | None, scheduler: str | None):
-    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
-    (default: all cores) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER), that cluster."""
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV)
-    if scheduler:
-        from distributed import Client  # optional: only with a Dask scheduler
-
-
-        client = Client(scheduler)
-        return client, lambda fn, *a: client.submit(fn, *a, pure=False), lambda fut: fut.result()
-
-    n = workers or os.cpu_count() or 1
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
-    return pool, pool.submit, lambda fut: fut.result()
-
-
-def close_executor(ex) -> None:
-    """Close what :func:`make_executor` returned (a Dask client or a process pool)."""
-    ex.close() if hasattr(ex, "scheduler_info") else ex.shutdown()
-
-
 def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              rrd: bool = True, progress: bool = True) -> "list[dict]":
-    """Compute (or reuse) every point of the sweep under out_dir; returns the summary rows in point order.
+              rrd: bool = True, progress: bool = True) -> SweepRun:
+    """Compute (or reuse) every point of the sweep under out_dir; returns the summary rows in point order
+    with the counts of computed, reused and damaged points (:class:`SweepRun`).
 
     Directories of points no longer in the sweep are removed. ``workers`` local processes (default: all
     cores) or, when ``scheduler`` (or the environment variable IRS_LIB_DASK_SCHEDULER) names a Dask
@@ -260,12 +217,12 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
     fp, env = code_fingerprint(), environment_fingerprint()
     rows: dict[str, dict] = {}
     todo = []
-    last_run_counts["damaged"] = []
+    damaged_points = []
     for p in points:
         key = point_key(p, fp, env)
         cached, damaged = _cached_row(out / p.point_id, key)
         if damaged:
-            last_run_counts["damaged"].append(p.point_id)
+            damaged_points.append(p.point_id)
             print(f"point {p.point_id}: damaged ({'; '.join(damaged)}); recomputing", flush=True)
         if cached is not None:
             rows[p.point_id] = cached
@@ -298,8 +255,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
     summary = []
     for p in points:
         summary.append({**p.row(), **rows[p.point_id]})
-    last_run_counts["computed"], last_run_counts["reused"] = len(todo), len(points) - len(todo)
-    return summary
+    return SweepRun(summary, len(todo), len(points) - len(todo), damaged_points)
 
 
 def write_summary(rows: list[dict], path: str | Path) -> Path:

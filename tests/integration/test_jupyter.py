@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from jupyter_client.manager import start_new_kernel
 
 from tests.conftest import ROOT
 from tests.helpers.jupyter import jupyter, kernelspecs, notebook_kernel
@@ -33,7 +34,8 @@ def test_notebooks_papermill_and_make_name_one_kernel():
     assert set(kernels) == {name}, kernels
     # one papermill stage (a foreach entry or a stage of its own) per notebook
     for nb in (ROOT / "notebooks").glob("*.ipynb"):
-        assert f"notebooks/{nb.name}" in dvc_yaml or re.search(rf"^\s+{re.escape(nb.stem)}:\s*$", dvc_yaml, re.M), nb.name
+        assert (f"notebooks/{nb.name}" in dvc_yaml
+                or re.search(rf"^\s+{re.escape(nb.stem)}:\s*$", dvc_yaml, re.M)), nb.name
     assert re.search(rf"^KERNEL := {re.escape(name)}$", (ROOT / "Makefile").read_text(), re.M)
 
 
@@ -52,14 +54,12 @@ def test_kernelspec_list_names_the_notebooks_kernel_inside_this_environment(regi
 
 
 def test_the_kernel_runs_this_python_and_imports_the_project(registered_kernel):
-    from jupyter_client.manager import start_new_kernel
-
     name, _ = registered_kernel
     km, kc = start_new_kernel(kernel_name=name, startup_timeout=120, cwd=str(ROOT))
     out = []
     try:
-        reply = kc.execute_interactive("import sys, irs_lib; print(sys.executable); print(irs_lib.__file__)", timeout=120,
-                                       output_hook=lambda msg: out.append(msg["content"].get("text", "")))
+        reply = kc.execute_interactive("import sys, irs_lib; print(sys.executable); print(irs_lib.__file__)",
+                                       timeout=120, output_hook=lambda msg: out.append(msg["content"].get("text", "")))
     finally:
         kc.stop_channels()
         km.shutdown_kernel(now=True)

@@ -13,17 +13,28 @@ import re
 import shutil
 import subprocess
 import sys
+from html import escape
 from pathlib import Path
 
+import nbformat
+import pandas as pd
 import pytest
+from matplotlib.image import imread
+from nbclient import NotebookClient
 
+from irs_lib.analysis.ablations import ABLATIONS, ablations_from_results
+from irs_lib.evaluation.channel_models import COMPARED_RATES
+from irs_lib.pipeline.report import build_report
+from irs_lib.pipeline.sweeps import damaged_files
 from tests.conftest import ROOT
 from tests.helpers.jupyter import provide_kernel
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
-FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map", "ablations"]
+FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map",
+        "ablations"]
 ABLATION_SWEEPS = ["ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm", "ablation_cascade"]
-CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm"]
+CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L",
+                    "ablation_non_robust_pm"]
 
 
 def _env(repo: Path) -> dict:
@@ -39,7 +50,8 @@ def _env(repo: Path) -> dict:
 
 
 def _run(cmd, repo, timeout=900):
-    r = subprocess.run(cmd, cwd=repo, env=_env(repo), capture_output=True, text=True, timeout=timeout, shell=isinstance(cmd, str))
+    r = subprocess.run(cmd, cwd=repo, env=_env(repo), capture_output=True, text=True, timeout=timeout,
+                       shell=isinstance(cmd, str))
     assert r.returncode == 0, f"{cmd} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
     return r.stdout + r.stderr
 
@@ -83,8 +95,6 @@ def test_every_output_exists(repo):
 def test_every_point_is_certified_within_the_tolerance(repo):
     """The bracket of every point of every figure, per slot (averaged) and static, is at most the
     tolerance; with D_m = 0 it is exactly zero."""
-    import pandas as pd
-
     dst, _ = repo
     for name in CERTIFIED_SWEEPS:
         df = pd.read_csv(dst / "results" / f"{name}.csv")
@@ -98,13 +108,6 @@ def test_the_ablations_run_end_to_end(repo):
     """Every ablation sweep ran every point, is paired with its figure's points, and the report has a
     section for each; every IRS design of Figs. 2-4 is under both channel models, and the sampled
     far-field worst case is never below the certified lower bound of the same design."""
-    from html import escape
-
-    import pandas as pd
-
-    from irs_lib.evaluation.channel_models import COMPARED_RATES
-    from irs_lib.pipeline.ablations import ABLATIONS, ablations_from_results
-
     dst, _ = repo
     ab = ablations_from_results(dst / "results")
     for a in ABLATIONS:
@@ -114,7 +117,8 @@ def test_the_ablations_run_end_to_end(repo):
     assert set(ab.claims) == {"maxmin_pm", "maxmin_L"}
     assert len(ab.shift) == len(ab.pairs["cascade"]) == 4
     cm = ab.channel_models
-    n_irs = sum(int((pd.read_csv(dst / "results" / f"{s}.csv")["n_elements"] > 0).sum()) for s in ("fig2", "fig3", "fig4"))
+    n_irs = sum(int((pd.read_csv(dst / "results" / f"{s}.csv")["n_elements"] > 0).sum()) for s in ("fig2", "fig3",
+                                                                                                   "fig4"))
     assert len(cm) == n_irs * len(COMPARED_RATES)
     worst = cm[cm["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
     worst = worst[worst["region_as_designed"].astype(bool)]                 # IRS-G: the designs' own region
@@ -142,7 +146,8 @@ def test_results_are_shared_through_a_dvc_remote(repo, tmp_path):
     _run(["git", "clone", "-q", str(dst), str(clone)], tmp_path)
     _run(["dvc", "pull"], clone)
     for fig in FIGS:
-        assert (clone / "reports" / "figures" / f"{fig}.png").read_bytes() == (dst / "reports" / "figures" / f"{fig}.png").read_bytes()
+        png = Path("reports") / "figures" / f"{fig}.png"
+        assert (clone / png).read_bytes() == (dst / png).read_bytes()
     assert (clone / "results" / "fig3.csv").read_bytes() == (dst / "results" / "fig3.csv").read_bytes()
     assert "up to date" in _run(["dvc", "status"], clone).lower()
     assert _stages_run(_run(["dvc", "repro"], clone)) == set()
@@ -162,12 +167,11 @@ def test_damaged_points_are_named_and_recomputed(repo):
     pos = digit.start(1)
     m.write_text(text[:pos] + str((int(text[pos]) + 1) % 10) + text[pos + 1:])
     log = _run(["dvc", "repro"], dst)
-    assert f"point {truncated.name}: damaged (solution.npz" in log and f"point {edited.name}: damaged (metrics.json" in log, log
+    assert f"point {truncated.name}: damaged (solution.npz" in log, log
+    assert f"point {edited.name}: damaged (metrics.json" in log, log
     assert re.search(r"fig3: \d+ points \(2 computed, \d+ reused; 2 damaged", log), log
     assert "notebook@fig3_rate_vs_pm" in _stages_run(log)
     assert _stages_run(_run(["dvc", "repro"], dst)) == set()
-    from irs_lib.pipeline.sweeps import damaged_files
-
     assert damaged_files(truncated) == [] and damaged_files(edited) == []
 
 
@@ -192,7 +196,8 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     f.write_text(text.replace("40.0]", "35.0]"))
     log = _run(["dvc", "repro"], dst)
     # the figure, the ablations that extend its file, and what reads them
-    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report", "sweep@ablation_maxmin_pm",
+    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report",
+                                "sweep@ablation_maxmin_pm",
                                 "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
     # six new points (3 schemes x 2 radii at the new p_m), the others reused; two in each ablation
     # (2 deployments at D_m = 20); the spherical-wave evaluation only of the four new IRS designs
@@ -214,7 +219,8 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
              "document.title='IMAGES '+im.length+' BROKEN '+bad;});</script>")
     page = tmp_path / "probe.html"
     page.write_text(html.replace("</body>", probe + "</body>"))
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking",
              "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}"]
     dom = subprocess.run([chromium, *flags, "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
                          capture_output=True, text=True, timeout=120).stdout
@@ -227,26 +233,22 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
     for href in links:
         target = (dst / "reports" / href).resolve()
         assert target.is_file(), href
-        shown = subprocess.run([chromium, *flags, "--dump-dom", target.as_uri()], capture_output=True, text=True, timeout=120).stdout
+        shown = subprocess.run([chromium, *flags, "--dump-dom", target.as_uri()], capture_output=True, text=True,
+                               timeout=120).stdout
         assert len(shown) > 100, href
     shot = tmp_path / "shot.png"
-    subprocess.run([chromium, *flags, "--window-size=1200,3000", f"--screenshot={shot}", (dst / "reports" / "report.html").as_uri()],
+    subprocess.run([chromium, *flags, "--window-size=1200,3000", f"--screenshot={shot}",
+                    (dst / "reports" / "report.html").as_uri()],
                    capture_output=True, timeout=120)
-    from matplotlib.image import imread
-
     img = imread(shot)
     assert img.shape[0] > 1000 and img[..., :3].std() > 0.05     # not a blank page
 
 
 def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
-    from irs_lib.pipeline.report import build_report
-
     dst, _ = repo
     res = tmp_path / "results"
     shutil.copytree(dst / "results", res)
     before = build_report(res, dst / "reports" / "figures", dst / "params", dst / "DEVIATIONS.md")
-    import pandas as pd
-
     df = pd.read_csv(res / "fig3.csv")
     # make IRS-M beat IRS-G everywhere at D_m = 20: claim 3e must now fail
     sel = (df["label"] == "proposed@irs_m") & (df["jammer_radius_m"] == 20)
@@ -261,9 +263,6 @@ def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
 def test_every_notebook_runs_top_to_bottom_with_its_defaults(repo, tmp_path):
     """What `make lab` users do: each source notebook, from a temporary copy, in a fresh kernel (nbclient),
     with its default parameters, against the results of the pipeline."""
-    import nbformat
-    from nbclient import NotebookClient
-
     dst, _ = repo
     env = _env(dst)
     for nb_path in sorted((dst / "notebooks").glob("*.ipynb")):
@@ -278,5 +277,6 @@ def test_every_notebook_runs_top_to_bottom_with_its_defaults(repo, tmp_path):
         finally:
             os.environ.clear()
             os.environ.update(old)
-        errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs",
+                                                                              []) if o.get("output_type") == "error"]
         assert not errors, (nb_path.name, errors[:1])

@@ -6,7 +6,9 @@ import pytest
 
 from irs_lib.config.loading import load_params
 from irs_lib.core.errors import ConfigError
-from irs_lib.pipeline.sweeps import code_fingerprint, point_key, run_sweep, sweep_points
+from irs_lib.pipeline import sweeps
+from irs_lib.pipeline.reuse import code_fingerprint
+from irs_lib.pipeline.sweeps import damaged_files, point_key, run_sweep, sweep_points
 from tests.conftest import PARAMS
 
 
@@ -50,18 +52,21 @@ def _tiny(tmp_path, pm_values):
     yaml_text = (PARAMS / "fig2.yaml").read_text().replace("extends: paper.yaml", f"extends: {PARAMS / 'smoke.yaml'}")
     yaml_text += f"  jammer_power_dbm: {pm_values}\n"
     f = tmp_path / "tiny.yaml"
-    f.write_text(yaml_text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs]", "schemes: [proposed@irs_g, no_irs]")
+    f.write_text(yaml_text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs]",
+                                   "schemes: [proposed@irs_g, no_irs]")
                  .replace("jammer_radius_m: [0.0, 20.0]", "jammer_radius_m: [20.0]"))
     return load_params(f, ["design.max_ao_iterations=2"])
 
 
 def test_reuse_recomputes_only_new_points(tmp_path):
     out = tmp_path / "pts"
-    rows = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=2, rrd=False, progress=False)
-    assert [r["status"] for r in rows] == ["ok", "ok"]
+    first = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=2, rrd=False, progress=False)
+    assert [r["status"] for r in first.rows] == ["ok", "ok"]
+    assert (first.computed, first.reused, first.damaged) == (2, 0, [])
     stamps = {d.name: (d / "solution.npz").stat().st_mtime_ns for d in out.iterdir()}
-    rows2 = run_sweep(_tiny(tmp_path, "[30.0, 10.0]"), out, workers=2, rrd=False, progress=False)
-    assert len(rows2) == 4
+    second = run_sweep(_tiny(tmp_path, "[30.0, 10.0]"), out, workers=2, rrd=False, progress=False)
+    rows2 = second.rows
+    assert len(rows2) == 4 and (second.computed, second.reused, second.damaged) == (2, 2, [])
     for d in out.iterdir():
         if d.name in stamps:
             assert (d / "solution.npz").stat().st_mtime_ns == stamps[d.name]      # reused, not rewritten
@@ -72,8 +77,6 @@ def test_reuse_recomputes_only_new_points(tmp_path):
 
 
 def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, monkeypatch):
-    import irs_lib.pipeline.sweeps as sweeps
-
     real = sweeps.run_scheme
 
     def flaky(params, **kw):
@@ -98,9 +101,10 @@ def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, monkeypatch
 def test_dask_cluster_gives_identical_results(tmp_path):
     distributed = pytest.importorskip("distributed")
     params = _tiny(tmp_path, "[30.0]")
-    local = run_sweep(params, tmp_path / "local", workers=2, rrd=False, progress=False)
+    local = run_sweep(params, tmp_path / "local", workers=2, rrd=False, progress=False).rows
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        remote = run_sweep(params, tmp_path / "dask", scheduler=cluster.scheduler_address, rrd=False, progress=False)
+        remote = run_sweep(params, tmp_path / "dask", scheduler=cluster.scheduler_address, rrd=False,
+                           progress=False).rows
     assert local == remote
     for r in local:
         a = (tmp_path / "local" / r["point"] / "solution.npz").read_bytes()
@@ -109,37 +113,6 @@ def test_dask_cluster_gives_identical_results(tmp_path):
         ma = json.loads((tmp_path / "local" / r["point"] / "metrics.json").read_text())
         mb = json.loads((tmp_path / "dask" / r["point"] / "metrics.json").read_text())
         assert ma == mb
-
-
-def test_the_fingerprint_covers_every_computing_module_recursively():
-    """Every module of every subpackage is fingerprinted except the folders and files named in
-    FINGERPRINT_EXCLUDED, and a change to a fingerprinted file changes the fingerprint."""
-    from irs_lib.pipeline import sweeps
-
-    rel = {f.relative_to(sweeps.PACKAGE_DIR).as_posix() for f in sweeps.fingerprinted_modules()}
-    every = {f.relative_to(sweeps.PACKAGE_DIR).as_posix() for f in sweeps.PACKAGE_DIR.rglob("*.py")}
-    excluded = every - rel
-    assert {"cli.py", "io/recording.py", "__main__.py"} <= excluded
-    assert all(x.startswith("pipeline/") or x in sweeps.FINGERPRINT_EXCLUDED for x in excluded)
-    for needed in ("model/channels.py", "solvers/trajectory/p34.py", "solvers/phases/bcd.py", "evaluation/evaluate.py",
-                   "design/ao.py", "config/schema.py", "io/solution.py", "core/units.py"):
-        assert needed in rel, needed
-
-
-def test_the_fingerprint_moves_with_the_code(tmp_path, monkeypatch):
-    from irs_lib.pipeline import sweeps
-
-    pkg = tmp_path / "irs_lib"
-    for f in ("model/a.py", "pipeline/p.py", "io/recording.py", "cli.py"):
-        (pkg / f).parent.mkdir(parents=True, exist_ok=True)
-        (pkg / f).write_text("x = 1\n")
-    monkeypatch.setattr(sweeps, "PACKAGE_DIR", pkg)
-    base = sweeps.code_fingerprint()
-    (pkg / "pipeline" / "p.py").write_text("x = 2\n")
-    (pkg / "cli.py").write_text("x = 2\n")
-    assert sweeps.code_fingerprint() == base
-    (pkg / "model" / "a.py").write_text("x = 2\n")
-    assert sweeps.code_fingerprint() != base
 
 
 def test_a_changed_environment_invalidates_every_point(tmp_path):
@@ -153,8 +126,6 @@ def test_a_changed_environment_invalidates_every_point(tmp_path):
 
 
 def test_reuse_checks_the_recorded_file_hashes(tmp_path):
-    from irs_lib.pipeline.sweeps import damaged_files
-
     out = tmp_path / "pts"
     run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
     point = sorted(d for d in out.iterdir() if d.is_dir())[0]
@@ -164,7 +135,8 @@ def test_reuse_checks_the_recorded_file_hashes(tmp_path):
     (point / "history.csv").unlink()
     assert damaged_files(point) == ["history.csv (missing)"]
     stamps = {d.name: (d / "solution.npz").stat().st_mtime_ns for d in out.iterdir()}
-    run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
+    run = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
+    assert (run.computed, run.reused, run.damaged) == (1, 1, [point.name])
     assert (point / "solution.npz").stat().st_mtime_ns != stamps[point.name]        # recomputed
     others = [d for d in out.iterdir() if d != point]
     assert all((d / "solution.npz").stat().st_mtime_ns == stamps[d.name] for d in others)   # reused
@@ -174,11 +146,10 @@ def test_reuse_checks_the_recorded_file_hashes(tmp_path):
 def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_path, monkeypatch):
     """IRS-G lies 70 m from the hemisphere and w/o IRS has no ball: their rows are the points' own
     certified metrics; IRS-M's region shrinks with the exclusion radius, so its worst case falls."""
-    import irs_lib.pipeline.sweeps as sweeps
-
     text = (PARAMS / "robustness.yaml").read_text().replace("extends: paper.yaml", f"extends: {PARAMS / 'smoke.yaml'}")
     text = text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs, non_robust@irs_g, non_robust@irs_m, "
-                        "straight_line@irs_g, random_phases@irs_g]", "schemes: [proposed@irs_g, proposed@irs_m, no_irs]")
+                        "straight_line@irs_g, random_phases@irs_g]",
+                        "schemes: [proposed@irs_g, proposed@irs_m, no_irs]")
     text = text.replace("min_irs_distance_m: [0.25, 0.5, 1.0, 2.0, 5.0]", "min_irs_distance_m: [1.0, 2.0, 5.0]")
     f = tmp_path / "rb.yaml"
     f.write_text(text)
@@ -187,7 +158,8 @@ def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_
     run_sweep(params, out, workers=1, rrd=False, progress=False)
     calls = []
     real = sweeps.evaluate
-    monkeypatch.setattr(sweeps, "evaluate", lambda sol, system, settings: calls.append(system.irs_m) or real(sol, system, settings))
+    monkeypatch.setattr(sweeps, "evaluate", lambda sol, system,
+                        settings: calls.append(system.irs_m) or real(sol, system, settings))
     rows = sweeps.reevaluate_min_distance(params, out)
     assert len(calls) == 2 and all(list(c) == [251.0, 50.0, 5.0] for c in calls)      # IRS-M at 1 m and 5 m only
     by = {(r["label"], r["min_irs_distance_m"]): r for r in rows}
@@ -196,4 +168,6 @@ def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_
         for dist in (1.0, 2.0, 5.0):
             assert by[(label, dist)]["rate_per_slot_worst_bps_hz"] == own[label]["rate_per_slot_worst_bps_hz"]
     m = [by[("proposed@irs_m", d)]["rate_per_slot_worst_lower_bound_bps_hz"] for d in (1.0, 2.0, 5.0)]
-    assert m[0] < m[2] and m[0] <= m[1] + 1e-12 and m[1] <= m[2] + 1e-12 and by[("proposed@irs_m", 2.0)]["rate_per_slot_worst_bps_hz"] == own["proposed@irs_m"]["rate_per_slot_worst_bps_hz"]
+    assert m[0] < m[2] and m[0] <= m[1] + 1e-12 and m[1] <= m[2] + 1e-12
+    worst = "rate_per_slot_worst_bps_hz"
+    assert by[("proposed@irs_m", 2.0)][worst] == own["proposed@irs_m"][worst]

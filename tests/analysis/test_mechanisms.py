@@ -5,11 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from irs_lib.design.initial_trajectory import via_point
-from irs_lib.model.gains import link_vectors
-from irs_lib.pipeline.claims import HOVER_RADIUS_M, METRIC, G, M, W, trajectory_stats
-from irs_lib.pipeline.claims_map import claims_map
-from irs_lib.pipeline.mechanisms import (
+from irs_lib.analysis.claims import trajectory_stats
+from irs_lib.analysis.claims_map import claims_map
+from irs_lib.analysis.mechanisms import (
     above_gn_m,
     amplitude_ratio,
     deployment,
@@ -21,6 +19,9 @@ from irs_lib.pipeline.mechanisms import (
     mechanisms,
     suppression_db,
 )
+from irs_lib.analysis.vocabulary import HOVER_RADIUS_M, METRIC, G, M, W
+from irs_lib.design.initial_trajectory import via_point
+from irs_lib.model.gains import link_vectors
 from tests.conftest import IRS_G, IRS_M, system_for
 
 
@@ -30,7 +31,8 @@ def test_crossover_is_where_the_direct_jamming_equals_the_noise(paper):
     pm_w = 10 ** ((jamming_noise_crossover_dbm(s, q) - 30) / 10)
     d = np.linalg.norm(q - s.jammer_center_m)
     assert np.isclose(pm_w * s.rho / d**2, s.noise_w, rtol=1e-12)
-    assert np.isclose(jamming_noise_crossover_dbm(s, q), -37.24, atol=0.01)     # 122.5 m from the jammer, -109 dBm of noise
+    assert np.isclose(jamming_noise_crossover_dbm(s, q), -37.24,
+                      atol=0.01)     # 122.5 m from the jammer, -109 dBm of noise
 
 
 def test_direct_optimum_maximises_d_mu_over_d_gu(paper):
@@ -50,7 +52,8 @@ def test_amplitude_ratio_is_the_coherent_reflected_over_the_direct_amplitude(pap
         sd = replace(s, irs_m=np.array(irs))
         for tx in (sd.gn_m, sd.jammer_center_m):
             w = link_vectors(sd, uav, tx)
-            assert np.allclose(amplitude_ratio(sd, uav, tx), np.abs(w[:, :-1]).sum(axis=1) / np.abs(w[:, -1]), rtol=1e-12)
+            assert np.allclose(amplitude_ratio(sd, uav, tx), np.abs(w[:, :-1]).sum(axis=1) / np.abs(w[:, -1]),
+                               rtol=1e-12)
     dep = deployment(M, replace(s, irs_m=np.array(IRS_M)))
     assert np.isclose(dep.with_elements(int(round(dep.nulling_elements))).jammer, 1.0, atol=0.01)
     assert dep.jammer_worst > dep.jammer          # the closest admissible jammer is nearer the IRS than the centre
@@ -129,7 +132,8 @@ def test_claims_that_hold_everywhere_are_left_out_and_hover_claims_use_the_traje
     # a trajectory that never comes near the GN: 2a fails, and the hover point is in the sentence
     _, s = system_for("paper.yaml")
     q = np.array([[0, 0, 100.0]] + [[150.0, 150.0, 100.0]] * 99 + [[400.0, 200.0, 100.0]])
-    traj = pd.DataFrame([{"label": G, "jammer_radius_m": 0.0, "jammer_power_dbm": 30.0, "status": "ok", METRIC: 1.0, "q": q,
+    traj = pd.DataFrame([{"label": G, "jammer_radius_m": 0.0, "jammer_power_dbm": 30.0, "status": "ok", METRIC: 1.0,
+                          "q": q,
                           **trajectory_stats(q, s.gn_m, s.jammer_center_m)}])
     ctx = mechanism_context({W: replace(s, irs_m=None, irs_lx=0, irs_lz=0), G: s}, traj)
     row = _sentence(claims_map(trajectories=traj), ctx, "2a")

@@ -1,9 +1,9 @@
 """Reading the pipeline's result files, with a clear error when one is damaged.
 
-Every reader of ``results/`` (the notebooks through :mod:`irs_lib.pipeline.plotting`, the claims,
-the report) goes through these functions, so a missing, truncated or edited file is reported as a
-:class:`~irs_lib.core.errors.ResultFileError` that names the file and the command that rebuilds it,
-never as a traceback from deep inside numpy or pandas.
+Every reader of ``results/`` (the figures of :mod:`irs_lib.figures`, the analysis of
+:mod:`irs_lib.analysis`, the notebooks, the report) goes through these functions, so a missing,
+truncated or edited file is reported as a :class:`~irs_lib.core.errors.ResultFileError` that names
+the file and the command that rebuilds it, never as a traceback from deep inside numpy or pandas.
 """
 
 from __future__ import annotations
@@ -15,7 +15,10 @@ import pandas as pd
 
 from irs_lib.core.errors import IrsLibError, ResultFileError
 from irs_lib.io.solution import load_solution
-from irs_lib.pipeline.sweeps import SUMMARY_COLUMNS_FIRST
+
+# the columns every sweep summary starts with (irs_lib.pipeline.sweeps.write_summary writes them first)
+SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm", "irs_lx",
+                         "irs_lz", "n_elements", "status"]
 
 
 def rebuild_command(path: str | Path) -> str:
@@ -28,7 +31,8 @@ def rebuild_command(path: str | Path) -> str:
 
 
 def _damaged(path: Path, exc: Exception) -> ResultFileError:
-    return ResultFileError(f"{path} is missing or damaged ({type(exc).__name__}: {exc}); rebuild it with: {rebuild_command(path)}")
+    return ResultFileError(f"{path} is missing or damaged ({type(exc).__name__}: {exc}); rebuild it with: "
+                           f"{rebuild_command(path)}")
 
 
 def read_csv(path: str | Path, required_columns=()) -> pd.DataFrame:
@@ -45,7 +49,7 @@ def read_csv(path: str | Path, required_columns=()) -> pd.DataFrame:
 
 
 def read_summary(path: str | Path) -> pd.DataFrame:
-    """A sweep's summary CSV (one row per point, the columns :func:`irs_lib.pipeline.sweeps.write_summary` writes first)."""
+    """A sweep's summary CSV (one row per point, starting with the columns :data:`SUMMARY_COLUMNS_FIRST`)."""
     return read_csv(path, SUMMARY_COLUMNS_FIRST)
 
 

@@ -3,12 +3,12 @@
 Each claim is defined once (:data:`CLAIMS`), as the comparisons it needs at one point of a sweep
 (one p_m, one L): a list of :class:`Condition` (``lhs relation rhs``) built from a
 :class:`SweepTable`. :func:`fig2_claims`, :func:`fig3_claims` and :func:`fig4_claims` decide a claim
-over the paper's points; :mod:`irs_lib.pipeline.claims_map` decides the same conditions at every
+over the paper's points; :mod:`irs_lib.analysis.claims_map` decides the same conditions at every
 point of a sweep. Nothing here is typed by hand: change a result file and the verdict follows. The
 rate used throughout is the evaluator's per-slot worst-case rate (with D_m = 0 it equals the rate at
 the known position).
 
-Verdicts (:data:`VERDICTS`), from the conditions of a claim:
+Verdicts (:data:`irs_lib.analysis.vocabulary.VERDICTS`), from the conditions of a claim:
 
 - ``holds, certified``: every condition holds, and each rate comparison is decided by the
   evaluator's certified bracket: for ``A > B``, A's lower bound (``rate_*_lower_bound_bps_hz``)
@@ -30,40 +30,36 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irs_lib.pipeline.results import read_point, read_summary
-
-METRIC = "rate_per_slot_worst_bps_hz"
-G, M, W = "proposed@irs_g", "proposed@irs_m", "no_irs"
-NAMES = {G: "IRS-G", M: "IRS-M", W: "w/o IRS"}
-D_KNOWN, D_ROBUST = 0.0, 20.0      # the paper's two uncertainty radii D_m, metres
-PM_AXIS, L_AXIS = "jammer_power_dbm", "n_elements"
-AXIS_SYMBOL = {PM_AXIS: ("p_m", "dBm"), L_AXIS: ("L", "")}     # the regime axes: symbol, unit
-HOVER_RADIUS_M = 10.0      # "hovers above the GN": horizontal distance <= this
-HOVER_SHARE = 0.3          # ... for at least this share of the slots
-STRAIGHT_RATIO = 1.10      # "almost straight": path length <= this x |qN - q0|
-SATURATION_SHARE = 0.25    # "saturates": the last L step gives < this share of the whole gain
-RATE_UNIT = "bit/s/Hz"
-
-HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS = "holds, certified", "holds within the bracket", "holds"
-PARTLY, FAILS, NO_DATA = "partly", "does not hold", "no data"
-VERDICTS = (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS, PARTLY, FAILS, NO_DATA)
-VERDICT_COLOR = {HOLDS_CERTIFIED: "#7cc47c", HOLDS_BRACKET: "#cde8a4", HOLDS: "#cfe8e3", PARTLY: "#fff3c4",
-                 FAILS: "#f6d0d0", NO_DATA: "#eeeeee"}
+from irs_lib.analysis.vocabulary import (
+    AXIS_SYMBOL,
+    D_KNOWN,
+    D_ROBUST,
+    FAILS,
+    HOLDS,
+    HOLDS_BRACKET,
+    HOLDS_CERTIFIED,
+    HOVER_RADIUS_M,
+    HOVER_SHARE,
+    L_AXIS,
+    METRIC,
+    NAMES,
+    NO_DATA,
+    PARTLY,
+    PM_AXIS,
+    RATE_UNIT,
+    SATURATION_SHARE,
+    STRAIGHT_RATIO,
+    G,
+    M,
+    W,
+    lower_bound_column,
+)
+from irs_lib.io.results import read_point, read_summary
 
 # how a claim's per-point conditions decide the claim over the whole axis
 EVERYWHERE = "everywhere"    # at every point
 CROSSOVER = "crossover"      # at the lowest point, and not at the highest (3b: a change of leader)
 AT_TOP = "at the top"        # at the highest point (4a: "then saturates")
-
-
-def lower_bound_column(metric: str) -> str:
-    """The summary column of a rate's certified lower bound: rate_X_bps_hz -> rate_X_lower_bound_bps_hz."""
-    return metric.replace("_bps_hz", "_lower_bound_bps_hz")
-
-
-def is_holding(verdict: str) -> bool:
-    """True for the three "holds" verdicts."""
-    return verdict in (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS)
 
 
 @dataclass(frozen=True)
@@ -146,7 +142,8 @@ class Condition:
         def side(q: Quantity) -> str:
             s = _num(q.value, self.unit)
             return s if q.exact or math.isnan(q.lower) else f"{s} (>= {_num(q.lower, self.unit)})"
-        return f"{side(self.lhs)} {self.relation} {side(self.rhs)}" if self.holds else f"{side(self.lhs)} vs {side(self.rhs)}"
+        return (f"{side(self.lhs)} {self.relation} {side(self.rhs)}" if self.holds
+                else f"{side(self.lhs)} vs {side(self.rhs)}")
 
 
 def _num(v: float, unit: str) -> str:
@@ -278,14 +275,15 @@ def _rate_gt(a: str, b: str) -> ConditionsFn:
 
 def _c2a(t, x, r):
     g = t.row(G, r, x)
-    return [] if g is None else [Condition(f"IRS-G's share of slots within {HOVER_RADIUS_M:g} m of the GN >= {HOVER_SHARE:g}",
-                                           exact(g["hover_share"]), ">=", exact(HOVER_SHARE))]
+    return [] if g is None else [Condition(f"IRS-G's share of slots within {HOVER_RADIUS_M:g} m of the GN >= "
+                                           f"{HOVER_SHARE:g}", exact(g["hover_share"]), ">=", exact(HOVER_SHARE))]
 
 
 def _c2b(t, x, r):
     m = t.row(M, r, x)
     return [] if m is None else [Condition(f"IRS-M's path / straight line <= {STRAIGHT_RATIO:g}",
-                                           exact(m["path_length_m"] / m["straight_length_m"]), "<=", exact(STRAIGHT_RATIO))]
+                                           exact(m["path_length_m"] / m["straight_length_m"]), "<=",
+                                           exact(STRAIGHT_RATIO))]
 
 
 def _c2c(t, x, r):
@@ -293,7 +291,8 @@ def _c2c(t, x, r):
     if g is None or m is None or w is None:
         return []
     d = {lbl: exact(row["mean_jammer_distance_m"]) for lbl, row in ((G, g), (M, m), (W, w))}
-    return [Condition("w/o IRS's mean distance to the jammer >= the IRS schemes' largest", d[W], ">=", larger(d[G], d[M]), "m")]
+    return [Condition("w/o IRS's mean distance to the jammer >= the IRS schemes' largest", d[W], ">=",
+                      larger(d[G], d[M]), "m")]
 
 
 def _c2d(t, x, r):
@@ -361,8 +360,8 @@ def _c4a(t, x, r):
     rise = q.value - q_first.value
     share = (q.value - q_prev.value) / rise if rise > 0 else math.nan
     return [Condition("IRS-M above its rate at the smallest L", q, ">", q_first, RATE_UNIT),
-            Condition(f"last step's share of the rise since the smallest L < {SATURATION_SHARE:g}", Quantity(share), "<",
-                      exact(SATURATION_SHARE))]
+            Condition(f"last step's share of the rise since the smallest L < {SATURATION_SHARE:g}", Quantity(share),
+                      "<", exact(SATURATION_SHARE))]
 
 
 def _c4b(t, x, r):
@@ -370,7 +369,8 @@ def _c4b(t, x, r):
     if nb is None:
         return None
     q, q_prev = t.rate(G, r, x), t.rate(G, r, nb[1])
-    return [] if q is None or q_prev is None else [Condition("IRS-G above its rate at the previous L", q, ">", q_prev, RATE_UNIT)]
+    return [] if q is None or q_prev is None else [
+        Condition("IRS-G above its rate at the previous L", q, ">", q_prev, RATE_UNIT)]
 
 
 def _with_trend(out: list, t, label: str, name: str, r, x, rate, op: str) -> list:
@@ -390,7 +390,8 @@ def _c4c(t, x, r):
     qg, qm, qw = t.rate(G, r, x), t.rate(M, r, x), t.rate(W, r)
     if qg is None or qm is None or qw is None:
         return []
-    return _with_trend([Condition("IRS-G > both others", qg, ">", larger(qm, qw), RATE_UNIT)], t, G, "IRS-G", r, x, qg, ">")
+    return _with_trend([Condition("IRS-G > both others", qg, ">", larger(qm, qw), RATE_UNIT)], t, G, "IRS-G", r, x,
+                       qg, ">")
 
 
 def _c4d(t, x, r):
@@ -402,29 +403,32 @@ def _c4d(t, x, r):
 
 _F2A, _F2B = "Fig. 2(a)", "Fig. 2(b)"
 CLAIMS: tuple[ClaimSpec, ...] = (
-    ClaimSpec("2a", _F2A, "D_m = 0: IRS-G finally hovers directly above the GN.", PM_AXIS, D_KNOWN, (G,), _c2a, trajectory=True),
+    ClaimSpec("2a", _F2A, "D_m = 0: IRS-G finally hovers directly above the GN.", PM_AXIS, D_KNOWN, (G,), _c2a,
+              trajectory=True),
     ClaimSpec("2b", _F2A, "D_m = 0: IRS-M flies almost along the straight line q0 -> qN.", PM_AXIS, D_KNOWN, (M,), _c2b,
               trajectory=True),
-    ClaimSpec("2c", _F2A, "D_m = 0: w/o IRS keeps farthest from the jammer.", PM_AXIS, D_KNOWN, (G, M, W), _c2c, trajectory=True),
-    ClaimSpec("2d", _F2A, "D_m = 0: both IRS schemes shorten the flying path compared with w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W),
-              _c2d, trajectory=True),
+    ClaimSpec("2c", _F2A, "D_m = 0: w/o IRS keeps farthest from the jammer.", PM_AXIS, D_KNOWN, (G, M, W), _c2c,
+              trajectory=True),
+    ClaimSpec("2d", _F2A, "D_m = 0: both IRS schemes shorten the flying path compared with w/o IRS.", PM_AXIS, D_KNOWN,
+              (G, M, W), _c2d, trajectory=True),
     ClaimSpec("2e", _F2B, "D_m = 20: IRS-M's trajectory becomes similar to w/o IRS's.", PM_AXIS, None, (M, W), _c2e,
               trajectory=True),
-    ClaimSpec("2f", _F2B, "D_m = 20: deploying the IRS near the GN is still helpful.", PM_AXIS, D_ROBUST, (G, W), _rate_gt(G, W),
-              trajectory=True),
+    ClaimSpec("2f", _F2B, "D_m = 20: deploying the IRS near the GN is still helpful.", PM_AXIS, D_ROBUST, (G, W),
+              _rate_gt(G, W), trajectory=True),
     ClaimSpec("3a", "Fig. 3", "D_m = 0: IRS-G and IRS-M both beat w/o IRS.", PM_AXIS, D_KNOWN, (G, M, W), _c3a),
-    ClaimSpec("3b", "Fig. 3", "D_m = 0: IRS-G is ahead at low p_m, IRS-M at high p_m (a crossover).", PM_AXIS, D_KNOWN, (G, M),
-              _rate_gt(G, M), pattern=CROSSOVER, at_point="IRS-G ahead of IRS-M"),
-    ClaimSpec("3c", "Fig. 3", "D_m = 20: the rates of all three schemes decrease compared with D_m = 0.", PM_AXIS, None, (G, M, W),
-              _c3c),
+    ClaimSpec("3b", "Fig. 3", "D_m = 0: IRS-G is ahead at low p_m, IRS-M at high p_m (a crossover).", PM_AXIS, D_KNOWN,
+              (G, M), _rate_gt(G, M), pattern=CROSSOVER, at_point="IRS-G ahead of IRS-M"),
+    ClaimSpec("3c", "Fig. 3", "D_m = 20: the rates of all three schemes decrease compared with D_m = 0.", PM_AXIS, None,
+              (G, M, W), _c3c),
     ClaimSpec("3d", "Fig. 3", "D_m = 20: IRS-M becomes lower than w/o IRS.", PM_AXIS, D_ROBUST, (M, W), _c3d),
     ClaimSpec("3e", "Fig. 3", "D_m = 20: IRS-G stays the best scheme.", PM_AXIS, D_ROBUST, (G, M, W), _c3e),
     ClaimSpec("4a", "Fig. 4", "D_m = 0: IRS-M increases at first, then saturates in L.", L_AXIS, D_KNOWN, (M,), _c4a,
               pattern=AT_TOP, at_point="IRS-M has risen and saturated"),
     ClaimSpec("4b", "Fig. 4", "D_m = 0: IRS-G keeps a steady growth in L.", L_AXIS, D_KNOWN, (G,), _c4b),
-    ClaimSpec("4c", "Fig. 4", "D_m = 20: IRS-G is far above the other two and still benefits from larger L.", L_AXIS, D_ROBUST,
-              (G, M), _c4c),
-    ClaimSpec("4d", "Fig. 4", "D_m = 20: IRS-M is below w/o IRS and even decreases as L grows.", L_AXIS, D_ROBUST, (M,), _c4d),
+    ClaimSpec("4c", "Fig. 4", "D_m = 20: IRS-G is far above the other two and still benefits from larger L.", L_AXIS,
+              D_ROBUST, (G, M), _c4c),
+    ClaimSpec("4d", "Fig. 4", "D_m = 20: IRS-M is below w/o IRS and even decreases as L grows.", L_AXIS, D_ROBUST, (M,),
+              _c4d),
 )
 CLAIM_BY_ID = {c.claim_id: c for c in CLAIMS}
 
@@ -434,7 +438,8 @@ def conditions_at(spec: ClaimSpec, table: SweepTable, x: float, radius: float | 
     return spec.conditions(table, x, spec.radius_m if radius is None else radius)
 
 
-def claim_points(spec: ClaimSpec, table: SweepTable, radius: float | None = None) -> list[tuple[float, list[Condition]]]:
+def claim_points(spec: ClaimSpec, table: SweepTable,
+                 radius: float | None = None) -> list[tuple[float, list[Condition]]]:
     """(x, conditions) at every axis value where the claim is defined, in axis order."""
     r = spec.radius_m if radius is None else radius
     out = []
@@ -467,7 +472,8 @@ def evidence(points: list[tuple[float, list[Condition]]], axis: str) -> str:
             by_name.setdefault(c.name, []).append(f"{x:g}: {c.describe()}" + (f" {c.unit}" if c.unit else ""))
     if not by_name:
         return "no point with the schemes this claim compares"
-    return "; ".join(f"{name}: " + ", ".join(vals) for name, vals in by_name.items()) + f" (by {sym}{' in ' + unit if unit else ''})"
+    return ("; ".join(f"{name}: " + ", ".join(vals) for name, vals in by_name.items())
+            + f" (by {sym}{' in ' + unit if unit else ''})")
 
 
 
@@ -520,7 +526,8 @@ def fig2_claims(stats: pd.DataFrame) -> list[Claim]:
     IRS-M path comes closer to w/o IRS's than with D_m = 0; 2f: with D_m = 20 IRS-G's rate exceeds w/o IRS's.
     """
     if PM_AXIS not in stats:
-        return [Claim(s.claim_id, s.figure, s.text, "no trajectories", NO_DATA) for s in CLAIMS if s.claim_id.startswith("2")]
+        return [Claim(s.claim_id, s.figure, s.text, "no trajectories", NO_DATA) for s in CLAIMS
+                if s.claim_id.startswith("2")]
     return _figure_claims("2", SweepTable(stats, PM_AXIS))
 
 

@@ -2,7 +2,7 @@
 
 The paper states each claim for its own figure: 2a-2f at one jammer power (Fig. 2, p_m = 30 dBm),
 3a-3e along p_m (Fig. 3), 4a-4d along L (Fig. 4). The map decides the same conditions
-(:data:`irs_lib.pipeline.claims.CLAIMS`, one definition) point by point:
+(:data:`irs_lib.analysis.claims.CLAIMS`, one definition) point by point:
 
 - the trajectory claims 2a-2f at every p_m of the Fig. 3 sweep (its points hold trajectories) and at
   every D_m of it (2e compares D_m = 0 with 20, so it has one row per p_m);
@@ -11,10 +11,10 @@ The paper states each claim for its own figure: 2a-2f at one jammer power (Fig. 
 
 :func:`claims_map` returns the tidy table (one row per claim, regime point and condition, with the
 numbers and the verdict of the claim at that point, in the vocabulary of
-:mod:`irs_lib.pipeline.claims`, certified bracket included); :func:`point_verdicts` collapses it to
+:mod:`irs_lib.analysis.claims`, certified bracket included); :func:`point_verdicts` collapses it to
 one row per claim and point; :func:`holding_ranges` states, for each claim, the sub-ranges of the
-axis where it holds, computed from the points; :func:`plot_claims_map` draws claims x regime
-coloured by verdict, with a marker where the verdict is certified.
+axis where it holds, computed from the points. The figure (claims x regime coloured by verdict) is
+:func:`irs_lib.figures.claims_map.plot_claims_map`.
 """
 
 from __future__ import annotations
@@ -22,33 +22,26 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from matplotlib.patches import Patch
 
-from irs_lib.pipeline.claims import (
+from irs_lib.analysis.claims import (
     AT_TOP,
-    AXIS_SYMBOL,
     CLAIMS,
     CROSSOVER,
-    FAILS,
-    L_AXIS,
-    PARTLY,
-    PM_AXIS,
-    VERDICT_COLOR,
     ClaimSpec,
     SweepTable,
     certified,
     conditions_at,
     fig2_stats,
-    is_holding,
     verdict,
 )
-from irs_lib.pipeline.results import read_summary
+from irs_lib.analysis.vocabulary import AXIS_SYMBOL, FAILS, L_AXIS, PARTLY, PM_AXIS, is_holding
+from irs_lib.io.results import read_summary
 
 MAP_COLUMNS = ["claim", "figure", "regime_axis", "regime_value", "jammer_radius_m", "verdict", "certified", "condition",
-               "lhs", "relation", "rhs", "lhs_lower_bound", "rhs_lower_bound", "unit", "margin", "holds", "decided", "numbers"]
+               "lhs", "relation", "rhs", "lhs_lower_bound", "rhs_lower_bound", "unit", "margin", "holds", "decided",
+               "numbers"]
 POINT_COLUMNS = ["claim", "figure", "regime_axis", "regime_value", "jammer_radius_m", "verdict", "certified",
                  "n_conditions", "n_holding", "min_margin", "evidence"]
 HOLDS_WORD, PARTLY_WORD, FAILS_WORD, NO_DATA_WORD = "holds", "holds partly", "does not hold", "no data"
@@ -68,7 +61,7 @@ def claims_map(fig3: pd.DataFrame | None = None, fig4: pd.DataFrame | None = Non
     """Every claim at every point where it is defined: one row per (claim, regime point, condition).
 
     fig3: the Fig. 3 sweep summary (axis jammer_power_dbm); fig4: the Fig. 4 summary (axis n_elements);
-    trajectories: :func:`irs_lib.pipeline.claims.fig2_stats` of the Fig. 3 sweep (its points'
+    trajectories: :func:`irs_lib.analysis.claims.fig2_stats` of the Fig. 3 sweep (its points'
     trajectory descriptors, for 2a-2f). A missing table leaves its claims out. Columns
     :data:`MAP_COLUMNS`: regime_axis / regime_value (dBm or L), jammer_radius_m (NaN for a claim
     comparing D_m = 0 with 20), verdict and certified of the claim at that point (the same on each of
@@ -90,11 +83,13 @@ def claims_map(fig3: pd.DataFrame | None = None, fig4: pd.DataFrame | None = Non
                 if conds is None:
                     continue
                 head = {"claim": spec.claim_id, "figure": spec.figure, "regime_axis": spec.axis, "regime_value": x,
-                        "jammer_radius_m": math.nan if r is None else r, "verdict": verdict(conds), "certified": certified(conds)}
+                        "jammer_radius_m": math.nan if r is None else r, "verdict": verdict(conds),
+                        "certified": certified(conds)}
                 if not conds:
                     rows.append({**head, "condition": "", "numbers": "no point with the schemes this claim compares"})
                 for c in conds:
-                    rows.append({**head, "condition": c.name, "lhs": c.lhs.value, "relation": c.relation, "rhs": c.rhs.value,
+                    rows.append({**head, "condition": c.name, "lhs": c.lhs.value, "relation": c.relation,
+                                 "rhs": c.rhs.value,
                                  "lhs_lower_bound": math.nan if c.lhs.exact else c.lhs.lower,
                                  "rhs_lower_bound": math.nan if c.rhs.exact else c.rhs.lower, "unit": c.unit,
                                  "margin": c.margin, "holds": c.holds, "decided": c.decided, "numbers": c.describe()})
@@ -248,46 +243,3 @@ def holding_ranges(cmap: pd.DataFrame, claims: tuple[ClaimSpec, ...] = CLAIMS) -
         rows.append({"claim": cid, "jammer_radius_m": radius, "regime_axis": spec.axis, "statement": text,
                      "holds_at": [float(v) for v in holding["regime_value"]], "as_paper": ok})
     return pd.DataFrame(rows)
-
-
-def _row_label(claim: str, radius: float) -> str:
-    return f"{claim} (D_m 0 vs 20)" if pd.isna(radius) else f"{claim} (D_m = {radius:g})"
-
-
-def plot_claims_map(cmap: pd.DataFrame):
-    """One figure: claims (rows, one per claim and D_m) x regime points (columns, one panel per axis:
-    p_m, L), each cell coloured by the verdict; a black dot marks a verdict the certified bracket
-    decides (column ``certified`` True), a hollow one a verdict that rests on the found values only
-    (False). Returns the matplotlib Figure."""
-    pts = point_verdicts(cmap)
-    axes_present = [a for a in (PM_AXIS, L_AXIS) if (pts["regime_axis"] == a).any()] or [PM_AXIS]
-    panels = {a: pts[pts["regime_axis"] == a] for a in axes_present}
-    n_rows = max(max(1, len({_row_label(c, r) for c, r in zip(p["claim"], p["jammer_radius_m"])})) for p in panels.values())
-    fig, axs = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 0.38 * n_rows + 1.6), squeeze=False,
-                            gridspec_kw={"width_ratios": [max(1, p["regime_value"].nunique()) for p in panels.values()]})
-    for ax, (axis, p) in zip(axs[0], panels.items()):
-        labels = list(dict.fromkeys(_row_label(c, r) for c, r in zip(p["claim"], p["jammer_radius_m"])))
-        xs = sorted(p["regime_value"].unique())
-        for _, row in p.iterrows():
-            i, j = labels.index(_row_label(row["claim"], row["jammer_radius_m"])), xs.index(row["regime_value"])
-            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor=VERDICT_COLOR.get(row["verdict"], "#ffffff"),
-                                       edgecolor="white", linewidth=1.5))
-            if not pd.isna(row["certified"]):
-                ax.plot(j, i, "o", markersize=4, color="black", markerfacecolor="black" if bool(row["certified"]) else "none")
-        ax.set_xlim(-0.5, len(xs) - 0.5)
-        ax.set_ylim(n_rows - 0.5, -0.5)          # the same cell height in every panel
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(labels)), labels, fontsize=8)
-        sym, unit = AXIS_SYMBOL[axis]
-        ax.set_xlabel(f"{sym} ({unit})" if unit else sym)
-        ax.tick_params(length=0)
-        for side in ax.spines.values():
-            side.set_visible(False)
-    handles = [Patch(facecolor=c, label=v) for v, c in VERDICT_COLOR.items()]
-    handles += [plt.Line2D([], [], marker="o", color="black", linestyle="", markersize=4, label="decided by the certified bracket"),
-                plt.Line2D([], [], marker="o", color="black", markerfacecolor="none", linestyle="", markersize=4,
-                           label="found values only")]
-    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=7, frameon=False, bbox_to_anchor=(0.5, -0.02))
-    fig.suptitle("The paper's claims at every sweep point")
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    return fig

@@ -3,39 +3,18 @@ range where a claim holds moves when a number crosses its threshold."""
 
 import numpy as np
 import pandas as pd
-import pytest
 
-from irs_lib.pipeline.claims import HOVER_SHARE, METRIC, G, M, W, lower_bound_column
-from irs_lib.pipeline.claims_map import (
+from irs_lib.analysis.claims_map import (
     MAP_COLUMNS,
     claims_map,
     describe_runs,
     holding_ranges,
-    plot_claims_map,
     point_verdicts,
 )
-from tests.helpers.claims_tables import fig4_summary
+from irs_lib.analysis.vocabulary import HOVER_SHARE, METRIC, G, M, W, lower_bound_column
+from tests.helpers.claims_tables import FIG3_PMS, fig3_base, fig3_summary, fig4_summary
 
-PMS = (-40.0, 0.0, 20.0, 40.0)
 LB = lower_bound_column(METRIC)
-
-
-def _fig3(values: dict, pms=PMS, bound_gap=None):
-    """values: (label, D_m) -> rates at pms; bound_gap: lower bound = rate - gap (None: no bound column)."""
-    rows = []
-    for (lbl, r), vals in values.items():
-        for pm, v in zip(pms, vals):
-            row = {"point": f"{lbl}_{r}_{pm}", "label": lbl, "jammer_radius_m": r, "jammer_power_dbm": pm,
-                   "n_elements": 0 if lbl == W else 100, METRIC: v, "status": "ok"}
-            if bound_gap is not None:
-                row[LB] = v - bound_gap
-            rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def _base():
-    return {(G, 0.0): [5.0, 4.0, 3.0, 2.0], (M, 0.0): [4.5, 3.8, 3.2, 2.6], (W, 0.0): [4.0, 3.0, 2.0, 1.0],
-            (G, 20.0): [4.8, 3.5, 2.5, 1.5], (M, 20.0): [3.5, 2.5, 1.2, 0.4], (W, 20.0): [3.8, 2.8, 1.8, 0.8]}
 
 
 def _point(cmap, claim, x, radius=None):
@@ -52,20 +31,20 @@ def _statement(cmap, claim):
 
 
 def test_table_is_tidy_and_has_every_point():
-    cmap = claims_map(_fig3(_base(), bound_gap=0.05))
+    cmap = claims_map(fig3_summary(fig3_base(), bound_gap=0.05))
     assert list(cmap.columns) == MAP_COLUMNS
     # every Fig. 3 claim at every p_m; 3a has two conditions per point, 3c three
     assert sorted(cmap["claim"].unique()) == ["3a", "3b", "3c", "3d", "3e"]
     for claim, n in (("3a", 2), ("3b", 1), ("3c", 3), ("3d", 1), ("3e", 1)):
         rows = cmap[cmap["claim"] == claim]
-        assert sorted(rows["regime_value"].unique()) == list(PMS)
-        assert len(rows) == n * len(PMS)
+        assert sorted(rows["regime_value"].unique()) == list(FIG3_PMS)
+        assert len(rows) == n * len(FIG3_PMS)
     assert cmap.loc[cmap["claim"] == "3c", "jammer_radius_m"].isna().all()
 
 
 def test_verdict_flips_and_the_range_moves_with_the_numbers():
-    vals = _base()
-    cmap = claims_map(_fig3(vals))
+    vals = fig3_base()
+    cmap = claims_map(fig3_summary(vals))
     # 3b: IRS-G ahead at -40 and 0 dBm, IRS-M ahead at 20 and 40: a crossover between 0 and 20 dBm
     assert _point(cmap, "3b", 0.0).verdict == "holds" and _point(cmap, "3b", 20.0).verdict == "does not hold"
     st = _statement(cmap, "3b")
@@ -73,20 +52,21 @@ def test_verdict_flips_and_the_range_moves_with_the_numbers():
     assert st.as_paper and st.holds_at == [-40.0, 0.0]
     # IRS-M crosses IRS-G at 0 dBm: the verdict there flips and the crossover moves down
     vals[(M, 0.0)] = [4.5, 4.01, 3.2, 2.6]
-    cmap2 = claims_map(_fig3(vals))
+    cmap2 = claims_map(fig3_summary(vals))
     assert _point(cmap2, "3b", 0.0).verdict == "does not hold"
     st2 = _statement(cmap2, "3b")
-    assert "holds at p_m = -40 dBm, does not hold for p_m >= 0 dBm" in st2.statement and "between -40 and 0 dBm" in st2.statement
+    assert "holds at p_m = -40 dBm, does not hold for p_m >= 0 dBm" in st2.statement
+    assert "between -40 and 0 dBm" in st2.statement
     assert st2.holds_at == [-40.0]
     # and just below IRS-G again: back to holding
     vals[(M, 0.0)] = [4.5, 3.99, 3.2, 2.6]
-    assert _point(claims_map(_fig3(vals)), "3b", 0.0).verdict == "holds"
+    assert _point(claims_map(fig3_summary(vals)), "3b", 0.0).verdict == "holds"
 
 
 def test_non_monotone_pattern_lists_the_sub_ranges():
-    vals = _base()
+    vals = fig3_base()
     vals[(M, 20.0)] = [3.5, 2.9, 1.2, 0.9]          # above w/o IRS at 0 and 40 dBm only
-    st = _statement(claims_map(_fig3(vals)), "3d")
+    st = _statement(claims_map(fig3_summary(vals)), "3d")
     assert st.statement.startswith("3d at D_m = 20 m: holds at p_m = -40 dBm and at p_m = 20 dBm; "
                                    "does not hold at p_m = 0 dBm and at p_m = 40 dBm")
     assert not st.as_paper and st.holds_at == [-40.0, 20.0]
@@ -96,21 +76,21 @@ def test_non_monotone_pattern_lists_the_sub_ranges():
 
 
 def test_certified_marker_follows_the_bound_column():
-    vals = _base()
-    cmap = claims_map(_fig3(vals, bound_gap=0.05))
+    vals = fig3_base()
+    cmap = claims_map(fig3_summary(vals, bound_gap=0.05))
     assert _point(cmap, "3e", 40.0, 20.0).verdict == "holds, certified"
     # the bracket widens past the gap between IRS-G and the runner-up: within the bracket only (at -40 dBm
     # the gap is exactly 1.0, so IRS-G >= 3.8 is still decided there)
-    cmap2 = claims_map(_fig3(vals, bound_gap=1.0))
+    cmap2 = claims_map(fig3_summary(vals, bound_gap=1.0))
     p = _point(cmap2, "3e", 40.0, 20.0)
     assert p.verdict == "holds within the bracket" and not p.certified and not pd.isna(p.certified)
     assert "certified by the bracket at 1 of the 4 points" in _statement(cmap2, "3e").statement
     # without a bound column the verdict has no bracket
-    assert pd.isna(_point(claims_map(_fig3(vals)), "3e", 40.0, 20.0).certified)
+    assert pd.isna(_point(claims_map(fig3_summary(vals)), "3e", 40.0, 20.0).certified)
 
 
 def test_failed_point_gives_no_data():
-    df = _fig3(_base())
+    df = fig3_summary(fig3_base())
     df.loc[(df.label == W) & (df.jammer_radius_m == 20.0) & (df.jammer_power_dbm == 40.0), "status"] = "failed"
     cmap = claims_map(df)
     assert _point(cmap, "3d", 40.0).verdict == "no data"
@@ -122,11 +102,12 @@ def _traj(shares: dict):
     q = np.array([[0, 0, 100], [200, 100, 100], [400, 200, 100.0]])
     rows = []
     for r in (0.0, 20.0):
-        for pm in PMS:
+        for pm in FIG3_PMS:
             for lbl, length, dist in ((G, 400.0, 150.0), (M, 420.0, 140.0), (W, 450.0, 160.0)):
                 rows.append({"label": lbl, "jammer_radius_m": r, "jammer_power_dbm": pm, "status": "ok", METRIC: 1.0,
                              "hover_share": shares.get((r, pm), 0.8) if lbl == G else 0.0, "path_length_m": length,
-                             "straight_length_m": 447.2, "mean_jammer_distance_m": dist, "q": q + (r / 10.0 if lbl == M else 0.0)})
+                             "straight_length_m": 447.2, "mean_jammer_distance_m": dist,
+                             "q": q + (r / 10.0 if lbl == M else 0.0)})
     return pd.DataFrame(rows)
 
 
@@ -137,7 +118,9 @@ def test_trajectory_claims_at_every_pm_and_both_radii():
     assert set(cmap.loc[cmap["claim"] == "2a", "jammer_radius_m"]) == {0.0, 20.0}
     st = holding_ranges(cmap)
     s0 = st[(st.claim == "2a") & (st.jammer_radius_m == 0.0)].iloc[0]
-    assert "holds for p_m <= 0 dBm, does not hold for p_m >= 20 dBm (the change lies between 0 and 20 dBm)" in s0.statement and pd.isna(s0.as_paper)
+    assert ("holds for p_m <= 0 dBm, does not hold for p_m >= 20 dBm (the change lies between 0 and 20 dBm)"
+            in s0.statement)
+    assert pd.isna(s0.as_paper)
     assert "holds at every p_m" in st[(st.claim == "2a") & (st.jammer_radius_m == 20.0)].iloc[0].statement
     # the share crosses the threshold at 20 dBm: the range extends
     shares[(0.0, 20.0)] = HOVER_SHARE
@@ -152,12 +135,3 @@ def test_fig4_claims_per_L():
     st = _statement(cmap, "4a")
     assert "holds for L >= 36" in st.statement and st.as_paper
     assert _statement(cmap, "4d").statement.startswith("4d at D_m = 20 m: holds at every L (4 to 100)")
-
-
-@pytest.mark.filterwarnings("ignore::UserWarning")
-def test_figure_has_one_cell_per_point():
-    cmap = claims_map(_fig3(_base(), bound_gap=0.05))
-    fig = plot_claims_map(cmap)
-    ax = fig.axes[0]
-    assert len(ax.patches) == len(point_verdicts(cmap))
-    assert len(ax.get_yticklabels()) == 5      # 3a, 3b, 3c, 3d, 3e

@@ -3,15 +3,17 @@
 import numpy as np
 import pandas as pd
 
-from irs_lib.pipeline.claims import (
-    METRIC,
-    G,
-    M,
-    W,
+from irs_lib.analysis.claims import (
+    Condition,
+    Quantity,
+    certified,
+    exact,
     fig3_claims,
     fig4_claims,
     trajectory_stats,
+    verdict,
 )
+from irs_lib.analysis.vocabulary import FAILS, HOLDS, HOLDS_BRACKET, HOLDS_CERTIFIED, METRIC, G, M, W
 from tests.helpers.claims_tables import fig4_summary
 
 
@@ -60,18 +62,6 @@ def test_trajectory_stats():
 
 
 def test_verdict_vocabulary_from_the_certified_bracket():
-    from irs_lib.pipeline.claims import (
-        FAILS,
-        HOLDS,
-        HOLDS_BRACKET,
-        HOLDS_CERTIFIED,
-        Condition,
-        Quantity,
-        certified,
-        exact,
-        verdict,
-    )
-
     def gt(a_found, a_lb, b_found, b_lb):
         return Condition("A > B", Quantity(a_found, a_lb), ">", Quantity(b_found, b_lb), "bit/s/Hz")
 

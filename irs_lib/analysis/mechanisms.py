@@ -1,7 +1,7 @@
 """Why a claim fails where it fails: short explanations computed from quantities the pipeline has.
 
 Nothing is typed by hand: every sentence is assembled from numbers computed here from the points'
-systems and trajectories and from the claims map (:mod:`irs_lib.pipeline.claims_map`). The
+systems and trajectories and from the claims map (:mod:`irs_lib.analysis.claims_map`). The
 quantities (docs/model.md for the channel model):
 
 - **The jamming-noise crossover.** The direct jamming received at the UAV position q is
@@ -41,15 +41,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from irs_lib.core.geometry import distance_m
-from irs_lib.core.units import w_to_dbm
-from irs_lib.model.jammer import JammerRegion
-from irs_lib.model.system import System
-from irs_lib.pipeline.claims import (
-    AT_TOP,
+from irs_lib.analysis.claims import AT_TOP, CLAIM_BY_ID, CROSSOVER, fig2_stats
+from irs_lib.analysis.claims_map import point_verdicts
+from irs_lib.analysis.vocabulary import (
     AXIS_SYMBOL,
-    CLAIM_BY_ID,
-    CROSSOVER,
     D_KNOWN,
     D_ROBUST,
     HOVER_RADIUS_M,
@@ -60,11 +55,13 @@ from irs_lib.pipeline.claims import (
     G,
     M,
     W,
-    fig2_stats,
     is_holding,
 )
-from irs_lib.pipeline.claims_map import point_verdicts
-from irs_lib.pipeline.results import read_point, read_summary
+from irs_lib.core.geometry import distance_m
+from irs_lib.core.units import w_to_dbm
+from irs_lib.io.results import read_point, read_summary
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.system import System
 
 GRID_STEP_M = 1.0          # resolution of the direct-hover grid
 
@@ -177,7 +174,8 @@ class Deployment:
     def with_elements(self, n_elements: int) -> "Deployment":
         """The same deployment with L elements (every ratio is proportional to L)."""
         f = n_elements / self.n_elements
-        return replace(self, n_elements=n_elements, gn=self.gn * f, jammer=self.jammer * f, jammer_worst=self.jammer_worst * f)
+        return replace(self, n_elements=n_elements, gn=self.gn * f, jammer=self.jammer * f,
+                       jammer_worst=self.jammer_worst * f)
 
 
 def deployment(label: str, system: System, at_m=None) -> Deployment:
@@ -187,7 +185,8 @@ def deployment(label: str, system: System, at_m=None) -> Deployment:
     worst = amplitude_ratio(system, q, system.jammer_center_m, d_xr_m=region.closest_irs_distance_m(),
                             d_xu_m=max(float(region.closest_distance_m(q)), 1e-12))
     return Deployment(label, np.asarray(system.irs_m, dtype=float), system.n_elements, q,
-                      float(amplitude_ratio(system, q, system.gn_m)), float(amplitude_ratio(system, q, system.jammer_center_m)),
+                      float(amplitude_ratio(system, q, system.gn_m)),
+                      float(amplitude_ratio(system, q, system.jammer_center_m)),
                       float(worst))
 
 
@@ -199,8 +198,9 @@ class MechanismContext:
     direct_optimum_m: (3,) the maximiser of d_mu / d_gu at H_u and direct_optimum_gain_db, its
     jamming-limited direct-link SINR advantage over the reference point, 20 log10 of the ratio of
     d_mu / d_gu; deployments: label -> :class:`Deployment` (at the reference point; with D_m > 0 for
-    the worst case); max_share_near_gn: :func:`max_share_near_gn`; hovers: one row per point with a trajectory: label, jammer_radius_m,
-    jammer_power_dbm, hover_x_m, hover_y_m, hover_share, hover_crossover_dbm (p_m* at the hover point).
+    the worst case); max_share_near_gn: :func:`max_share_near_gn`; hovers: one row per point with a
+    trajectory: label, jammer_radius_m, jammer_power_dbm, hover_x_m, hover_y_m, hover_share,
+    hover_crossover_dbm (p_m* at the hover point).
     """
 
     reference_m: np.ndarray
@@ -216,14 +216,15 @@ class MechanismContext:
         h = self.hovers
         if h.empty:
             return None
-        rows = h[(h["label"] == label) & np.isclose(h["jammer_radius_m"], radius) & np.isclose(h["jammer_power_dbm"], pm)]
+        rows = h[(h["label"] == label) & np.isclose(h["jammer_radius_m"], radius)
+                 & np.isclose(h["jammer_power_dbm"], pm)]
         return rows.iloc[0] if len(rows) else None
 
 
 def mechanism_context(systems: dict[str, System], trajectories: pd.DataFrame | None = None) -> MechanismContext:
     """The context from one system per scheme label (the geometry of a deployment; the system of
     the w/o IRS scheme, or any, gives the shared geometry) and the trajectories of a sweep's points
-    (:func:`irs_lib.pipeline.claims.fig2_stats`, optional)."""
+    (:func:`irs_lib.analysis.claims.fig2_stats`, optional)."""
     base = next(iter(systems.values()))
     ref = above_gn_m(base)
     opt, ratio = direct_hover_optimum(base)
@@ -233,10 +234,12 @@ def mechanism_context(systems: dict[str, System], trajectories: pd.DataFrame | N
         for _, r in trajectories.iterrows():
             point, share = hover_point(r["q"])
             hovers.append({"label": r["label"], "jammer_radius_m": float(r["jammer_radius_m"]),
-                           "jammer_power_dbm": float(r["jammer_power_dbm"]), "hover_x_m": point[0], "hover_y_m": point[1],
-                           "hover_share": share, "hover_crossover_dbm": float(jamming_noise_crossover_dbm(base, point))})
+                           "jammer_power_dbm": float(r["jammer_power_dbm"]), "hover_x_m": point[0],
+                           "hover_y_m": point[1], "hover_share": share,
+                           "hover_crossover_dbm": float(jamming_noise_crossover_dbm(base, point))})
     return MechanismContext(ref, float(w_to_dbm(base.noise_w)), float(jamming_noise_crossover_dbm(base, ref)), opt,
-                            float(20.0 * np.log10(ratio / float(direct_sinr_ratio(base, ref)))), deps, max_share_near_gn(base),
+                            float(20.0 * np.log10(ratio / float(direct_sinr_ratio(base, ref)))), deps,
+                            max_share_near_gn(base),
                             pd.DataFrame(hovers))
 
 
@@ -279,10 +282,11 @@ def deployment_sentence(dep: Deployment) -> str:
     """The deployment's amplitude ratios and what they allow, in dB."""
     sup = suppression_db(dep.jammer)
     sup_txt = "complete nulling of a known jammer" if math.isinf(sup) else f"a known jammer cut by at most {sup:.2f} dB"
-    return (f"{NAMES.get(dep.label, dep.label)} (L = {dep.n_elements}, above the GN): reflected/direct amplitude "
-            f"a_g = {dep.gn:.3g} for the GN (signal up by at most {gain_db(dep.gn):.2f} dB), a_m = {dep.jammer:.3g} for the "
-            f"jammer at its centre ({sup_txt}; nulling needs L >= {dep.nulling_elements:.0f}), a_m = {dep.jammer_worst:.3g} "
-            f"for the closest admissible jammer (jamming up by at most {gain_db(dep.jammer_worst):.2f} dB)")
+    return (f"{NAMES.get(dep.label, dep.label)} (L = {dep.n_elements}, above the GN): reflected/direct amplitude a_g = "
+            f"{dep.gn:.3g} for the GN (signal up by at most {gain_db(dep.gn):.2f} dB), a_m = {dep.jammer:.3g} for the "
+            f"jammer at its centre ({sup_txt}; nulling needs L >= {dep.nulling_elements:.0f}), a_m = "
+            f"{dep.jammer_worst:.3g} for the closest admissible jammer (jamming up by at most "
+            f"{gain_db(dep.jammer_worst):.2f} dB)")
 
 
 def hover_sentence(ctx: MechanismContext, label: str, radius: float, pms: list[float]) -> str:
@@ -307,9 +311,10 @@ def hover_sentence(ctx: MechanismContext, label: str, radius: float, pms: list[f
         jnr = [it[3] for it in g]
         at = f"{g[0][0]:g} dBm" if len(g) == 1 else f"{g[0][0]:g} to {g[-1][0]:g} dBm"
         jnr_txt = f"{jnr[0]:+.1f} dB" if len(g) == 1 else f"{min(jnr):+.1f} to {max(jnr):+.1f} dB"
-        parts.append(f"at {at} near {_xy(p)} ({100 * share:.0f} % of the slots; {np.linalg.norm(p - ctx.reference_m[:2]):.0f} m "
-                     f"from above the GN, {np.linalg.norm(p - ctx.direct_optimum_m[:2]):.0f} m from the direct optimum; "
-                     f"jamming {jnr_txt} against the noise there)")
+        parts.append(f"at {at} near {_xy(p)} ({100 * share:.0f} % of the slots; "
+                     f"{np.linalg.norm(p - ctx.reference_m[:2]):.0f} m from above the GN, "
+                     f"{np.linalg.norm(p - ctx.direct_optimum_m[:2]):.0f} m from the direct optimum; jamming {jnr_txt} "
+                     "against the noise there)")
     return f"{NAMES.get(label, label)} at D_m = {radius:g} m hovers " + "; ".join(parts) + "." if parts else ""
 
 
@@ -354,8 +359,8 @@ def _explain_irs_g_helps(fails, ctx):
             out.append(_scaled(ctx.deployments[lbl], fails).rstrip(".") + ".")
     g = ctx.deployments.get(G)
     if g is not None:
-        out.append(f"IRS-G can help only as long as its signal gain of at most {gain_db(g.gn):.2f} dB outweighs what the "
-                   f"uncertainty costs; its reflected jamming adds at most {gain_db(g.jammer_worst):.2f} dB.")
+        out.append(f"IRS-G can help only as long as its signal gain of at most {gain_db(g.gn):.2f} dB outweighs what "
+                   f"the uncertainty costs; its reflected jamming adds at most {gain_db(g.jammer_worst):.2f} dB.")
     return " ".join(out)
 
 
@@ -369,8 +374,8 @@ def _scaled(dep: Deployment, fails: pd.DataFrame) -> str:
 def _explain_3a(fails, ctx):
     out = [regime_sentence(_pm_fails(fails), ctx.crossover_dbm)]
     out += [_scaled(ctx.deployments[lbl], fails) for lbl in (G, M) if lbl in ctx.deployments]
-    out.append("In the noise-limited regime only the signal gain counts; in the jamming-limited one also the cut of the "
-               "jamming, and both are small where a_g and a_m are.")
+    out.append("In the noise-limited regime only the signal gain counts; in the jamming-limited one also the cut of "
+               "the jamming, and both are small where a_g and a_m are.")
     return " ".join(out)
 
 
@@ -380,8 +385,8 @@ def _explain_3b(fails, ctx):
     if g is not None and m is not None:
         lead = "IRS-G" if gain_db(g.gn) > gain_db(m.gn) else "IRS-M"
         out.append(f"Noise-limited, the larger signal gain leads: IRS-G at most {gain_db(g.gn):.2f} dB, IRS-M at most "
-                   f"{gain_db(m.gn):.2f} dB ({lead} ahead). Jamming-limited, IRS-M can also cut the known jammer by up to "
-                   f"{suppression_db(m.jammer):.2f} dB (IRS-G: {suppression_db(g.jammer):.2f} dB).")
+                   f"{gain_db(m.gn):.2f} dB ({lead} ahead). Jamming-limited, IRS-M can also cut the known jammer by up "
+                   f"to {suppression_db(m.jammer):.2f} dB (IRS-G: {suppression_db(g.jammer):.2f} dB).")
     return " ".join(out)
 
 
@@ -405,11 +410,13 @@ def _explain_irs_m_below(fails, ctx):
         out.append(deployment_sentence(m) + ".")
         noise_limited = (fails["regime_axis"] == PM_AXIS).all() and max(fails["regime_value"]) <= ctx.crossover_dbm
         if noise_limited:
-            out.append(f"There the extra jamming IRS-M may reflect (up to {gain_db(m.jammer_worst):.2f} dB) stays below the "
-                       f"noise, while its signal gain (up to {gain_db(m.gn):.2f} dB) remains, so IRS-M is not below w/o IRS.")
+            out.append(f"There the extra jamming IRS-M may reflect (up to {gain_db(m.jammer_worst):.2f} dB) stays "
+                       f"below the noise, while its signal gain (up to {gain_db(m.gn):.2f} dB) remains, so IRS-M is "
+                       "not below w/o IRS.")
         else:
-            out.append(f"IRS-M stays at or above w/o IRS where its signal gain (up to {gain_db(m.gn):.2f} dB) and its cut of the "
-                       f"jamming outweigh the extra jamming it may reflect (up to {gain_db(m.jammer_worst):.2f} dB).")
+            out.append(f"IRS-M stays at or above w/o IRS where its signal gain (up to {gain_db(m.gn):.2f} dB) and its "
+                       "cut of the jamming outweigh the extra jamming it may reflect (up to "
+                       f"{gain_db(m.jammer_worst):.2f} dB).")
     return " ".join(out)
 
 
@@ -424,8 +431,8 @@ def _explain_l_growth(label):
                f"A known jammer can be nulled completely only from L* = {dep.nulling_elements:.0f} elements")
         if label == M:
             txt += (f", {'beyond' if dep.nulling_elements > max(ls) else 'within'} the largest L = {max(ls)} of the "
-                    "sweep: below L* every added element deepens the cut of the jamming (20 log10 1/(1 - a_m) grows faster "
-                    "than linearly in a_m), so the rate need not saturate.")
+                    "sweep: below L* every added element deepens the cut of the jamming (20 log10 1/(1 - a_m) grows "
+                    "faster than linearly in a_m), so the rate need not saturate.")
         else:
             txt += "; the signal gain 20 log10(1 + a_g) grows ever more slowly in L."
         return txt
@@ -433,10 +440,10 @@ def _explain_l_growth(label):
 
 
 EXPLAINERS: dict[str, Callable[[pd.DataFrame, MechanismContext], str]] = {
-    "2a": _explain_hover([G], budget=True), "2b": _explain_hover([M]), "2c": _explain_hover([G, M, W]), "2d": _explain_hover([G, M, W]),
-    "2e": _explain_2e, "2f": _explain_irs_g_helps, "3a": _explain_3a, "3b": _explain_3b, "3c": _explain_3c,
-    "3d": _explain_irs_m_below, "3e": _explain_irs_g_helps, "4a": _explain_l_growth(M), "4b": _explain_l_growth(G),
-    "4c": _explain_irs_g_helps, "4d": _explain_irs_m_below,
+    "2a": _explain_hover([G], budget=True), "2b": _explain_hover([M]), "2c": _explain_hover([G, M, W]),
+    "2d": _explain_hover([G, M, W]), "2e": _explain_2e, "2f": _explain_irs_g_helps, "3a": _explain_3a,
+    "3b": _explain_3b, "3c": _explain_3c, "3d": _explain_irs_m_below, "3e": _explain_irs_g_helps,
+    "4a": _explain_l_growth(M), "4b": _explain_l_growth(G), "4c": _explain_irs_g_helps, "4d": _explain_irs_m_below,
 }
 
 

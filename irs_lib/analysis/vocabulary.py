@@ -1,0 +1,54 @@
+"""The shared vocabulary of the analysis, the figures and the report: scheme labels and their
+names, the metric and axis names of the sweep summaries, the thresholds the claims use, and the
+verdict words. One place, so a claim, a table, a figure and a sentence say the same thing.
+
+Names only (strings, numbers and two small rules on them); nothing here computes a result.
+"""
+
+from __future__ import annotations
+
+from irs_lib.evaluation.channel_models import DIFFERENCE_THRESHOLD as DIFFERENCE_THRESHOLD  # see the thresholds
+
+# -- schemes: the sweep labels of the paper's three schemes and their names in the paper -----------
+G, M, W = "proposed@irs_g", "proposed@irs_m", "no_irs"
+NAMES = {G: "IRS-G", M: "IRS-M", W: "w/o IRS"}
+DEPLOYMENT_NAMES = {"irs_g": "IRS-G", "irs_m": "IRS-M", "": "w/o IRS"}     # by a summary's deployment column
+
+# -- metrics and axes of the sweep summaries ------------------------------------------------------
+METRIC = "rate_per_slot_worst_bps_hz"     # the rate every claim compares (bit/s/Hz)
+RATE_UNIT = "bit/s/Hz"
+SHORT_RATE = {
+    "rate_nominal_bps_hz": "nominal",
+    "rate_per_slot_worst_bps_hz": "per-slot worst",
+    "rate_static_worst_bps_hz": "static worst",
+    "rate_mc_mean_bps_hz": "MC mean",
+}
+D_KNOWN, D_ROBUST = 0.0, 20.0      # the paper's two uncertainty radii D_m, metres
+PM_AXIS, L_AXIS = "jammer_power_dbm", "n_elements"
+AXIS_SYMBOL = {PM_AXIS: ("p_m", "dBm"), L_AXIS: ("L", "")}     # the regime axes: symbol, unit
+
+# -- thresholds -----------------------------------------------------------------------------------
+HOVER_RADIUS_M = 10.0      # "hovers above the GN": horizontal distance <= this
+HOVER_SHARE = 0.3          # ... for at least this share of the slots
+STRAIGHT_RATIO = 1.10      # "almost straight": path length <= this x |qN - q0|
+SATURATION_SHARE = 0.25    # "saturates": the last L step gives < this share of the whole gain
+# DIFFERENCE_THRESHOLD (imported above): the relative far-field / spherical-wave difference that flags
+# a rate, defined beside the comparison that applies it (irs_lib.evaluation.channel_models)
+
+# -- verdicts (irs_lib.analysis.claims explains each) ---------------------------------------------
+HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS = "holds, certified", "holds within the bracket", "holds"
+PARTLY, FAILS, NO_DATA = "partly", "does not hold", "no data"
+VERDICTS = (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS, PARTLY, FAILS, NO_DATA)
+# the verdicts' colours, shared by the report's claims table and the claims-map figure
+VERDICT_COLOR = {HOLDS_CERTIFIED: "#7cc47c", HOLDS_BRACKET: "#cde8a4", HOLDS: "#cfe8e3", PARTLY: "#fff3c4",
+                 FAILS: "#f6d0d0", NO_DATA: "#eeeeee"}
+
+
+def lower_bound_column(metric: str) -> str:
+    """The summary column of a rate's certified lower bound: rate_X_bps_hz -> rate_X_lower_bound_bps_hz."""
+    return metric.replace("_bps_hz", "_lower_bound_bps_hz")
+
+
+def is_holding(verdict: str) -> bool:
+    """True for the three "holds" verdicts."""
+    return verdict in (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS)
