@@ -5,7 +5,10 @@
 # `make reproduce`) builds everything. Every output is in DVC's cache, so `dvc push` / `dvc pull`
 # share the results of a commit (README, "Share results").
 # Each stage names the parameters it reads by key, so `dvc params diff` and
-# `dvc exp run -S params/fig3.yaml:sweep.jammer_power_dbm=[...]` work.
+# `dvc exp run -S params/fig3.yaml:sweep.jammer_power_dbm=[...]` work. Each stage depends on exactly the
+# code it imports, as subpackage directories and top-level modules: a `python -m irs_lib` stage on what
+# the command line imports, a notebook stage on what its notebook imports
+# (tests/pipeline/test_stage_deps.py derives both from the imports and compares).
 vars:
   - params/pipeline.yaml
 
@@ -41,8 +44,19 @@ stages:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
         --summary results/${key}.csv ${item.extra}
-      deps:
-        - irs_lib
+      deps:                     # the code `python -m irs_lib` imports (tests/pipeline/test_stage_deps.py)
+        - irs_lib/__init__.py
+        - irs_lib/__main__.py
+        - irs_lib/cli.py
+        - irs_lib/core
+        - irs_lib/model
+        - irs_lib/solvers
+        - irs_lib/config
+        - irs_lib/evaluation
+        - irs_lib/design
+        - irs_lib/io
+        - irs_lib/analysis
+        - irs_lib/pipeline
       params:
         - params/pipeline.yaml:
             - profile
@@ -91,7 +105,15 @@ stages:
         -p summary_csv results/${item.sweep}.csv -p figures_dir reports/figures ${item.args}
       deps:
         - notebooks/${key}.ipynb
-        - irs_lib/pipeline
+        - irs_lib/__init__.py
+        - irs_lib/core
+        - irs_lib/model
+        - irs_lib/solvers
+        - irs_lib/config
+        - irs_lib/evaluation
+        - irs_lib/io
+        - irs_lib/analysis
+        - irs_lib/figures
         - results/${item.sweep}.csv
         - results/${item.sweep}
       outs:
@@ -106,7 +128,15 @@ stages:
       -p results_dir results -p figures_dir reports/figures
     deps:
       - notebooks/claims_map.ipynb
-      - irs_lib/pipeline
+      - irs_lib/__init__.py
+      - irs_lib/core
+      - irs_lib/model
+      - irs_lib/solvers
+      - irs_lib/config
+      - irs_lib/evaluation
+      - irs_lib/io
+      - irs_lib/analysis
+      - irs_lib/figures
       - results/fig3.csv
       - results/fig3
       - results/fig4.csv
@@ -118,7 +148,18 @@ stages:
   channel_models:           # every final design of the figures under the exact spherical-wave channel (no redesign)
     cmd: python -m irs_lib channel-models --results results --sweeps fig2 fig3 fig4 --out results/channel_models.csv
     deps:
-      - irs_lib
+      - irs_lib/__init__.py
+      - irs_lib/__main__.py
+      - irs_lib/cli.py
+      - irs_lib/core
+      - irs_lib/model
+      - irs_lib/solvers
+      - irs_lib/config
+      - irs_lib/evaluation
+      - irs_lib/design
+      - irs_lib/io
+      - irs_lib/analysis
+      - irs_lib/pipeline
       - results/fig2
       - results/fig2.csv
       - results/fig3
@@ -137,7 +178,15 @@ stages:
       -p results_dir results -p figures_dir reports/figures
     deps:
       - notebooks/ablations.ipynb
-      - irs_lib/pipeline
+      - irs_lib/__init__.py
+      - irs_lib/core
+      - irs_lib/model
+      - irs_lib/solvers
+      - irs_lib/config
+      - irs_lib/evaluation
+      - irs_lib/io
+      - irs_lib/analysis
+      - irs_lib/figures
       - results/fig2
       - results/fig2.csv
       - results/fig3.csv
@@ -156,11 +205,18 @@ stages:
   report:
     cmd: python -m irs_lib report --results results --figures reports/figures --notebooks reports/notebooks --out reports/report.html
     deps:
-      - irs_lib/pipeline/report.py
-      - irs_lib/pipeline/claims.py
-      - irs_lib/pipeline/claims_map.py
-      - irs_lib/pipeline/mechanisms.py
-      - irs_lib/pipeline/ablations.py
+      - irs_lib/__init__.py
+      - irs_lib/__main__.py
+      - irs_lib/cli.py
+      - irs_lib/core
+      - irs_lib/model
+      - irs_lib/solvers
+      - irs_lib/config
+      - irs_lib/evaluation
+      - irs_lib/design
+      - irs_lib/io
+      - irs_lib/analysis
+      - irs_lib/pipeline
       - params
       - environment.lock
       - DEVIATIONS.md
