@@ -52,9 +52,8 @@ from irs_lib.analysis.vocabulary import (
     RATE_UNIT,
     SHORT_RATE,
     is_holding,
-    lower_bound_column,
 )
-from irs_lib.io.results import read_csv, read_point, read_summary
+from irs_lib.io.results import lower_bound_column, read_csv, read_point, read_summary
 
 PAIR_KEYS = ["deployment", "jammer_radius_m"]
 CHANNEL_MODEL_CSV = "channel_models.csv"     # under the results folder (written by the stage channel_models)

@@ -52,9 +52,8 @@ from irs_lib.analysis.vocabulary import (
     G,
     M,
     W,
-    lower_bound_column,
 )
-from irs_lib.io.results import read_point, read_summary
+from irs_lib.io.results import lower_bound_column, read_point, read_summary
 
 # how a claim's per-point conditions decide the claim over the whole axis
 EVERYWHERE = "everywhere"    # at every point

@@ -2,7 +2,9 @@
 names, the metric and axis names of the sweep summaries, the thresholds the claims use, and the
 verdict words. One place, so a claim, a table, a figure and a sentence say the same thing.
 
-Names only (strings, numbers and two small rules on them); nothing here computes a result.
+Names only (strings, numbers and one rule on the verdicts); nothing here computes a result. The rule
+that names a rate's lower-bound column belongs to the result files
+(:func:`irs_lib.io.results.lower_bound_column`).
 """
 
 from __future__ import annotations
@@ -42,11 +44,6 @@ VERDICTS = (HOLDS_CERTIFIED, HOLDS_BRACKET, HOLDS, PARTLY, FAILS, NO_DATA)
 # the verdicts' colours, shared by the report's claims table and the claims-map figure
 VERDICT_COLOR = {HOLDS_CERTIFIED: "#7cc47c", HOLDS_BRACKET: "#cde8a4", HOLDS: "#cfe8e3", PARTLY: "#fff3c4",
                  FAILS: "#f6d0d0", NO_DATA: "#eeeeee"}
-
-
-def lower_bound_column(metric: str) -> str:
-    """The summary column of a rate's certified lower bound: rate_X_bps_hz -> rate_X_lower_bound_bps_hz."""
-    return metric.replace("_bps_hz", "_lower_bound_bps_hz")
 
 
 def is_holding(verdict: str) -> bool:

@@ -21,6 +21,11 @@ SUMMARY_COLUMNS_FIRST = ["point", "label", "scheme", "deployment", "jammer_radiu
                          "irs_lz", "n_elements", "status"]
 
 
+def lower_bound_column(metric: str) -> str:
+    """The summary column of a rate's certified lower bound: rate_X_bps_hz -> rate_X_lower_bound_bps_hz."""
+    return metric.replace("_bps_hz", "_lower_bound_bps_hz")
+
+
 def rebuild_command(path: str | Path) -> str:
     """The command that rebuilds a result file: the DVC stage of the sweep it belongs to."""
     parts = Path(path).parts

@@ -19,10 +19,14 @@ from pathlib import Path
 import pandas as pd
 from tqdm.auto import tqdm
 
-from irs_lib.analysis.vocabulary import DIFFERENCE_THRESHOLD, lower_bound_column
-from irs_lib.evaluation.channel_models import compare_rates, comparison_system, evaluate_channel_models
+from irs_lib.evaluation.channel_models import (
+    DIFFERENCE_THRESHOLD,
+    compare_rates,
+    comparison_system,
+    evaluate_channel_models,
+)
 from irs_lib.io import atomic
-from irs_lib.io.results import read_json, read_point, read_summary
+from irs_lib.io.results import lower_bound_column, read_json, read_point, read_summary
 from irs_lib.io.solution import METRICS_FILE
 from irs_lib.model.jammer import same_admissible_region
 from irs_lib.pipeline.reuse import KEY_FILE, PACKAGE_DIR, close_executor, code_fingerprint, make_executor
@@ -36,7 +40,7 @@ CHANNEL_MODEL_COLUMNS = ["sweep", "point", "label", "scheme", "deployment", "jam
 # The code behind the cached rows that code_fingerprint() leaves out (relative to the package): this module
 # and the modules it imports, directly or not, outside the fingerprint (tests/pipeline checks the list
 # against the imports). Plotting and prose are not in it: editing them reuses every cached point.
-ROW_CODE = ("pipeline/channel_model_cache.py", "pipeline/reuse.py", "io/results.py", "analysis/vocabulary.py")
+ROW_CODE = ("pipeline/channel_model_cache.py", "pipeline/reuse.py", "io/results.py")
 
 
 def _rate_bounds(metrics: dict) -> dict[str, tuple[float, float]]:

@@ -11,7 +11,8 @@ from irs_lib.analysis.claims_map import (
     holding_ranges,
     point_verdicts,
 )
-from irs_lib.analysis.vocabulary import HOVER_SHARE, METRIC, G, M, W, lower_bound_column
+from irs_lib.analysis.vocabulary import HOVER_SHARE, METRIC, G, M, W
+from irs_lib.io.results import lower_bound_column
 from tests.helpers.claims_tables import FIG3_PMS, fig3_base, fig3_summary, fig4_summary
 
 LB = lower_bound_column(METRIC)

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from irs_lib.analysis.vocabulary import METRIC, G, M, W, lower_bound_column
+from irs_lib.analysis.vocabulary import METRIC, G, M, W
+from irs_lib.io.results import lower_bound_column
 
 FIG4_L = [4, 16, 36, 64, 100]
 # IRS-G rising, IRS-M saturating at D_m = 0 and falling at D_m = 20, w/o IRS flat: every Fig. 4 claim holds

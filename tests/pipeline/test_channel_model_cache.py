@@ -100,7 +100,7 @@ def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path, monk
 def test_the_row_code_is_the_cache_and_what_it_imports_outside_the_fingerprint():
     """ROW_CODE lists exactly the modules behind the cached rows that code_fingerprint() leaves out:
     the cache module and every module it imports, directly or not, outside the fingerprint (package
-    __init__ files, all empty, aside). No figure and no ablation prose is among them."""
+    __init__ files, all empty, aside). No figure and no analysis (prose, vocabulary) is among them."""
     graph, _ = import_graph()
     fingerprinted = {f.relative_to(PACKAGE_DIR).as_posix() for f in fingerprinted_modules()}
     needed = set()
@@ -115,17 +115,17 @@ def test_the_row_code_is_the_cache_and_what_it_imports_outside_the_fingerprint()
             continue
         needed.add(rel)
     assert needed == set(C.ROW_CODE)
-    assert not [r for r in C.ROW_CODE if r.startswith("figures/") or r == "analysis/ablations.py"]
+    assert not [r for r in C.ROW_CODE if r.startswith(("figures/", "analysis/"))]
 
 
 def test_the_row_code_hash_follows_every_row_module_and_nothing_else(tmp_path, monkeypatch):
     pkg = tmp_path / "irs_lib"
-    for rel in (*C.ROW_CODE, "figures/ablations.py", "analysis/ablations.py"):
+    for rel in (*C.ROW_CODE, "figures/ablations.py", "analysis/ablations.py", "analysis/vocabulary.py"):
         (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
         (pkg / rel).write_text("x = 1\n")
     monkeypatch.setattr(C, "PACKAGE_DIR", pkg)
     base = C.row_code_hash()
-    for rel in ("figures/ablations.py", "analysis/ablations.py"):       # a plot colour, a sentence
+    for rel in ("figures/ablations.py", "analysis/ablations.py", "analysis/vocabulary.py"):   # a colour, a sentence
         (pkg / rel).write_text("x = 2\n")
         assert C.row_code_hash() == base, rel
     for rel in C.ROW_CODE:
