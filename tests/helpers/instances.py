@@ -74,7 +74,7 @@ def _weighted_gram(b: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
 
 def los_instance(L: int, rng: np.random.Generator, T: int = 20):
-    """Line-of-sight P2.5 data of one slot: the paper's IRS-G geometry (irs_lib.instances), the UAV at a
+    """Line-of-sight P2.5 data of one slot: the paper's IRS-G geometry (paper_system above), the UAV at a
     random point of the straight path q0 -> qN, T jammer positions uniform in the 20 m ball.
 
     L must be a perfect square (Lx = Lz = sqrt(L)). Returns (A, B, noise): A = p conj(a) a^T and
