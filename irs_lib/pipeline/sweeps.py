@@ -259,10 +259,12 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
 
 
 def write_summary(rows: list[dict], path: str | Path) -> Path:
-    """The sweep's summary CSV (one row per point; numbers only from the points' metrics.json)."""
+    """The sweep's summary CSV (one row per point; numbers only from the points' metrics.json).
 
+    Columns: SUMMARY_COLUMNS_FIRST, then the rest by name, so that a reused point (read back from its
+    metrics.json) and a freshly computed one give the same file."""
     df = pd.DataFrame(rows)
-    cols = SUMMARY_COLUMNS_FIRST + [c for c in df.columns if c not in SUMMARY_COLUMNS_FIRST]
+    cols = SUMMARY_COLUMNS_FIRST + sorted(c for c in df.columns if c not in SUMMARY_COLUMNS_FIRST)
     df = df.reindex(columns=cols)
     return atomic.write_text(path, df.to_csv(index=False, float_format="%.12g"))
 
