@@ -262,7 +262,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     x0 = pts_all[np.take_along_axis(index, best, axis=1)]                 # (N, c, 3)
     f0 = np.take_along_axis(gains, best, axis=1)
     if refine:
-        for sl in chunks:                                                  # the searches of different slots are independent
+        for sl in chunks:                   # the searches of different slots are independent
             m = x0[sl].shape[0]
 
             def slot_gain(pts, sl=sl, m=m):                                # (m*c, K, 3) -> (m*c, K)

@@ -93,8 +93,9 @@ class JammerRegion:
             tries += 1
             if tries > 200:
                 raise RegionError(
-                    f"the admissible jammer region is (nearly) empty: {tries} batches of draws gave {have} of {n} positions "
-                    f"outside the exclusion ball; lower evaluation.jammer_irs_min_distance_m (now {self.min_irs_distance_m} m)")
+                    f"the admissible jammer region is (nearly) empty: {tries} batches of draws gave {have} of {n} "
+                    f"positions outside the exclusion ball; lower evaluation.jammer_irs_min_distance_m "
+                    f"(now {self.min_irs_distance_m} m)")
         return np.concatenate(out)[:n]
 
     def sample_volume(self, n: int, rng: np.random.Generator, include_center: bool = True) -> np.ndarray:
@@ -127,7 +128,8 @@ class JammerRegion:
         return self._rejection(draw, n, rng)
 
     def sample_exclusion_sphere(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        """Up to n positions on the exclusion sphere around the IRS that lie in the hemisphere (may be fewer, or none)."""
+        """Up to n positions on the exclusion sphere around the IRS that lie in the hemisphere (may be fewer, or
+        none)."""
         if not self.excludes or n == 0:
             return np.zeros((0, 3))
         v = rng.normal(size=(8 * n, 3))

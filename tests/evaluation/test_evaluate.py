@@ -47,7 +47,8 @@ def test_ordering_of_the_four_rates(irs, d):
 def test_known_location_makes_all_rates_coincide(irs):
     params, s, sol = _setup(irs, 0.0)
     ev = evaluate(sol, s, params.evaluation)
-    r = [ev.rate_nominal_bps_hz, ev.rate_per_slot_worst_bps_hz, ev.rate_static_worst_bps_hz, ev.rate_mc_mean_bps_hz, ev.rate_mc_p05_bps_hz]
+    r = [ev.rate_nominal_bps_hz, ev.rate_per_slot_worst_bps_hz, ev.rate_static_worst_bps_hz, ev.rate_mc_mean_bps_hz,
+         ev.rate_mc_p05_bps_hz]
     assert np.allclose(r, r[0], rtol=1e-12)
 
 
@@ -98,7 +99,8 @@ def test_upper_bound_holds_on_random_phases_and_positions(rng):
 
 def test_evaluation_is_deterministic():
     params, s, sol = _setup(IRS_G, 20.0)
-    assert to_json_text(evaluate(sol, s, params.evaluation).metrics()) == to_json_text(evaluate(sol, s, params.evaluation).metrics())
+    first, second = (to_json_text(evaluate(sol, s, params.evaluation).metrics()) for _ in range(2))
+    assert first == second
 
 
 @pytest.mark.parametrize("irs,d", CASES)
@@ -107,9 +109,11 @@ def test_certified_brackets_are_within_the_tolerance(irs, d):
     params, s, sol = _setup(irs, d)
     ev = evaluate(sol, s, params.evaluation)
     tol = params.evaluation.certify_tolerance_bps_hz
-    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w, s.noise_w)
+    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w,
+                                s.noise_w)
     assert ev.certify_converged
-    assert np.all(ev.slot_worst_rate_bps_hz - slot_lb <= tol + 1e-12) and np.all(slot_lb <= ev.slot_worst_rate_bps_hz + 1e-12)
+    assert np.all(ev.slot_worst_rate_bps_hz - slot_lb <= tol + 1e-12)
+    assert np.all(slot_lb <= ev.slot_worst_rate_bps_hz + 1e-12)
     assert 0.0 <= ev.static_bracket_width_bps_hz <= tol + 1e-12
     if d == 0.0:
         assert ev.per_slot_bracket_width_bps_hz == 0.0 and ev.static_bracket_width_bps_hz == 0.0
@@ -123,9 +127,11 @@ def test_independent_searches_never_beat_the_certified_bound():
     evaluator's) land inside the certified bracket: never below the certified lower bound."""
     params, s, sol = _setup(IRS_M, 20.0)
     ev = evaluate(sol, s, params.evaluation)
-    dense = params.evaluation.model_copy(update={"volume_samples": 3000, "surface_samples": 1000, "refine_iterations": 30,
+    dense = params.evaluation.model_copy(update={"volume_samples": 3000, "surface_samples": 1000,
+                                                 "refine_iterations": 30,
                                                  "refine_candidates": 4})
-    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w, s.noise_w)
+    slot_lb = slot_rates_bps_hz(sol.p_w, ev.slot_signal_gain, ev.slot_jamming_gain_upper_bound, s.jammer_power_w,
+                                s.noise_w)
     for seed in (1, 2, 3):
         other = sampled_evaluation(sol, s, dense, seed)
         assert np.all(other.slot_worst_rate_bps_hz >= slot_lb - 1e-12)
@@ -137,7 +143,8 @@ def test_more_power_helps_and_more_jamming_hurts():
     base = evaluate(sol, s, params.evaluation)
     louder = evaluate(sol, s.with_jammer(jammer_power_w=2 * s.jammer_power_w), params.evaluation)
     stronger = evaluate(Solution(sol.q_m, sol.p_w * 1.2, sol.theta), s, params.evaluation)
-    for name in ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz", "rate_mc_mean_bps_hz"):
+    for name in ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz",
+                 "rate_mc_mean_bps_hz"):
         assert getattr(louder, name) < getattr(base, name) < getattr(stronger, name)
 
 
