@@ -21,6 +21,7 @@ Details: docs/algorithm2.md.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -52,6 +53,12 @@ from irs_lib.solvers.trajectory.frozen import frozen_coefficients
 from irs_lib.solvers.trajectory.sca import solve_p3
 
 OBJECTIVE = "rate_per_slot_worst_bps_hz"
+
+IterationHook = Callable[[int, dict, np.ndarray, np.ndarray | None], None]
+"""``on_iteration(iteration, row, q_m, candidate_m)``, called by :func:`run_design` as each iteration finishes
+(0 = the start): its history row (the dict of DesignResult.history, complete), the accepted (N+1, 3)
+trajectory after it (m) and the trajectory P3 proposed in it (None where P3 failed; the start's own at 0).
+For watching a run (a live recording); it must not modify its arguments, and it changes no number."""
 
 
 @dataclass
@@ -224,8 +231,9 @@ def _phase_summary(phase_design: PhaseDesign | None) -> dict:
 
 
 def run_design(params: Params, system: System, *, designer: Designer | None = None,
-               progress: bool = False) -> DesignResult:
-    """Algorithm 2 from Q^(0); see the module docstring. ``system`` is the system designed for."""
+               progress: bool = False, on_iteration: IterationHook | None = None) -> DesignResult:
+    """Algorithm 2 from Q^(0); see the module docstring. ``system`` is the system designed for;
+    ``on_iteration`` (:data:`IterationHook`) is called as each iteration finishes."""
     design_params = params.design
     designer = designer or Designer(params, system)
     events: list[str] = []
@@ -258,6 +266,8 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
     history[0]["best_objective_bps_hz"] = best
     trajectories = [sol.q_m.copy()]
     candidates: list[np.ndarray | None] = [sol.q_m.copy()]
+    if on_iteration is not None:
+        on_iteration(0, history[0], trajectories[0], candidates[0])
     optimise_q = designer.fixed_trajectory is None
     iterator = range(1, design_params.max_ao_iterations + 1)
     if progress:
@@ -307,6 +317,8 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         history[-1]["objective_change_bps_hz"] = change
         history[-1]["best_objective_bps_hz"] = best
         trajectories.append(sol.q_m.copy())
+        if on_iteration is not None:
+            on_iteration(iteration, history[-1], trajectories[-1], candidates[-1])
         if accepted and abs(change) <= design_params.mu2:
             break
         if not optimise_q and accepted is False:

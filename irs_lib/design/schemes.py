@@ -20,7 +20,7 @@ import numpy as np
 from irs_lib.config.resolve import resolve
 from irs_lib.config.schema import SCHEMES, Params, accept_scheme
 from irs_lib.core.errors import ConfigError
-from irs_lib.design.ao import Designer, DesignResult, run_design
+from irs_lib.design.ao import Designer, DesignResult, IterationHook, run_design
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.evaluation.evaluate import Evaluation, evaluate
 from irs_lib.model.system import System
@@ -107,10 +107,12 @@ def designer_for(params: Params, system: System, faults=None) -> tuple[Designer,
     return SCHEME_BUILDERS[params.design.scheme](params, system, faults)
 
 
-def run_scheme(params: Params, *, progress: bool = False, faults=None) -> SchemeRun:
-    """Design with the scheme of ``params`` and evaluate the result on the true system."""
+def run_scheme(params: Params, *, progress: bool = False, faults=None,
+               on_iteration: IterationHook | None = None) -> SchemeRun:
+    """Design with the scheme of ``params`` and evaluate the result on the true system; ``on_iteration`` is
+    passed to :func:`irs_lib.design.ao.run_design` (called as each Algorithm-2 iteration finishes)."""
     system = resolve(params)
     designer, design_system = designer_for(params, system, faults)
-    result = run_design(params, design_system, designer=designer, progress=progress)
+    result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration)
     evaluation = evaluate(result.solution, system, params.evaluation)   # certified, on the true system: reported
     return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=evaluation)
