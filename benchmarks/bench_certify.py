@@ -25,11 +25,11 @@ from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.certify import CertifySettings, certify_worst_case
-from irs_lib.evaluation.certify.boxes import project_admissible
 from irs_lib.evaluation.certify.far_field import FarFieldGain
 from irs_lib.io.solution import load_solution
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
+from tests.evaluation.certify.cases import random_box
 
 ROOT = Path(__file__).resolve().parents[1]
 DEPLOYMENTS = {"IRS-G (201,100,5)": [201.0, 100.0, 5.0], "IRS-M (251,50,5)": [251.0, 50.0, 5.0]}
@@ -64,31 +64,14 @@ def bench_certified_evaluation(tol: float = 1e-3) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _random_box(region: JammerRegion, rng, uav_m):
-    """A box around a volume, cap or exclusion-sphere sample, or the UAV's closest admissible point;
-    half-widths 10^-3.5 .. 10^0.5 m per axis: (lo (3,), hi (3,))."""
-    kind = rng.integers(4)
-    sphere = region.sample_exclusion_sphere(1, rng)
-    if kind == 1:
-        centre = region.sample_cap(1, rng)[0]
-    elif kind == 2 and len(sphere):
-        centre = sphere[0]
-    elif kind == 3:
-        centre = project_admissible(region, uav_m[None])[0][0]
-    else:
-        centre = region.sample_volume(2, rng)[1]
-    half = 10.0 ** rng.uniform(-3.5, 0.5, 3)
-    return centre - half, centre + half
-
-
 def curvature_ratios(system, rng, n_boxes: int = 200, n_lines: int = 32, n_grid: int = 2001,
                      n_slots: int = 4) -> np.ndarray:
     """sup |d^2 g / dt^2| along random lines over M_g (the Taylor bound's curvature bound), one ratio per box.
 
-    A random design (UAVs at 100 m, uniform phases) of n_slots slots; for each random box (see
-    :func:`_random_box`) of a random slot with a finite M_g, n_lines random lines (a uniform point of the box,
-    a uniform direction), each cut to its chord of the box, and g (irs_lib.model.gains.channel_gain, not the
-    certify code) on a grid of n_grid points of the chord (the step at least FD_MIN_STEP_M; chords shorter
+    A random design (UAVs at 100 m, uniform phases) of n_slots slots; for each random box (the tests'
+    :func:`tests.evaluation.certify.cases.random_box`) of a random slot with a finite M_g, n_lines random
+    lines (a uniform point of the box, a uniform direction), each cut to its chord of the box, and g
+    (irs_lib.model.gains.channel_gain, not the certify code) on a grid of n_grid points of the chord (the step at least FD_MIN_STEP_M; chords shorter
     than two steps are skipped); the second central difference's largest magnitude over the lines, divided
     by M_g. A ratio above 1 would break the bound.
     """
@@ -99,7 +82,7 @@ def curvature_ratios(system, rng, n_boxes: int = 200, n_lines: int = 32, n_grid:
     ratios = []
     for _ in range(n_boxes):
         s = int(rng.integers(n_slots))
-        lo, hi = _random_box(region, rng, uav[s])
+        lo, hi = random_box(region, rng, uav[s])
         m_g = model.box_bounds(np.array([s]), lo[None], hi[None]).hess_g[0]
         if not np.isfinite(m_g):
             continue
