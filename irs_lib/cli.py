@@ -3,11 +3,13 @@
 Commands
 - ``baseline PARAMS --out DIR``: write the reference solution and its metrics;
 - ``solve PARAMS --out DIR``: run the design (Algorithm 2 or a benchmark scheme), write a run directory;
+  ``--spawn`` (start a rerun viewer) or ``--connect [URL]`` (a running one) streams its recording live;
 - ``evaluate DIR [--tolerance T]``: recompute the metrics of a solution directory (worst cases certified
   to T bit/s/Hz) and print them as JSON;
 - ``worst DIR --slot n``: the certified worst jammer position of one slot, with its bracket;
 - ``check DIR``: check every constraint; exit status 1 naming each violation;
-- ``sweep PARAMS --out DIR --summary CSV``: compute (or reuse) every point of a figure's sweep;
+- ``sweep PARAMS --out DIR --summary CSV [--metrics JSON]``: compute (or reuse) every point of a figure's
+  sweep; ``--metrics`` also writes its certified rates and claim verdicts for ``dvc metrics``;
 - ``channel-models --out CSV``: every final design of the figure sweeps under both IRS channel models
   (far field and exact spherical wave), the four rates and the points where they differ by more than 5 %;
 - ``report --out HTML``: the self-contained report from the result files;
@@ -40,10 +42,12 @@ from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.evaluation.evaluate import evaluate, slot_worst_case
 from irs_lib.io import atomic
+from irs_lib.io.recording import DEFAULT_VIEWER_URL, LiveRecording, viewer_address
 from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
 from irs_lib.pipeline.channel_model_cache import CHANNEL_MODEL_SWEEPS, channel_model_sweep
 from irs_lib.pipeline.report import write_report
+from irs_lib.pipeline.sweep_metrics import write_sweep_metrics
 from irs_lib.pipeline.sweeps import (
     reevaluate_min_distance,
     run_sweep,
@@ -99,12 +103,32 @@ def cmd_check(args) -> int:
     return 1 if violations else 0
 
 
+def _viewer_url(text: str) -> str:
+    try:
+        viewer_address(text)
+    except IrsLibError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def cmd_solve(args) -> int:
     params = load_params(args.params, args.overrides)     # validated before any work or output
+    live = None
+    if args.spawn or args.connect:       # stream to a viewer as Algorithm 2 runs; run.rrd from the same stream
+        live = LiveRecording(params, resolve(params), args.connect or DEFAULT_VIEWER_URL,
+                             None if args.no_rrd else Path(args.out) / RECORDING_FILE, spawn=args.spawn)
+        print(f"streaming to the rerun viewer at {live.url}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    run = run_scheme(params, progress=not args.quiet)
-    wall = time.perf_counter() - t0
-    write_run(args.out, run, wall, rrd=not args.no_rrd)
+    try:
+        run = run_scheme(params, progress=not args.quiet, on_iteration=None if live is None else live.on_iteration)
+        wall = time.perf_counter() - t0
+        if live is not None:
+            live.finish(run)             # run.rrd in place before write_run writes metrics.json, last
+    except BaseException:
+        if live is not None:
+            live.close()
+        raise
+    write_run(args.out, run, wall, rrd=not args.no_rrd and live is None)
     m = run.metrics()
     print(
         f"{params.name} {m['scheme']}: per-slot worst {m['rate_per_slot_worst_bps_hz']:.4f}, static worst "
@@ -120,6 +144,8 @@ def cmd_sweep(args) -> int:
     run = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
     rows = run.rows
     write_summary(rows, args.summary)
+    if args.metrics:
+        write_sweep_metrics(args.metrics, params, args.summary, args.out)
     if args.min_distance_csv:
         extra = reevaluate_min_distance(params, args.out)
         atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
@@ -215,6 +241,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="solution directory to write")
     p.add_argument("--no-rrd", action="store_true", help="do not write the rerun recording run.rrd")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    viewer = p.add_mutually_exclusive_group()
+    viewer.add_argument("--spawn", action="store_true",
+                        help="start this environment's rerun viewer and stream the recording to it as the run goes")
+    viewer.add_argument("--connect", nargs="?", const=DEFAULT_VIEWER_URL, default=None, type=_viewer_url,
+                        metavar="URL", help="stream the recording as the run goes to a running rerun viewer or "
+                        f"gRPC server (default {DEFAULT_VIEWER_URL})")
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("sweep", help="compute (or reuse) every point of a figure's sweep and write its summary CSV")
@@ -228,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd recordings")
     p.add_argument("--min-distance-csv", default=None,
                    help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
+    p.add_argument("--metrics", default=None, metavar="JSON",
+                   help="also write the sweep's metrics for DVC (certified rates per point, the claims it decides)")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("channel-models", help="every final design of the figure sweeps under the far-field and the spherical-wave channel (CSV)")

@@ -34,25 +34,43 @@ does not change that), so the blueprint makes ``ao_iteration`` the active timeli
 iteration show when the recording opens, and the trajectories of every iteration are static, so the
 scene is complete on either timeline. The per-slot views sit in tabs below, named with their
 timeline; selecting ``flight_time`` in the time panel fills them and flies the UAV.
+
+Live (:class:`LiveRecording`, ``python -m irs_lib solve ... --spawn`` or ``--connect URL``): one recording
+stream with two sinks, a running viewer (gRPC) and the file. The scene's points, the hemisphere and the
+series' names go out at the start; each Algorithm-2 iteration's entities on ``ao_iteration`` (the
+accepted and the proposed trajectory, the four rates) as the iteration finishes, through the
+``on_iteration`` hook of :func:`irs_lib.design.ao.run_design`; the rest at the end (the ground grid and
+the static trajectories, whose colours and framing need the last iteration, the per-slot series and the
+final blueprint). The file then holds the same entities and values as :func:`record_run` writes for the
+same run (in another order: ``rerun rrd compare --unordered`` finds them equal).
 """
 
 from __future__ import annotations
 
 import os
+import socket
+import sys
 import tempfile
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from irs_lib.config.schema import Params
+from irs_lib.core.errors import IrsLibError
 from irs_lib.core.units import linear_to_db
 from irs_lib.model.rate import sinr_from_rate
+from irs_lib.model.system import System
 
 APP_ID = "irs_uav_jamming"
 AO_TIMELINE = "ao_iteration"
 FLIGHT_TIMELINE = "flight_time"
 GRID_STEP_M = 50.0
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"      # rerun's default (rr.connect_grpc, rerun --connect)
+FLUSH_TIMEOUT_S = 5.0
+"""How long a live stream waits for the viewer to take one iteration's data before it goes on without it."""
 FOV_Y_DEG = 55.0
 """The 3-D view's vertical field of view (rerun's default eye); the framing assumes the view is at
 least as wide as tall."""
@@ -141,6 +159,16 @@ def ground_grid(lo_m: np.ndarray, hi_m: np.ndarray, step_m: float = GRID_STEP_M)
             + [np.array([[x0, y, 0.0], [x1, y, 0.0]]) for y in ys])
 
 
+def scene_points(system) -> tuple[dict, tuple[np.ndarray, np.ndarray] | None]:
+    """The fixed scene (metres): the points (name -> (3,): GN, jammer centre, q0, qN, the IRS if any) and the
+    hemisphere mesh ((V, 3), (F, 3); None without uncertainty)."""
+    points = {"gn": system.gn_m, "jammer": system.jammer_center_m, "start": system.q_start_m, "end": system.q_end_m}
+    if system.irs_m is not None:
+        points["irs"] = system.irs_m
+    hemisphere = hemisphere_mesh(system.jammer_center_m, system.jammer_radius_m) if system.jammer_radius_m > 0 else None
+    return points, hemisphere
+
+
 def scene_geometry(system, result) -> dict:
     """Everything the 3-D view draws, in metres: the scene points, the hemisphere mesh, every trajectory and the grid.
 
@@ -148,10 +176,7 @@ def scene_geometry(system, result) -> dict:
     ``trajectories`` (the accepted (N+1, 3) path after each iteration), ``candidates`` (each
     iteration's P3 proposal or None), ``final`` ((N+1, 3)), ``grid`` (line segments (2, 3)).
     """
-    points = {"gn": system.gn_m, "jammer": system.jammer_center_m, "start": system.q_start_m, "end": system.q_end_m}
-    if system.irs_m is not None:
-        points["irs"] = system.irs_m
-    hemisphere = hemisphere_mesh(system.jammer_center_m, system.jammer_radius_m) if system.jammer_radius_m > 0 else None
+    points, hemisphere = scene_points(system)
     trajectories = [np.asarray(q, dtype=float) for q in result.trajectories]
     candidates = [None if c is None else np.asarray(c, dtype=float) for c in result.candidate_trajectories]
     geometry = {"points": points, "hemisphere": hemisphere, "trajectories": trajectories, "candidates": candidates,
@@ -222,23 +247,38 @@ def _db(x):
     return linear_to_db(np.maximum(np.asarray(x, dtype=float), 1e-300))
 
 
-def record_run(path: str | Path, run) -> Path:
-    """Write the recording of a :class:`irs_lib.design.schemes.SchemeRun` to ``path`` (atomically:
-    a temporary name in the same folder, renamed into place; removed if writing fails)."""
-    path = Path(path)
+def _temporary(path: Path) -> str:
+    """A new empty temporary file beside ``path`` (its folder created), for an atomic rename into place."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     os.chmod(tmp, 0o644)
+    return tmp
+
+
+def _stream(params: Params) -> rr.RecordingStream:
+    """The recording stream of a run: its id from the parameters' name and scheme, no wall clock anywhere
+    (no log_time timeline, no start-time property), so the same run records the same content."""
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{params.name}-{params.design.scheme}", send_properties=False)
+    rec.set_log_time_enabled(False)
+    return rec
+
+
+def _recording_name(params: Params) -> str:
+    return f"{params.name} {params.design.scheme}"
+
+
+def record_run(path: str | Path, run) -> Path:
+    """Write the recording of a :class:`irs_lib.design.schemes.SchemeRun` to ``path`` (atomically:
+    a temporary name in the same folder, renamed into place; removed if writing fails)."""
+    path = Path(path)
+    tmp = _temporary(path)
     system, result, ev = run.system, run.result, run.evaluation
     geometry = scene_geometry(system, result)
-    # no wall clock anywhere (no log_time timeline, no start-time property): the same run records the same content
-    rec = rr.RecordingStream(APP_ID, recording_id=f"{run.params.name}-{run.params.design.scheme}",
-                             send_properties=False)
+    rec = _stream(run.params)
     try:
-        rec.set_log_time_enabled(False)
         rec.save(tmp)
-        rec.send_recording_name(f"{run.params.name} {run.params.design.scheme}")
+        rec.send_recording_name(_recording_name(run.params))
         rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
         _log_scene(rec, system, geometry)
         _log_iterations(rec, result, geometry)
@@ -255,16 +295,22 @@ def record_run(path: str | Path, run) -> Path:
 
 def _log_scene(rec, system, geometry) -> None:
     """The static scene and the legend name and colour of every plotted series."""
+    _log_scene_points(rec, system, geometry["points"], geometry["hemisphere"])
+    _log_ground(rec, geometry["grid"])
+    _log_series_styles(rec)
+
+
+def _log_scene_points(rec, system, pts: dict, hemisphere) -> None:
+    """The static points of the scene and the jammer's hemisphere (:func:`scene_points`)."""
     rec.reset_time()
-    pts = geometry["points"]
     radius = rr.components.Radius.ui_points(6.0)
     rec.log("world/scene/gn", rr.Points3D([pts["gn"]], colors=[COLORS["gn"]], radii=radius, labels=["GN"]),
             static=True)
     rec.log("world/scene/jammer/center", rr.Points3D([pts["jammer"]], colors=[COLORS["jammer"]], radii=radius,
                                                      labels=[f"jammer (D = {system.jammer_radius_m:g} m)"]),
             static=True)
-    if geometry["hemisphere"] is not None:
-        v, t = geometry["hemisphere"]
+    if hemisphere is not None:
+        v, t = hemisphere
         rec.log("world/scene/jammer/uncertainty", rr.Mesh3D(vertex_positions=v, triangle_indices=t,
                                                             albedo_factor=(220, 40, 40, 90)), static=True)
     if "irs" in pts:
@@ -274,13 +320,29 @@ def _log_scene(rec, system, geometry) -> None:
             static=True)
     rec.log("world/scene/end", rr.Points3D([pts["end"]], colors=[COLORS["end"]], radii=radius, labels=["qN"]),
             static=True)
-    rec.log("world/scene/ground", rr.LineStrips3D(geometry["grid"], colors=[COLORS["ground"]],
+
+
+def _log_ground(rec, grid: list[np.ndarray]) -> None:
+    rec.reset_time()
+    rec.log("world/scene/ground", rr.LineStrips3D(grid, colors=[COLORS["ground"]],
                                                   radii=rr.components.Radius.ui_points(0.5)), static=True)
+
+
+def _log_series_styles(rec) -> None:
+    rec.reset_time()
     for path, (_, color) in SERIES.items():
         rec.log(path, rr.SeriesLines(names=[series_name(path)], colors=[color], widths=[2.0]), static=True)
 
 
 def _log_iterations(rec, result, geometry) -> None:
+    _log_iteration_paths(rec, geometry)
+    for row, q, cand in zip(result.history, geometry["trajectories"], geometry["candidates"]):
+        _log_iteration(rec, row, q, cand)
+    rec.reset_time()
+
+
+def _log_iteration_paths(rec, geometry) -> None:
+    """The static trajectory of every iteration (on the colour ramp) and the final one."""
     trajectories = geometry["trajectories"]
     width = len(str(len(trajectories) - 1))
     for k, (q, color) in enumerate(zip(trajectories, ramp_colors(len(trajectories)))):
@@ -290,18 +352,21 @@ def _log_iterations(rec, result, geometry) -> None:
     rec.log("world/trajectory/final", rr.LineStrips3D([geometry["final"]], colors=[COLORS["final"]],
                                                       radii=rr.components.Radius.ui_points(2.5), labels=["final"]),
             static=True)
-    for row, q, cand in zip(result.history, trajectories, geometry["candidates"]):
-        rec.set_time(AO_TIMELINE, sequence=int(row["iteration"]))
-        rec.log("world/trajectory/accepted", rr.LineStrips3D([q], colors=[COLORS["accepted"]],
-                                                             radii=rr.components.Radius.ui_points(1.5)))
-        if cand is not None:
-            rec.log("world/trajectory/proposed", rr.LineStrips3D([cand], colors=[COLORS["proposed"]],
-                                                                 radii=rr.components.Radius.ui_points(1.0)))
-        rec.log("plots/rates/objective", rr.Scalars([row["best_objective_bps_hz"]]))
-        rec.log("plots/rates/nominal", rr.Scalars([row["rate_nominal_bps_hz"]]))
-        rec.log("plots/rates/static_worst", rr.Scalars([row["rate_static_worst_bps_hz"]]))
-        rec.log("plots/rates/mc_mean", rr.Scalars([row["rate_mc_mean_bps_hz"]]))
-    rec.reset_time()
+
+
+def _log_iteration(rec, row: dict, q_m: np.ndarray, candidate_m: np.ndarray | None) -> None:
+    """One iteration on ``ao_iteration``: its accepted trajectory q_m ((N+1, 3), m), P3's proposal (None where
+    P3 failed) and the rates of its history row (bit/s/Hz)."""
+    rec.set_time(AO_TIMELINE, sequence=int(row["iteration"]))
+    rec.log("world/trajectory/accepted", rr.LineStrips3D([q_m], colors=[COLORS["accepted"]],
+                                                         radii=rr.components.Radius.ui_points(1.5)))
+    if candidate_m is not None:
+        rec.log("world/trajectory/proposed", rr.LineStrips3D([candidate_m], colors=[COLORS["proposed"]],
+                                                             radii=rr.components.Radius.ui_points(1.0)))
+    rec.log("plots/rates/objective", rr.Scalars([row["best_objective_bps_hz"]]))
+    rec.log("plots/rates/nominal", rr.Scalars([row["rate_nominal_bps_hz"]]))
+    rec.log("plots/rates/static_worst", rr.Scalars([row["rate_static_worst_bps_hz"]]))
+    rec.log("plots/rates/mc_mean", rr.Scalars([row["rate_mc_mean_bps_hz"]]))
 
 
 def _log_flight(rec, system, sol, ev) -> None:
@@ -323,3 +388,138 @@ def _log_flight(rec, system, sol, ev) -> None:
         for path, v in values.items():
             rec.log(path, rr.Scalars([v[n]]))
     rec.reset_time()
+
+
+def viewer_address(url: str) -> tuple[str, int]:
+    """(host, port) of a viewer's gRPC address ``rerun+http://HOST:PORT/proxy`` (also ``rerun://``,
+    ``rerun+https://``; the port defaults to rerun's 9876). Raises IrsLibError naming the address when it
+    is not one."""
+    parts = urlsplit(url)
+    try:
+        port = parts.port or 9876
+    except ValueError:
+        port = None
+    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or parts.path != "/proxy" or not parts.hostname \
+            or port is None:
+        raise IrsLibError(f"viewer address {url!r}: expected rerun+http://HOST:PORT/proxy "
+                          f"(rerun's default is {DEFAULT_VIEWER_URL})")
+    return parts.hostname, port
+
+
+def viewer_listening(url: str, timeout_s: float = 2.0) -> bool:
+    """Whether something accepts connections at the viewer address ``url`` (a TCP connect, nothing sent)."""
+    host, port = viewer_address(url)
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            return True
+    except OSError:
+        return False
+
+
+def spawn_viewer(rec: rr.RecordingStream, port: int) -> str:
+    """Start this environment's rerun viewer (the ``rerun`` executable beside this Python) listening on
+    ``port`` of this machine, unless one listens there already, and return its address. The viewer outlives
+    the run. Raises IrsLibError when it does not start (e.g. no display)."""
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    if viewer_listening(url):
+        return url
+    rr.spawn(port=port, connect=False, executable_path=str(Path(sys.executable).parent / "rerun"), recording=rec)
+    if not viewer_listening(url):
+        display = "" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else \
+            " (DISPLAY and WAYLAND_DISPLAY are unset: the native viewer needs a display)"
+        raise IrsLibError(f"--spawn: the rerun viewer did not start on port {port}{display}; start one where "
+                          "there is a display and use --connect, or open run.rrd later with `python -m irs_lib view`")
+    return url
+
+
+def _start_frame(points: dict, hemisphere) -> np.ndarray:
+    """What the live view frames before the first trajectory exists: the scene's points, the hemisphere and
+    the ground grid they would get (K, 3), metres; the final blueprint frames the whole run."""
+    geometry = {"points": points, "hemisphere": hemisphere, "trajectories": [], "candidates": [],
+                "final": np.empty((0, 3))}
+    pts = geometry_points(geometry)
+    geometry["grid"] = ground_grid(pts.min(axis=0), pts.max(axis=0))
+    return geometry_points(geometry)
+
+
+class LiveRecording:
+    """A run's recording streamed to a running rerun viewer while Algorithm 2 runs, and saved to ``path``.
+
+    One recording stream with two sinks: the viewer at ``url`` (gRPC) and, unless ``path`` is None, the
+    file (written to a temporary name, renamed into place by :meth:`finish`). ``spawn``: start a viewer on
+    the port of ``url`` first (:func:`spawn_viewer`). What goes out when: see the module docstring. Use::
+
+        live = LiveRecording(params, system, url, out / "run.rrd")
+        run = run_scheme(params, on_iteration=live.on_iteration)
+        live.finish(run)          # or live.close() when the run fails: the temporary file is removed
+
+    Raises IrsLibError, before any work, when nothing listens at ``url``. A viewer that goes away during the
+    run is reported once on stderr; the run and the file go on.
+    """
+
+    def __init__(self, params: Params, system: System, url: str = DEFAULT_VIEWER_URL, path: str | Path | None = None,
+                 *, spawn: bool = False):
+        _, port = viewer_address(url)
+        self.rec = _stream(params)
+        self.url = spawn_viewer(self.rec, port) if spawn else url
+        if not viewer_listening(self.url):
+            raise IrsLibError(f"viewer {self.url}: nothing is listening there; start a viewer first (`rerun`, or "
+                              "`rerun --serve-web` without a display) or use --spawn")
+        self.path = None if path is None else Path(path)
+        self._tmp = None if self.path is None else _temporary(self.path)
+        self.viewer_lost = False
+        try:
+            self.rec.set_sinks(rr.GrpcSink(self.url), *([] if self._tmp is None else [rr.FileSink(self._tmp)]))
+            self.rec.send_recording_name(_recording_name(params))
+            points, hemisphere = scene_points(system)
+            self.rec.send_blueprint(build_blueprint(*eye_for(_start_frame(points, hemisphere))))
+            _log_scene_points(self.rec, system, points, hemisphere)
+            _log_series_styles(self.rec)
+            self._flush()
+        except BaseException:
+            self.close()
+            raise
+
+    def on_iteration(self, iteration: int, row: dict, q_m: np.ndarray, candidate_m: np.ndarray | None) -> None:
+        """The hook of :func:`irs_lib.design.ao.run_design`: one finished iteration's entities, sent at once."""
+        _log_iteration(self.rec, row, q_m, candidate_m)
+        self.rec.reset_time()
+        self._flush()
+
+    def finish(self, run) -> Path | None:
+        """The rest of the recording of the finished :class:`irs_lib.design.schemes.SchemeRun` (see the module
+        docstring), then the file renamed into place; returns its path (None without a file)."""
+        try:
+            geometry = scene_geometry(run.system, run.result)
+            self.rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
+            _log_ground(self.rec, geometry["grid"])
+            _log_iteration_paths(self.rec, geometry)
+            _log_flight(self.rec, run.system, run.result.solution, run.evaluation)
+            self._flush()
+            self.rec.disconnect()
+            if self._tmp is not None:
+                os.replace(self._tmp, self.path)
+                self._tmp = None
+        except BaseException:
+            self.close()
+            raise
+        return self.path
+
+    def close(self) -> None:
+        """Stop streaming and remove the temporary file, if the recording was not finished."""
+        self.rec.disconnect()
+        if self._tmp is not None:
+            Path(self._tmp).unlink(missing_ok=True)
+            self._tmp = None
+
+    def _flush(self) -> None:
+        """Wait until the viewer has what was logged (at most FLUSH_TIMEOUT_S); once it has stopped taking the
+        stream, say so once and go on without waiting (the file sink keeps everything)."""
+        if self.viewer_lost:
+            return
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as exc:
+            self.viewer_lost = True
+            print(f"warning: the viewer at {self.url} stopped taking the stream ({exc}); the run goes on"
+                  + ("" if self.path is None else f" and {self.path} is still written"), file=sys.stderr, flush=True)
