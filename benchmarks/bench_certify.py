@@ -71,9 +71,9 @@ def curvature_ratios(system, rng, n_boxes: int = 200, n_lines: int = 32, n_grid:
     A random design (UAVs at 100 m, uniform phases) of n_slots slots; for each random box (the tests'
     :func:`tests.evaluation.certify.cases.random_box`) of a random slot with a finite M_g, n_lines random
     lines (a uniform point of the box, a uniform direction), each cut to its chord of the box, and g
-    (irs_lib.model.gains.channel_gain, not the certify code) on a grid of n_grid points of the chord (the step at least FD_MIN_STEP_M; chords shorter
-    than two steps are skipped); the second central difference's largest magnitude over the lines, divided
-    by M_g. A ratio above 1 would break the bound.
+    (irs_lib.model.gains.channel_gain, not the certify code) on a grid of n_grid points of the chord (the
+    step at least FD_MIN_STEP_M; chords shorter than two steps are skipped); the second central
+    difference's largest magnitude over the lines, divided by M_g. A ratio above 1 would break the bound.
     """
     region = JammerRegion.from_system(system)
     uav = np.column_stack([rng.uniform(0, 400, n_slots), rng.uniform(0, 200, n_slots), np.full(n_slots, 100.0)])
