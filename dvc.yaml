@@ -9,6 +9,8 @@
 # code it imports, as subpackage directories and top-level modules: a `python -m irs_lib` stage on what
 # the command line imports, a notebook stage on what its notebook imports
 # (tests/pipeline/test_stage_deps.py derives both from the imports and compares).
+# DVC's own views: every sweep's metrics file (`dvc metrics show/diff`, `dvc exp show`) and the rate
+# curves of Figs. 3-4 (`plots:` below; `dvc plots show/diff`), README "The pipeline".
 vars:
   - params/pipeline.yaml
 
@@ -43,7 +45,7 @@ stages:
     do:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
-        --summary results/${key}.csv ${item.extra}
+        --summary results/${key}.csv --metrics results/${key}.metrics.json ${item.extra}
       deps:                     # the code `python -m irs_lib` imports (tests/pipeline/test_stage_deps.py)
         - irs_lib/__init__.py
         - irs_lib/__main__.py
@@ -80,6 +82,8 @@ stages:
         - results/${key}:
             persist: true
         - results/${key}.csv
+      metrics:                  # certified rates per point and the claims this sweep decides (dvc metrics show/diff)
+        - results/${key}.metrics.json
 
   notebook:
     foreach:
@@ -242,3 +246,24 @@ stages:
       - results/channel_models.csv
     outs:
       - reports/report.html
+
+# the rate curves of Figs. 3 and 4 (named like their notebooks) for `dvc plots show` / `dvc plots diff REV...`:
+# a scatter, since each summary holds every scheme and both D_m (one mark per sweep point); each revision or
+# experiment gets its own colour
+plots:
+  - fig3_rate_vs_pm:
+      template: scatter
+      x: jammer_power_dbm
+      y:
+        results/fig3.csv: rate_per_slot_worst_bps_hz
+      title: "Fig. 3: per-slot worst-case rate versus p_m (every scheme, D_m = 0 and 20)"
+      x_label: jammer power p_m (dBm)
+      y_label: per-slot worst-case rate (bit/s/Hz)
+  - fig4_rate_vs_L:
+      template: scatter
+      x: n_elements
+      y:
+        results/fig4.csv: rate_per_slot_worst_bps_hz
+      title: "Fig. 4: per-slot worst-case rate versus L (every scheme, D_m = 0 and 20)"
+      x_label: IRS elements L
+      y_label: per-slot worst-case rate (bit/s/Hz)

@@ -12,7 +12,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 from html import escape
 from pathlib import Path
 
@@ -26,8 +25,10 @@ from irs_lib.analysis.ablations import ABLATIONS, ablations_from_results
 from irs_lib.evaluation.channel_models import COMPARED_RATES
 from irs_lib.pipeline.report import build_report
 from irs_lib.pipeline.sweeps import damaged_files
-from tests.conftest import ROOT
-from tests.helpers.jupyter import provide_kernel
+from tests.helpers.dvc import dvc_env as _env
+from tests.helpers.dvc import run as _run
+from tests.helpers.dvc import smoke_repository
+from tests.helpers.dvc import stages_run as _stages_run
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map",
@@ -37,41 +38,9 @@ CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", 
                     "ablation_non_robust_pm"]
 
 
-def _env(repo: Path) -> dict:
-    env = dict(os.environ)
-    env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
-    env["PYTHONPATH"] = str(repo)
-    env.update(DVC_NO_ANALYTICS="1", MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
-               XDG_CACHE_HOME=str(repo / ".cache"), XDG_CONFIG_HOME=str(repo / ".cache" / "config"),
-               MPLCONFIGDIR=str(repo / ".cache" / "mpl"), GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@localhost",
-               GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@localhost")
-    # papermill runs the kernel the notebooks name; outside `make test` this environment may not have it
-    return provide_kernel(env, repo / ".cache" / "jupyter")
-
-
-def _run(cmd, repo, timeout=900):
-    r = subprocess.run(cmd, cwd=repo, env=_env(repo), capture_output=True, text=True, timeout=timeout,
-                       shell=isinstance(cmd, str))
-    assert r.returncode == 0, f"{cmd} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
-    return r.stdout + r.stderr
-
-
-def _stages_run(log: str) -> set[str]:
-    return set(re.findall(r"Running stage '([^']+)'", log))
-
-
 @pytest.fixture(scope="module")
 def repo(tmp_path_factory):
-    dst = tmp_path_factory.mktemp("pipeline") / "repo"
-    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
-                           capture_output=True, text=True, check=True).stdout.split("\0")
-    for f in filter(None, files):
-        src = ROOT / f
-        if src.is_file():
-            (dst / f).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dst / f)
-    (dst / "params" / "pipeline.yaml").write_text("profile: smoke\n")
-    _run("git init -q && git add -A && git commit -qm smoke", dst)
+    dst = smoke_repository(tmp_path_factory.mktemp("pipeline") / "repo")
     log = _run(["dvc", "repro"], dst)
     return dst, log
 
