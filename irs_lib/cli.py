@@ -162,7 +162,7 @@ def cmd_channel_models(args) -> int:
     table = channel_model_sweep(args.results, args.sweeps, args.cache, workers=args.workers)
     atomic.write_text(args.out, table.to_csv(index=False, float_format="%.12g"))
     n = table.attrs
-    flagged = table.groupby(["sweep", "point"])["spherical_differs"].any() if len(table) else pd.Series(dtype=bool)
+    flagged = table.groupby(["sweep", "point"])["exact_differs"].any() if len(table) else pd.Series(dtype=bool)
     print(f"channel models: {len(flagged)} designs ({n['computed']} computed, {n['reused']} reused), {int(flagged.sum())} "
           f"differ by more than 5 % in some rate, {time.perf_counter() - t0:.1f} s -> {args.out}")
     return 0

@@ -13,6 +13,7 @@ scenario:
     lx: 10
     lz: 10                              # paper: L = 100
   cascade_convention: paper             # paper: h_gr^H Gamma h_ru as printed (eq. 9-10)
+  channel_model: far_field              # paper: eq. (7)-(8); exact: the spherical wave, per element
 radio:
   p_avg_dbm: 30.0                       # paper: p_bar
   p_max_dbm: 31.76                      # paper: p_max (1.5 W)
@@ -49,7 +50,7 @@ evaluation:
   refine_candidates: 4
   refine_iterations: 40
   seed: 7
-  channel_model: far_field              # paper: eq. (7)-(8); spherical is the exact-distance ablation
+  jammer_exclusion: null                # the model's own region: about q_r (far field), every element (exact)
 assumptions:
   scenario.cascade_convention: >-
     The paper prints the reflected amplitude as h_xr^H Gamma h_ru, i.e. conj(h_xr,l) h_ru,l per element,
@@ -89,6 +90,19 @@ assumptions:
     inside the D_m = 20 hemisphere. Jammer positions closer to the IRS than the 2 m x 2 m aperture
     of the 10 x 10 array are excluded (the model does not hold there); the report shows how the worst
     case moves with this distance.
+  scenario.channel_model: >-
+    The paper's channel (eq. 7-8) is a plane wave across the array, expanded to first order about the reference
+    element; its IRS-G GN and the IRS-M jammer centre lie 5.1 m from a 10 x 10 array whose Fraunhofer distance
+    2 D^2 / lambda is 32.2 m (D the 2.53 m diagonal), so the expansion does not hold there. The printed model
+    is kept for the paper's figures; `exact` (the spherical wave, each element at its own distance, amplitude
+    and phase) designs and evaluates on the physical channel (docs/model.md).
+  evaluation.jammer_exclusion: >-
+    null: the channel model's own admissible region. Under the far-field model every element sees the jammer at
+    the distance d_mr of the reference element, so one ball of radius r_min about q_r bounds the reflected
+    jamming. Under the exact model each element's jamming grows like 1 / d_mr,l and the ball about q_r leaves
+    the far elements (up to 2.5 m away) admissible, where a jammer on an element makes the gain unbounded; its
+    region keeps the jammer at least r_min from every element (`every_element`), the region the channel-model
+    comparison uses. `reference_element` with the exact model is refused.
   evaluation.volume_samples: Dense uniform samples of the design-side worst-case search (independent of the design's samples).
   evaluation.surface_samples: Samples of the design-side search on each boundary surface, where the worst positions lie.
   evaluation.mc_samples: Monte Carlo positions for the mean and 5th percentile.

@@ -254,19 +254,19 @@ def channel_model_summary(table: pd.DataFrame) -> str:
     if table is None or table.empty:
         return "No design was evaluated under the spherical-wave channel."
     by_point = table.groupby(["sweep", "point"])
-    flagged = by_point["spherical_differs"].any()
-    worst = table.loc[table["spherical_relative_difference"].abs().idxmax()]
+    flagged = by_point["exact_differs"].any()
+    worst = table.loc[table["exact_relative_difference"].abs().idxmax()]
     excess, relative = search_excess(table)
     radii = ", ".join(f"{r:.2f}" for r in sorted(table["exclusion_radius_m"].unique()))
     n_same = int(by_point["region_as_designed"].all().sum())
     per_scheme = []
     for label, g in table.groupby("label", sort=True):
-        f = g.groupby(["sweep", "point"])["spherical_differs"].any()
+        f = g.groupby(["sweep", "point"])["exact_differs"].any()
         per_scheme.append(f"{label}: {int(f.sum())} of {len(f)}")
     return (f"{int(flagged.sum())} of {len(flagged)} final designs have at least one of the four rates more than "
             f"{DIFFERENCE_THRESHOLD:.0%} apart under the spherical-wave channel ({'; '.join(per_scheme)}). The largest "
-            f"difference is {worst['spherical_relative_difference']:+.1%} ({worst['rate']}, {worst['far_field']:.3f} "
-            f"-> {worst['spherical']:.3f} bit/s/Hz) at {worst['sweep']}/{worst['point']}. Both models are evaluated by "
+            f"difference is {worst['exact_relative_difference']:+.1%} ({worst['rate']}, {worst['far_field']:.3f} "
+            f"-> {worst['exact']:.3f} bit/s/Hz) at {worst['sweep']}/{worst['point']}. Both models are evaluated by "
             "the same sampled search on one admissible region, which keeps every jammer position at least r_min from "
             f"every element (exclusion radius {radii} m about the reference element; the designs' own region for "
             f"{n_same} of {len(flagged)} designs); on the far-field channel the search finds worst cases at most "
@@ -286,11 +286,11 @@ def channel_model_points(table: pd.DataFrame) -> pd.DataFrame:
         w = g[g["rate"] == METRIC].iloc[0]
         out.append({"sweep": sweep, "point": point, "jammer_radius_m": w["jammer_radius_m"],
                     "jammer_power_dbm": w["jammer_power_dbm"], "n_elements": w["n_elements"],
-                    "worst_far_field": w["far_field"], "worst_spherical": w["spherical"],
-                    "worst_relative_difference": w["spherical_relative_difference"],
-                    "largest_relative_difference": float(g["spherical_relative_difference"].abs().max()),
+                    "worst_far_field": w["far_field"], "worst_exact": w["exact"],
+                    "worst_relative_difference": w["exact_relative_difference"],
+                    "largest_relative_difference": float(g["exact_relative_difference"].abs().max()),
                     "differs": ", ".join(SHORT_RATE.get(x, x)
-                                         for x in g.loc[g["spherical_differs"].astype(bool), "rate"])})
+                                         for x in g.loc[g["exact_differs"].astype(bool), "rate"])})
     return pd.DataFrame(out)
 
 

@@ -6,11 +6,13 @@ import numpy as np
 
 from irs_lib.config.schema import Params
 from irs_lib.core.units import db_to_linear, dbm_to_w, noise_power_w
+from irs_lib.model.channel_model import default_exclusion
 from irs_lib.model.system import System
 
 
 def resolve(params: Params) -> System:
-    """Derived quantities, computed once: N, watts, noise power, spacing in metres."""
+    """Derived quantities, computed once: N, watts, noise power, spacing in metres; the channel model and
+    its admissible region (``evaluation.jammer_exclusion``, null: the model's own)."""
     sc, ra, mob, ev = params.scenario, params.radio, params.mobility, params.evaluation
     irs = sc.irs
     return System(
@@ -35,4 +37,6 @@ def resolve(params: Params) -> System:
         uav_height_m=float(sc.uav_height_m),
         jammer_irs_min_distance_m=float(ev.jammer_irs_min_distance_m),
         cascade_convention=str(sc.cascade_convention),
+        channel_model=str(sc.channel_model),
+        jammer_exclusion=str(ev.jammer_exclusion or default_exclusion(sc.channel_model)),
     )

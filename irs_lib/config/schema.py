@@ -20,8 +20,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from irs_lib.model.gains import CASCADE_CONVENTIONS, CHANNEL_MODELS
-from irs_lib.model.jammer import admissible_fraction
+from irs_lib.model.channel_model import CHANNEL_MODEL_NAMES, default_exclusion
+from irs_lib.model.exact import element_offsets_m
+from irs_lib.model.gains import CASCADE_CONVENTIONS
+from irs_lib.model.jammer import JAMMER_EXCLUSIONS, admissible_fraction
 from irs_lib.solvers.phases.methods import P2_METHODS
 
 MIN_ADMISSIBLE_SHARE = 0.01   # the samplers need a region that is not (nearly) empty
@@ -87,6 +89,11 @@ class ScenarioParams(_Strict):
     cascade_convention: Literal[CASCADE_CONVENTIONS] = Field(
         default="paper", description="reflected coefficient of element l: paper = conj(h_xr,l) h_ru,l (the printed "
                                      "h_xr^H Gamma h_ru), physical = h_xr,l h_ru,l (the two path phases add)")
+    channel_model: Literal[CHANNEL_MODEL_NAMES] = Field(
+        default="far_field",
+        description="IRS channel of the design and of the certified evaluation: far_field (eq. 7-8, the paper's "
+                    "plane wave across the array) | exact (the spherical wave: each element at its own distance, "
+                    "amplitude and phase; irs_lib.model.exact)")
 
 
 class RadioParams(_Strict):
@@ -186,11 +193,25 @@ class EvaluationParams(_Strict):
         description="branch-and-bound box budget of each slot's certified worst case")
     certify_max_boxes_static: int = Field(default=500_000, ge=100, le=100_000_000,
                                           description="branch-and-bound box budget of the certified static worst case")
-    channel_model: Literal[CHANNEL_MODELS] = Field(
-        default="far_field",
-        description="IRS channel of the evaluator: far_field (eq. 7-8, as the designs; worst cases "
-                    "certified) | spherical (each element at its own distance, irs_lib.model.spherical; "
-                    "worst cases by the sampled search, not certified)")
+    jammer_exclusion: Literal[JAMMER_EXCLUSIONS] | None = Field(
+        default=None,
+        description="where the exclusion balls of radius jammer_irs_min_distance_m sit: reference_element (one "
+                    "ball about the IRS reference element q_r, the far-field model's region) | every_element "
+                    "(one ball about every element: the jammer at least r_min from each, the exact model's "
+                    "region); null: the channel model's own (far_field: reference_element, exact: every_element)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _legacy_channel_model(cls, data):
+        """config.json files written while the channel model was an evaluator setting carry
+        ``evaluation.channel_model: far_field``, which is the default ``scenario.channel_model``: it is
+        dropped. Any other value is refused, naming the field that replaced it."""
+        if isinstance(data, dict) and "channel_model" in data:
+            if data["channel_model"] != "far_field":
+                raise ValueError(f"evaluation.channel_model = {data['channel_model']!r}: the channel model is now "
+                                 "scenario.channel_model (far_field | exact), set for the design and the evaluation")
+            data = {k: v for k, v in data.items() if k != "channel_model"}
+        return data
 
 
 def _unique_non_empty(name: str, values: list) -> list:
@@ -286,6 +307,11 @@ class Params(_Strict):
                 "the S-procedure bound needs the UAV above the uncertainty ball "
                 "(jammer_center z + radius < uav_height_m)"
             )
+        if sc.channel_model == "exact" and ev.jammer_exclusion == "reference_element":
+            raise ValueError(
+                "evaluation.jammer_exclusion = reference_element with scenario.channel_model = exact: the ball about "
+                "the reference element leaves the far elements admissible, where the exact jamming gain is unbounded "
+                "(1 / d_mr,l); use every_element or null")
         if des.scheme == "no_irs" and sc.irs is not None:
             raise ValueError("scenario.irs must be null for design.scheme = 'no_irs' (got an IRS position)")
         if des.scheme != "no_irs" and sc.irs is None:
@@ -297,14 +323,21 @@ class Params(_Strict):
                     f"scenario.irs.position_m is {gn_gap:.3g} m from scenario.gn_m: the line-of-sight model needs "
                     f"at least one wavelength (radio.wavelength_m = {self.radio.wavelength_m}) between them"
                 )
-            gap = math.dist(sc.irs.position_m, sc.jammer_center_m)
+            exclusion = ev.jammer_exclusion or default_exclusion(sc.channel_model)
+            centres = [tuple(sc.irs.position_m)]                 # the exclusion balls' centres, metres
+            if exclusion == "every_element":
+                centres = [tuple(a + b for a, b in zip(sc.irs.position_m, o)) for o in self._element_offsets_m()]
+            gap = min(math.dist(c, sc.jammer_center_m) for c in centres)
             if gap < ev.jammer_irs_min_distance_m:
                 raise ValueError(
                     f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
-                    f"{gap:.3f} m from the IRS to the jammer's nominal centre: the centre must be admissible"
+                    f"{gap:.3f} m from the IRS ({exclusion.replace('_', ' ')}) to the jammer's nominal centre: "
+                    "the centre must be admissible"
                 )
             share = admissible_fraction(sc.jammer_center_m, sc.jammer_radius_m, sc.irs.position_m,
-                                        ev.jammer_irs_min_distance_m)
+                                        ev.jammer_irs_min_distance_m,
+                                        exclusion_offsets_m=self._element_offsets_m() if exclusion == "every_element"
+                                        else None)
             if share < MIN_ADMISSIBLE_SHARE:
                 raise ValueError(
                     f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves "
@@ -312,6 +345,11 @@ class Params(_Strict):
                     f"(need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
                 )
         return self
+
+    def _element_offsets_m(self):
+        """p_l - q_r of the IRS elements, (L, 3) metres (irs_lib.model.exact.element_offsets_m)."""
+        irs, ra = self.scenario.irs, self.radio
+        return element_offsets_m(irs.lx, irs.lz, ra.element_spacing_wavelengths * ra.wavelength_m)
 
 
 def _schema_has_path(model: type[BaseModel], parts: list[str]) -> bool:

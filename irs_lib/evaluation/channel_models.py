@@ -1,7 +1,7 @@
 """One design evaluated under both IRS channel models: the far-field model of eq. (7)-(8), which the
-designs use, and the exact spherical-wave model (:mod:`irs_lib.model.spherical`).
+designs use, and the exact spherical-wave model (:mod:`irs_lib.model.exact`).
 
-The design (q, p, theta) is fixed; only the evaluator's channel changes (``evaluation.channel_model``).
+The design (q, p, theta) is fixed; only the evaluator's channel changes (the system's ``channel_model``).
 The branch and bound is derived for the far-field model only, so both models are evaluated by the
 same sampled search (:func:`~irs_lib.evaluation.evaluate.sampled_evaluation`, the same candidate
 positions, seed ``evaluation.seed``): the comparison is like for like, and its worst cases are found,
@@ -9,7 +9,7 @@ not certified (each is an upper bound on the true worst case under its model). T
 Monte Carlo rates involve no search. Both are evaluated on one admissible region,
 :func:`comparison_system`'s: the far-field model's region keeps the jammer ``r_min`` from the
 reference element only, and the far elements of the array (up to 2.53 m away for 10 x 10) would be
-admissible jammer positions, where the spherical gain has no bound; the comparison's exclusion ball
+admissible jammer positions, where the exact gain has no bound; the comparison's exclusion ball
 about the reference element has radius ``r_min`` plus the largest element offset, so every
 admissible position is at least ``r_min`` from every element (docs/ablations.md). Each of the four
 rates (nominal, per-slot worst, static worst, Monte Carlo mean; bit/s/Hz) is compared, with a flag
@@ -27,9 +27,9 @@ import numpy as np
 from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.geometry import distance_m
 from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
-from irs_lib.model.gains import CHANNEL_MODELS, FAR_FIELD
+from irs_lib.model.channel_model import CHANNEL_MODEL_NAMES, FarField
+from irs_lib.model.exact import element_positions
 from irs_lib.model.solution import Solution
-from irs_lib.model.spherical import element_positions
 from irs_lib.model.system import System
 
 COMPARED_RATES = ("rate_nominal_bps_hz", "rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz",
@@ -48,18 +48,18 @@ def comparison_system(system: System) -> System:
 
 
 def evaluate_channel_models(solution: Solution, system: System, settings: EvaluationParams,
-                            models: tuple[str, ...] = CHANNEL_MODELS) -> dict[str, Evaluation]:
+                            models: tuple[str, ...] = CHANNEL_MODEL_NAMES) -> dict[str, Evaluation]:
     """The sampled search's results for one design under each channel model, on
     :func:`comparison_system`'s admissible region (the same candidate positions and seed
     ``settings.seed`` for every model)."""
     solution.validate(system)
     compared = comparison_system(system)
-    return {m: sampled_evaluation(solution, compared, settings.model_copy(update={"channel_model": m}), settings.seed)
+    return {m: sampled_evaluation(solution, replace(compared, channel_model=m), settings, settings.seed)
             for m in models}
 
 
 def compare_rates(evaluations: dict[str, Evaluation], threshold: float = DIFFERENCE_THRESHOLD,
-                  reference: str = FAR_FIELD) -> list[dict]:
+                  reference: str = FarField.name) -> list[dict]:
     """One row per compared rate: ``rate``, the value under each model (bit/s/Hz), and for every other
     model ``<model>_relative_difference`` = (value - reference) / |reference| and
     ``<model>_differs`` (|relative difference| > threshold)."""

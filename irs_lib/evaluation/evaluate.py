@@ -19,10 +19,10 @@ true channel model, each under its own name:
 boundary surface, then a compass refinement) with its own seed: Algorithm 2 accepts or rejects its
 steps on it (``design.acceptance_seed``), so the numbers a design was selected on are never the
 numbers that are reported. The admissible region: docs/admissible_region.md.
-Every gain of the sampled search is computed under ``settings.channel_model`` (far_field: eq. 7-8, as
-the designs; spherical: each element at its own distance, :mod:`irs_lib.model.spherical`), the one
-switch passed to the gain functions and to :func:`jamming_gain_upper_bound`. The branch and bound
-is derived for the far-field model only: with ``spherical`` the reported worst cases come from the
+Every gain of the sampled search is computed under the system's channel model, ``system.channel_model``
+(far_field: eq. 7-8; exact: each element at its own distance, :mod:`irs_lib.model.exact`), which the gain
+functions and :func:`jamming_gain_upper_bound` read. The branch and bound
+is derived for the far-field model only: with ``exact`` the reported worst cases come from the
 sampled search (seed ``evaluation.seed``) and are marked ``evaluator: sampled`` (not certified).
 """
 
@@ -37,11 +37,11 @@ from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.units import linear_to_db
 from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case
+from irs_lib.model.exact import exact_jamming_gain_upper_bound
 from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
 from irs_lib.model.solution import Solution
-from irs_lib.model.spherical import spherical_jamming_gain_upper_bound
 from irs_lib.model.system import System
 
 _DIRECTIONS = np.concatenate([np.eye(3), -np.eye(3)])  # compass directions, (6, 3)
@@ -105,7 +105,7 @@ class Evaluation:
         }
 
 
-def jamming_gain_upper_bound(system: System, uav_m: np.ndarray, channel_model: str = "far_field") -> np.ndarray:
+def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
     """Certified upper bound on g_m[n] over all admissible jammer positions, (N,).
 
     |h_mu + h_mr^H Gamma h_ru| <= |h_mu| + sum_l |h_mr,l| |h_ru,l|
@@ -113,13 +113,13 @@ def jamming_gain_upper_bound(system: System, uav_m: np.ndarray, channel_model: s
     with d_mu,min the distance from the UAV to the hemisphere and d_mr,min the closest admissible
     jammer-IRS distance (triangle inequality; holds for any phases). With D_m = 0 the region is one
     point and the bound is the exact gain there (no IRS) or the constructive sum (with one).
-    Under the spherical channel model each element has its own distances
-    (:func:`irs_lib.model.spherical.spherical_jamming_gain_upper_bound`).
+    Under the exact channel model each element has its own distances
+    (:func:`irs_lib.model.exact.exact_jamming_gain_upper_bound`).
     """
     region = JammerRegion.from_system(system)
     uav = np.asarray(uav_m, dtype=float)
-    if channel_model == "spherical":
-        return spherical_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
+    if system.channel_model == "exact":
+        return exact_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
     d_mu = np.maximum(region.closest_distance_m(uav), 1e-12)
     amp = np.sqrt(system.rho) / d_mu
     if system.n_elements:
@@ -178,8 +178,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
     region = JammerRegion.from_system(system)
-    model = settings.channel_model
-    g0 = signal_gain(system, uav, theta, model)                            # (N,)
+    g0 = signal_gain(system, uav, theta)                                   # (N,)
 
     def rates_from_gain(gm, sl=slice(None)):                               # gains (n, ...) of the slots sl -> rates
         shape = (gm.shape[0],) + (1,) * (gm.ndim - 1)
@@ -200,7 +199,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
         ]
         candidates = np.concatenate(parts)
         mc = region.sample_volume(settings.mc_samples, rng_mc, include_center=False)
-    pool = SharedTransmitters(system, np.concatenate([candidates, mc]), model)
+    pool = SharedTransmitters(system, np.concatenate([candidates, mc]))
     k_static = min(settings.refine_candidates, len(pool))
     c = min(settings.refine_candidates, len(pool) + k_static)              # refined candidates per slot
     # a chunk's temporaries per slot: a few (P,) complex rows of pool gains, or the c * 6 link
@@ -209,7 +208,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     chunks = slot_chunks(n, chunk_size(per_slot, chunk_slots))
 
     def shared_gains(pts):                                                 # (M, 3) -> (N, M)
-        tx = SharedTransmitters(system, pts, model)
+        tx = SharedTransmitters(system, pts)
         return np.concatenate([tx.gain(uav[sl], theta[sl]) for sl in chunks])
 
     def mean_rates(tx):                                                    # slot-average rate of each transmitter, (M,)
@@ -243,7 +242,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     if refine:
         def neg_avg(pts):                                                  # (B, K, 3) -> (B, K)
             b, k = pts.shape[:2]
-            return -mean_rates(SharedTransmitters(system, pts.reshape(-1, 3), model)).reshape(b, k)
+            return -mean_rates(SharedTransmitters(system, pts.reshape(-1, 3))).reshape(b, k)
 
         static_x, neg = _compass_maximise(neg_avg, static_x, region, step0, settings.refine_iterations)
         static_val = -neg
@@ -267,7 +266,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
 
             def slot_gain(pts, sl=sl, m=m):                                # (m*c, K, 3) -> (m*c, K)
                 k = pts.shape[1]
-                return channel_gain(system, uav[sl], theta[sl], pts.reshape(m, c * k, 3), model).reshape(m * c, k)
+                return channel_gain(system, uav[sl], theta[sl], pts.reshape(m, c * k, 3)).reshape(m * c, k)
 
             xr, fr = _compass_maximise(slot_gain, x0[sl].reshape(m * c, 3), region, step0, settings.refine_iterations)
             x0[sl], f0[sl] = xr.reshape(m, c, 3), fr.reshape(m, c)
@@ -278,7 +277,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     gm_worst = np.maximum(gm_worst, shared_gains(static_pos[None, :])[:, 0])
     rate_worst_slots = rates_from_gain(gm_worst)
 
-    gm_ub = jamming_gain_upper_bound(system, uav, model)
+    gm_ub = jamming_gain_upper_bound(system, uav)
     rate_lb = float(np.mean(rates_from_gain(gm_ub)))
 
     return Evaluation(
@@ -312,14 +311,14 @@ def certifiable(system: System, settings: EvaluationParams) -> bool:
     """Whether the branch-and-bound bounds apply: they are derived for the far-field channel with the
     paper's cascade convention (docs/certified_worst_case.md). The ablations that change either are
     evaluated by the sampled search instead, and their metrics say ``evaluator: sampled``."""
-    return settings.channel_model == "far_field" and system.cascade_convention == "paper"
+    return system.channel_model == "far_field" and system.cascade_convention == "paper"
 
 
 def evaluate(solution: Solution, system: System, settings: EvaluationParams,
              tolerance_bps_hz: float | None = None) -> Evaluation:
     """All reported rates of one solution: certified worst cases (no seed), nominal and Monte Carlo.
 
-    Outside :func:`certifiable` cases (the spherical-wave channel, the physical cascade convention)
+    Outside :func:`certifiable` cases (the exact channel, the physical cascade convention)
     the worst cases come from the sampled search, seeded by ``settings.seed``, and are not certified.
 
     tolerance_bps_hz: the bracket each certified worst case must reach (default

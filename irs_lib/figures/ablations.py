@@ -84,12 +84,12 @@ def plot_ablations(results_dir: str | Path, ab: AblationResults | None = None):
         w = cm[cm["rate"] == METRIC]
         for label, g in w.groupby("label", sort=True):
             st = style(label)
-            flagged = g["spherical_differs"].astype(bool)
-            ax.scatter(g.loc[~flagged, "far_field"], g.loc[~flagged, "spherical"], color=st["color"],
+            flagged = g["exact_differs"].astype(bool)
+            ax.scatter(g.loc[~flagged, "far_field"], g.loc[~flagged, "exact"], color=st["color"],
                        marker=st["marker"], s=18, label=f"{st['name']}, within 5 %")
-            ax.scatter(g.loc[flagged, "far_field"], g.loc[flagged, "spherical"], facecolors="none",
+            ax.scatter(g.loc[flagged, "far_field"], g.loc[flagged, "exact"], facecolors="none",
                        edgecolors=st["color"], marker=st["marker"], s=30, label=f"{st['name']}, differs > 5 %")
-        hi = float(max(w["far_field"].max(), w["spherical"].max())) * 1.05
+        hi = float(max(w["far_field"].max(), w["exact"].max())) * 1.05
         xs = np.array([0.0, hi])
         ax.plot(xs, xs, color="black", linewidth=0.8)
         ax.fill_between(xs, xs * (1 - DIFFERENCE_THRESHOLD), xs * (1 + DIFFERENCE_THRESHOLD), color="gray", alpha=0.2,

@@ -15,9 +15,10 @@ not with a jammer: it rotates each element's reflected jamming by 2 (arg h_mr,l 
 varies with the element and the jammer's position, so it changes the relative phase of direct and
 reflected jamming (docs/model.md).
 
-Every gain takes ``channel_model``: ``far_field`` (eq. 7-8, :func:`irs_lib.model.channels.irs_channel`,
-what the designs use) or ``spherical`` (each element at its own distance,
-:func:`irs_lib.model.spherical.spherical_irs_channel`, for evaluation).
+Every gain uses the system's IRS channel model, ``System.channel_model``
+(:mod:`irs_lib.model.channel_model`): ``far_field`` (eq. 7-8, :func:`irs_lib.model.channels.irs_channel`)
+or ``exact`` (each element at its own distance, :func:`irs_lib.model.exact.exact_irs_channel`). To
+compare one design under both, evaluate it on :func:`irs_lib.model.channel_model.with_channel_model`'s copy.
 """
 
 from __future__ import annotations
@@ -25,15 +26,12 @@ from __future__ import annotations
 import numpy as np
 
 from irs_lib.core.errors import ConfigError
-from irs_lib.model.channels import irs_channel, los_channel
+from irs_lib.model.channel_model import channel_model_of
+from irs_lib.model.channels import los_channel
 from irs_lib.model.jamming_samples import FactoredJamming
-from irs_lib.model.spherical import spherical_irs_channel
 from irs_lib.model.system import System
 
 CASCADE_CONVENTIONS = ("paper", "physical")
-IRS_CHANNEL_MODELS = {"far_field": irs_channel, "spherical": spherical_irs_channel}
-CHANNEL_MODELS = tuple(IRS_CHANNEL_MODELS)
-FAR_FIELD = "far_field"
 
 
 def cascade_factor(system: System, h_xr: np.ndarray) -> np.ndarray:
@@ -49,19 +47,13 @@ def cascade_factor(system: System, h_xr: np.ndarray) -> np.ndarray:
 
 def phases_for_convention(system: System, theta: np.ndarray, convention: str) -> np.ndarray:
     """The phases that give, under ``convention``, the GN's gains that ``theta`` gives under the system's
-    own convention: theta -/+ 2 arg h_gr (paper -> physical / physical -> paper; far-field h_gr).
+    own convention: theta -/+ 2 arg h_gr (paper -> physical / physical -> paper; h_gr of the system's model).
     theta (..., L) radians -> (..., L) in [0, 2 pi). The jammer's gains differ (module docstring)."""
     if convention not in CASCADE_CONVENTIONS or system.cascade_convention not in CASCADE_CONVENTIONS:
         raise ConfigError(f"cascade_convention must be one of {', '.join(CASCADE_CONVENTIONS)}, got {convention!r}")
     sign = {("paper", "physical"): -2.0, ("physical", "paper"): 2.0}.get((system.cascade_convention, convention), 0.0)
-    return np.mod(np.asarray(theta, dtype=float) + sign * np.angle(irs_channel(system.gn_m, system)), 2.0 * np.pi)
-
-
-def _irs_channel(channel_model: str):
-    try:
-        return IRS_CHANNEL_MODELS[channel_model]
-    except KeyError:
-        raise ConfigError(f"channel_model must be one of {', '.join(CHANNEL_MODELS)}, got {channel_model!r}") from None
+    h_gr = channel_model_of(system).irs_channel(system.gn_m, system)
+    return np.mod(np.asarray(theta, dtype=float) + sign * np.angle(h_gr), 2.0 * np.pi)
 
 
 def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
@@ -71,7 +63,7 @@ def unit_modulus_vector(theta: np.ndarray) -> np.ndarray:
     return np.concatenate([np.exp(1j * theta), ones], axis=-1)
 
 
-def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, channel_model: str = FAR_FIELD) -> np.ndarray:
+def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
     """Link vectors w of a transmitter towards the UAV at each slot.
 
     uav_m: (N, 3) UAV positions q[1..N]. tx_m: (3,) one transmitter, (M, 3) transmitters shared by
@@ -87,7 +79,7 @@ def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, channel_mo
         uav_b, tx_b = uav[:, None, :], tx
     else:
         raise ConfigError(f"tx_m must have shape (3,), (M, 3) or (N, K, 3), got {tx.shape}")
-    channel = _irs_channel(channel_model)
+    channel = channel_model_of(system).irs_channel
     direct = los_channel(tx_b, uav_b, system.rho, system.wavelength_m)
     h_ru = channel(uav_b, system)              # (N, [1,] L)
     h_xr = channel(tx_b, system)               # ([N|1], [M|K], L) or (L,)
@@ -102,13 +94,13 @@ class SharedTransmitters:
     tx_m: (M, 3) positions, metres. :meth:`amplitude` of any subset of slots costs one matrix
     product (M, L) @ (L, n) for the reflected part, so no (n, M, L) array is formed and the (M, L)
     cascade factors c(h_xr) (:func:`cascade_factor`) are not recomputed per subset.
-    channel_model: the IRS channel, far_field (eq. 7-8) or spherical (:mod:`irs_lib.model.spherical`).
+    The IRS channel is the system's model (:func:`irs_lib.model.channel_model.channel_model_of`).
     """
 
-    def __init__(self, system: System, tx_m: np.ndarray, channel_model: str = FAR_FIELD):
+    def __init__(self, system: System, tx_m: np.ndarray):
         self.system = system
         self.tx_m = np.asarray(tx_m, dtype=float)
-        self.channel = _irs_channel(channel_model)
+        self.channel = channel_model_of(system).irs_channel
         self.factor = cascade_factor(system, self.channel(self.tx_m, system)) if system.n_elements else None   # (M, L)
 
     def __len__(self) -> int:
@@ -130,8 +122,7 @@ class SharedTransmitters:
         return amp.real**2 + amp.imag**2
 
 
-def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray,
-                       channel_model: str = FAR_FIELD) -> np.ndarray:
+def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
     """Complex amplitude w @ s per slot (and per transmitter), same shapes as :func:`link_vectors` less the last axis.
 
     For many transmitters shared by all slots ((M, 3)) the reflected part is one matrix product
@@ -141,24 +132,23 @@ def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_
     tx = np.asarray(tx_m, dtype=float)
     theta = np.asarray(theta, dtype=float)
     if tx.ndim == 2:
-        return SharedTransmitters(system, tx, channel_model).amplitude(uav, theta)
-    w = link_vectors(system, uav, tx, channel_model)
+        return SharedTransmitters(system, tx).amplitude(uav, theta)
+    w = link_vectors(system, uav, tx)
     s = unit_modulus_vector(theta)
     if tx.ndim == 3:
         s = s[:, None, :]
     return np.sum(w * s, axis=-1)
 
 
-def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray,
-                 channel_model: str = FAR_FIELD) -> np.ndarray:
+def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
     """|h_xu + h_xr^H Gamma h_ru|^2, eq. (9)-(10): gain of each slot (and transmitter), linear."""
-    amp = received_amplitude(system, uav_m, theta, tx_m, channel_model)
+    amp = received_amplitude(system, uav_m, theta, tx_m)
     return amp.real**2 + amp.imag**2
 
 
-def signal_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, channel_model: str = FAR_FIELD) -> np.ndarray:
+def signal_gain(system: System, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """g0[n] of eq. (9); uav_m (N, 3), theta (N, L) -> (N,)."""
-    return channel_gain(system, uav_m, theta, system.gn_m, channel_model)
+    return channel_gain(system, uav_m, theta, system.gn_m)
 
 
 def aligned_phases(w: np.ndarray) -> np.ndarray:
@@ -175,7 +165,7 @@ def aligned_phases(w: np.ndarray) -> np.ndarray:
 def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, scale: float = 1.0, outer_cache=None):
     """The (N, M, L+1) link vectors of M transmitters shared by all slots, times ``scale``, in factored
     form (:class:`irs_lib.model.jamming_samples.FactoredJamming`): equal to scale * link_vectors(system, uav_m, tx_m)
-    without forming the array (far-field channels, the system's cascade convention).
+    without forming the array (the system's channel model and cascade convention).
 
     outer_cache: an optional list that calls with the same transmitters share, so that the
     slot-independent table of outer products of B (:meth:`FactoredJamming._outer_products`, T x L^2
@@ -184,5 +174,6 @@ def factored_link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray, s
     uav = np.asarray(uav_m, dtype=float)
     tx = np.asarray(tx_m, dtype=float)
     h_mu = los_channel(tx[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)    # (N, M)
-    return FactoredJamming(cascade_factor(system, irs_channel(tx, system)), irs_channel(uav, system), h_mu, scale,
+    channel = channel_model_of(system).irs_channel
+    return FactoredJamming(cascade_factor(system, channel(tx, system)), channel(uav, system), h_mu, scale,
                            _outer=outer_cache)

@@ -1,9 +1,16 @@
 """The jammer's location uncertainty (eq. 1-2) and its admissible region.
 
 The jammer lies in the hemisphere {c + D : |D| <= D_m, D_z >= 0} around the nominal centre c. The
-far-field model breaks down next to the IRS (the reflected jamming grows like 1 / d_mr), so the
-admissible region also excludes the open ball of radius ``jammer_irs_min_distance_m`` around the
-IRS (docs/admissible_region.md). All samplers are deterministic given their ``numpy.random.Generator``.
+channel models break down next to the IRS (the reflected jamming grows like 1 / d_mr), so the
+admissible region also excludes open balls of radius r_min = ``jammer_irs_min_distance_m``
+(docs/admissible_region.md), placed by ``System.jammer_exclusion``:
+
+- ``reference_element``: one ball about the reference element q_r, the far-field model's region (its
+  gain depends on the jammer-IRS geometry only through d_mr and the direction cosines seen from q_r);
+- ``every_element``: one ball about every element p_l, the exact model's region (its gain grows like
+  1 / d_mr,l next to each element, and the ball about q_r leaves the far elements admissible).
+
+All samplers are deterministic given their ``numpy.random.Generator``.
 """
 
 from __future__ import annotations
@@ -12,13 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irs_lib.core.errors import RegionError
+from irs_lib.core.errors import ConfigError, RegionError
 from irs_lib.core.geometry import (
     distance_m,
     hemisphere_closest_distance_m,
     hemisphere_farthest_distance_m,
 )
+from irs_lib.model.exact import element_positions
 from irs_lib.model.system import System
+
+JAMMER_EXCLUSIONS = ("reference_element", "every_element")
 
 # The one tolerance of every admissibility test, metres: it absorbs the rounding of positions computed on the
 # region's boundary (a few units in the last place of coordinates up to ~1e5 m) and nothing more. The certified
@@ -36,28 +46,57 @@ def _upper_directions(n: int, rng: np.random.Generator) -> np.ndarray:
 
 @dataclass(frozen=True)
 class JammerRegion:
-    """Admissible jammer positions: hemisphere minus the IRS exclusion ball.
+    """Admissible jammer positions: hemisphere minus the IRS exclusion balls.
 
-    center_m: (3,) nominal centre; radius_m: D_m; irs_m: (3,) or None; min_irs_distance_m: exclusion radius.
+    center_m: (3,) nominal centre; radius_m: D_m; irs_m: (3,) or None (the reference element q_r);
+    min_irs_distance_m: exclusion radius r_min; exclusion_centers_m: (K, 3) centres of the exclusion
+    balls, metres, or None for the one ball about ``irs_m`` (``every_element``: the L element positions,
+    q_r among them).
     """
 
     center_m: np.ndarray
     radius_m: float
     irs_m: np.ndarray | None
     min_irs_distance_m: float
+    exclusion_centers_m: np.ndarray | None = None
 
     @classmethod
     def from_system(cls, system: System) -> "JammerRegion":
+        """The system's region: the exclusion balls placed by ``System.jammer_exclusion``, which the channel
+        model sets (``every_element`` under ``exact``, :mod:`irs_lib.model.channel_model`)."""
+        if system.jammer_exclusion not in JAMMER_EXCLUSIONS:
+            raise ConfigError(f"jammer_exclusion must be one of {', '.join(JAMMER_EXCLUSIONS)}, "
+                              f"got {system.jammer_exclusion!r}")
+        every = system.jammer_exclusion == "every_element" and system.irs_m is not None
         return cls(
             center_m=np.asarray(system.jammer_center_m, dtype=float),
             radius_m=float(system.jammer_radius_m),
             irs_m=None if system.irs_m is None else np.asarray(system.irs_m, dtype=float),
             min_irs_distance_m=float(system.jammer_irs_min_distance_m),
+            exclusion_centers_m=element_positions(system) if every else None,
         )
 
     @property
     def excludes(self) -> bool:
         return self.irs_m is not None and self.min_irs_distance_m > 0.0
+
+    @property
+    def every_element(self) -> bool:
+        """Whether the balls sit about several centres (the elements), not about q_r alone."""
+        return self.exclusion_centers_m is not None
+
+    @property
+    def centers_m(self) -> np.ndarray:
+        """(K, 3) centres of the exclusion balls, metres ((0, 3) without an IRS)."""
+        if self.irs_m is None:
+            return np.zeros((0, 3))
+        return self.exclusion_centers_m if self.every_element else self.irs_m[None, :]
+
+    def exclusion_distance_m(self, points_m: np.ndarray) -> np.ndarray:
+        """Distance from each point (..., 3) to the nearest exclusion centre, (...,) metres."""
+        if not self.every_element:
+            return distance_m(points_m, self.irs_m)
+        return np.min(distance_m(np.asarray(points_m, dtype=float)[..., None, :], self.exclusion_centers_m), axis=-1)
 
     def in_hemisphere(self, points_m: np.ndarray) -> np.ndarray:
         """Boolean mask (...,): |x - c| <= D_m and x_z >= c_z, each within ADMISSIBLE_TOL_M."""
@@ -70,7 +109,7 @@ class JammerRegion:
         within ADMISSIBLE_TOL_M."""
         ok = self.in_hemisphere(points_m)
         if self.excludes:
-            ok &= distance_m(points_m, self.irs_m) >= self.min_irs_distance_m - ADMISSIBLE_TOL_M
+            ok &= self.exclusion_distance_m(points_m) >= self.min_irs_distance_m - ADMISSIBLE_TOL_M
         return ok
 
     def project_to_hemisphere(self, points_m: np.ndarray) -> np.ndarray:
@@ -128,13 +167,16 @@ class JammerRegion:
         return self._rejection(draw, n, rng)
 
     def sample_exclusion_sphere(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        """Up to n positions on the exclusion sphere around the IRS that lie in the hemisphere (may be fewer, or
-        none)."""
+        """Up to n admissible positions on the exclusion spheres (may be fewer, or none): on the one sphere about
+        the IRS, or on the spheres about the elements (each draw on a centre drawn uniformly)."""
         if not self.excludes or n == 0:
             return np.zeros((0, 3))
         v = rng.normal(size=(8 * n, 3))
         v /= np.linalg.norm(v, axis=1, keepdims=True)
-        pts = self.irs_m + self.min_irs_distance_m * v
+        centres = self.irs_m
+        if self.every_element:
+            centres = self.exclusion_centers_m[rng.integers(0, len(self.exclusion_centers_m), size=8 * n)]
+        pts = centres + self.min_irs_distance_m * v
         return pts[self.admissible(pts)][:n]
 
     # -- distances ------------------------------------------------------------------------------
@@ -147,33 +189,42 @@ class JammerRegion:
         return hemisphere_farthest_distance_m(points_m, self.center_m, self.radius_m)
 
     def closest_irs_distance_m(self) -> float:
-        """Lower bound on the jammer-IRS distance over the admissible region (inf without IRS)."""
+        """Lower bound on the jammer-IRS (reference element) distance over the admissible region (inf without
+        IRS); q_r is one of the exclusion centres under either exclusion."""
         if self.irs_m is None:
             return float("inf")
         return float(max(self.closest_distance_m(self.irs_m), self.min_irs_distance_m if self.excludes else 0.0))
 
 
 def same_admissible_region(system: System, min_irs_distance_m: float) -> bool:
-    """Whether the admissible region with the exclusion radius ``min_irs_distance_m`` (m) about the IRS
-    is the system's own: the radii are equal, or there is no IRS, or neither open ball reaches the
-    hemisphere (its radius is at most the IRS's distance to it)."""
+    """Whether the admissible region with one exclusion ball of radius ``min_irs_distance_m`` (m) about the
+    IRS's reference element is the system's own: the radii are equal and the system's ball is that one, or
+    there is no IRS, or no open ball of either region reaches the hemisphere (each radius at most its
+    centre's distance to it)."""
     own = system.jammer_irs_min_distance_m
-    if system.irs_m is None or min_irs_distance_m == own:
+    if system.irs_m is None or (min_irs_distance_m == own and system.jammer_exclusion == "reference_element"):
         return True
-    reach = float(hemisphere_closest_distance_m(np.asarray(system.irs_m, dtype=float), system.jammer_center_m,
-                                                system.jammer_radius_m))
+    centres = JammerRegion.from_system(system).centers_m
+    reach = float(np.min(hemisphere_closest_distance_m(centres, system.jammer_center_m, system.jammer_radius_m)))
     return reach >= max(float(min_irs_distance_m), own)
 
 
-def admissible_fraction(center_m, radius_m: float, irs_m, min_irs_distance_m: float, n_points: int = 20_000) -> float:
-    """Share of the hemisphere's volume that is admissible (outside the exclusion ball), estimated on
-    n_points fixed pseudo-random points (the same every call): 1.0 without an IRS or exclusion."""
+def admissible_fraction(center_m, radius_m: float, irs_m, min_irs_distance_m: float, n_points: int = 20_000,
+                        exclusion_offsets_m=None) -> float:
+    """Share of the hemisphere's volume that is admissible (outside the exclusion balls), estimated on
+    n_points fixed pseudo-random points (the same every call): 1.0 without an IRS or exclusion.
+    exclusion_offsets_m: (K, 3) the balls' centres relative to ``irs_m`` (the elements' offsets for
+    ``every_element``), metres; None for the one ball about ``irs_m``."""
     if irs_m is None or min_irs_distance_m <= 0.0 or radius_m == 0.0:
         return 1.0
     rng = np.random.default_rng(0)
     r = radius_m * rng.uniform(0.0, 1.0, n_points) ** (1.0 / 3.0)
     pts = np.asarray(center_m, dtype=float) + r[:, None] * _upper_directions(n_points, rng)
-    return float(np.mean(distance_m(pts, np.asarray(irs_m, dtype=float)) >= min_irs_distance_m))
+    irs = np.asarray(irs_m, dtype=float)
+    if exclusion_offsets_m is None:
+        return float(np.mean(distance_m(pts, irs) >= min_irs_distance_m))
+    centres = irs + np.asarray(exclusion_offsets_m, dtype=float)
+    return float(np.mean(np.min(distance_m(pts[:, None, :], centres), axis=1) >= min_irs_distance_m))
 
 
 def design_samples(system: System, n_samples: int, seed: int) -> np.ndarray:

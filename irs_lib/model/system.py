@@ -22,7 +22,13 @@ class System:
     Positions are float64 arrays of shape (3,), metres; ``irs_m`` is None without an IRS (then
     ``irs_lx = irs_lz = 0``). Powers in watts, ``rho`` the linear path gain at 1 m, ``n_slots`` = N.
     ``cascade_convention``: "paper" (the printed h_xr^H Gamma h_ru) or "physical" (the two path
-    phases add), :func:`irs_lib.model.gains.cascade_factor`.
+    phases add), :func:`irs_lib.model.gains.cascade_factor`. ``channel_model``: the IRS channel of the
+    design and of the evaluation, "far_field" (eq. 7-8) or "exact" (the spherical wave), one class
+    each in :mod:`irs_lib.model.channel_model` (a copy under another model: its ``with_channel_model``).
+    ``jammer_exclusion``: where the exclusion balls of radius ``jammer_irs_min_distance_m`` sit,
+    "reference_element" (one about q_r) or "every_element" (one about each element, the exact model's
+    region; :class:`irs_lib.model.jammer.JammerRegion`). Both are absent from config.json files
+    written before they existed and read back as the far-field ones.
     """
 
     gn_m: np.ndarray
@@ -46,6 +52,8 @@ class System:
     uav_height_m: float
     jammer_irs_min_distance_m: float
     cascade_convention: str = "paper"
+    channel_model: str = "far_field"
+    jammer_exclusion: str = "reference_element"
 
     @property
     def n_elements(self) -> int:

@@ -34,8 +34,8 @@ from irs_lib.pipeline.reuse import KEY_FILE, PACKAGE_DIR, close_executor, code_f
 CHANNEL_MODEL_SWEEPS = ("fig2", "fig3", "fig4")      # every final design of the figures
 CHANNEL_MODEL_DIR = "channel_models"                 # the cache, under the results folder
 CHANNEL_MODEL_COLUMNS = ["sweep", "point", "label", "scheme", "deployment", "jammer_radius_m", "jammer_power_dbm",
-                         "n_elements", "rate", "far_field", "spherical", "spherical_relative_difference",
-                         "spherical_differs", "exclusion_radius_m", "region_as_designed", "far_field_certified",
+                         "n_elements", "rate", "far_field", "exact", "exact_relative_difference",
+                         "exact_differs", "exclusion_radius_m", "region_as_designed", "far_field_certified",
                          "far_field_certified_lower_bound"]
 # The code behind the cached rows that code_fingerprint() leaves out (relative to the package): this module
 # and the modules it imports, directly or not, outside the fingerprint (tests/pipeline checks the list
@@ -58,8 +58,8 @@ def _rate_bounds(metrics: dict) -> dict[str, tuple[float, float]]:
 def channel_model_point(point_dir: str | Path, threshold: float = DIFFERENCE_THRESHOLD) -> list[dict]:
     """The four rates of one saved design under both channel models, one row per rate.
 
-    Columns: rate, far_field and spherical (the same sampled search, bit/s/Hz), spherical_relative_difference
-    ((spherical - far_field) / |far_field|), spherical_differs (above ``threshold``), exclusion_radius_m
+    Columns: rate, far_field and exact (the same sampled search, bit/s/Hz), exact_relative_difference
+    ((exact - far_field) / |far_field|), exact_differs (above ``threshold``), exclusion_radius_m
     (the comparison region's, :func:`~irs_lib.evaluation.channel_models.comparison_system`),
     region_as_designed (whether that region is the point's own), and the point's certified far-field
     value and lower bound (``far_field_certified``, ``far_field_certified_lower_bound``: the sampled
@@ -139,7 +139,7 @@ def channel_model_sweep(results_dir: str | Path, sweeps=CHANNEL_MODEL_SWEEPS, ca
         ex, submit, result = make_executor(workers, None)
         try:
             futs = [(k, submit(_channel_model_job, *args)) for k, args in jobs]
-            for k, fut in tqdm(futs, desc="spherical-wave evaluation", disable=not progress, leave=False):
+            for k, fut in tqdm(futs, desc="exact-channel evaluation", disable=not progress, leave=False):
                 done[k] = result(fut)
         finally:
             close_executor(ex)

@@ -84,8 +84,8 @@ def test_the_sentence_is_computed_from_the_numbers():
 
 def test_summary_sentence_counts_flagged_designs_and_names_the_largest():
     t = pd.DataFrame([{"sweep": "fig3", "point": p, "label": "proposed@irs_g", "rate": rate, "far_field": 2.0,
-                       "spherical": 2.0 * (1 + d), "spherical_relative_difference": d,
-                       "spherical_differs": abs(d) > 0.05,
+                       "exact": 2.0 * (1 + d), "exact_relative_difference": d,
+                       "exact_differs": abs(d) > 0.05,
                        "far_field_certified": 1.999, "jammer_radius_m": 20.0, "jammer_power_dbm": 30.0,
                        "n_elements": 100,
                        "exclusion_radius_m": 4.53, "region_as_designed": True}

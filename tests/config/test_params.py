@@ -26,7 +26,8 @@ def test_resolved_dict_has_exactly_the_documented_keys(paper):
     _, s = paper
     keys = {"gn_m", "jammer_center_m", "jammer_radius_m", "irs_m", "irs_lx", "irs_lz", "wavelength_m",
             "element_spacing_m", "rho", "noise_w", "jammer_power_w", "p_avg_w", "p_max_w", "v_max_mps", "dt_s",
-            "n_slots", "q_start_m", "q_end_m", "uav_height_m", "jammer_irs_min_distance_m", "cascade_convention"}
+            "n_slots", "q_start_m", "q_end_m", "uav_height_m", "jammer_irs_min_distance_m", "cascade_convention",
+            "channel_model", "jammer_exclusion"}
     assert set(s.resolved_dict()) == keys
 
 
@@ -98,9 +99,13 @@ def test_resolved_dict_round_trips_through_json(paper):
         assert ((a == b) if isinstance(b, str)
                 else np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float))), f.name
         assert type(a) is type(b), f.name
-    # a config.json written before cascade_convention existed reads back with the paper's convention
-    old = {k: v for k, v in s.resolved_dict().items() if k != "cascade_convention"}
-    assert System.from_resolved_dict(old).cascade_convention == "paper"
+    # a config.json written before cascade_convention existed reads back with the paper's convention, one
+    # written before the channel model was a scenario setting with the far-field model and its region
+    old = {k: v for k, v in s.resolved_dict().items()
+           if k not in ("cascade_convention", "channel_model", "jammer_exclusion")}
+    back = System.from_resolved_dict(old)
+    assert (back.cascade_convention, back.channel_model, back.jammer_exclusion) == ("paper", "far_field",
+                                                                                     "reference_element")
 
 
 def test_no_irs_system_round_trips(paper):
@@ -144,3 +149,48 @@ def test_sampling_a_nearly_empty_region_raises_a_region_error():
 def test_an_irs_on_the_gn_is_rejected():
     with pytest.raises(ConfigError, match="scenario.irs.position_m.*wavelength"):
         load_params(PARAMS / "paper.yaml", ["scenario.irs.position_m=[200, 100, 0.1]"])
+
+
+def test_the_channel_model_sets_its_admissible_region():
+    """scenario.channel_model resolves into System.channel_model with its own region unless
+    evaluation.jammer_exclusion says otherwise; the paper profile keeps the far-field model and region."""
+    far = resolve(load_params(PARAMS / "paper.yaml"))
+    assert (far.channel_model, far.jammer_exclusion) == ("far_field", "reference_element")
+    exact = resolve(load_params(PARAMS / "paper.yaml", ["scenario.channel_model=exact"]))
+    assert (exact.channel_model, exact.jammer_exclusion) == ("exact", "every_element")
+    both = resolve(load_params(PARAMS / "paper.yaml", ["evaluation.jammer_exclusion=every_element"]))
+    assert (both.channel_model, both.jammer_exclusion) == ("far_field", "every_element")
+
+
+@pytest.mark.parametrize("overrides, field", [
+    (["scenario.channel_model=spherical"], "scenario.channel_model"),
+    (["scenario.channel_model=exact", "evaluation.jammer_exclusion=reference_element"], "evaluation.jammer_exclusion"),
+    (["evaluation.jammer_exclusion=everywhere"], "evaluation.jammer_exclusion"),
+    (["evaluation.channel_model=exact"], "scenario.channel_model"),
+])
+def test_a_bad_channel_model_or_region_names_the_field(overrides, field):
+    with pytest.raises(ConfigError) as exc:
+        load_params(PARAMS / "paper.yaml", overrides)
+    assert field in str(exc.value)
+
+
+def test_a_config_written_with_the_evaluator_channel_model_reads_back():
+    """config.json files written while the channel model was evaluation.channel_model (always far_field for
+    a design) validate, with the far-field model."""
+    from irs_lib.config.loading import params_from_dict
+
+    d = load_params(PARAMS / "paper.yaml").model_dump(mode="json")
+    del d["scenario"]["channel_model"]
+    del d["evaluation"]["jammer_exclusion"]
+    d["evaluation"]["channel_model"] = "far_field"
+    back = params_from_dict(d)
+    assert back.scenario.channel_model == "far_field" and back.evaluation.jammer_exclusion is None
+
+
+def test_the_exact_region_keeps_the_nominal_centre_admissible():
+    """Under every_element the nominal centre must be r_min from every element: IRS-M (5.10 m from the
+    centre) with r_min = 5 passes the reference-element check but a far element is nearer than 5 m."""
+    irs_m = ["scenario.irs.position_m=[251, 50, 5]", "evaluation.jammer_irs_min_distance_m=5"]
+    load_params(PARAMS / "paper.yaml", irs_m)
+    with pytest.raises(ConfigError, match="centre must be admissible"):
+        load_params(PARAMS / "paper.yaml", irs_m + ["scenario.channel_model=exact"])

@@ -10,11 +10,11 @@ from irs_lib.evaluation.evaluate import (
     sampled_evaluation,
 )
 from irs_lib.io.atomic import to_json_text
+from irs_lib.model.exact import element_positions
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
 from irs_lib.model.solution import Solution
-from irs_lib.model.spherical import element_positions
 from tests.conftest import IRS_G, IRS_M, system_for
 
 CASES = [(irs, d) for irs in (IRS_G, IRS_M) for d in (0.0, 20.0)]
@@ -148,15 +148,16 @@ def test_more_power_helps_and_more_jamming_hurts():
         assert getattr(louder, name) < getattr(base, name) < getattr(stronger, name)
 
 
-def test_spherical_upper_bound_holds(rng):
-    """The evaluator's certified bound under the spherical model is above every sampled jamming gain."""
+def test_exact_upper_bound_holds(rng):
+    """The evaluator's certified bound under the exact model is above every sampled jamming gain."""
     _, s = system_for("paper.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.irs.lx=3", "scenario.irs.lz=3")
+    s = replace(s, channel_model="exact")
     reg = JammerRegion.from_system(s)
     uav = np.column_stack([rng.uniform(0, 400, 20), rng.uniform(0, 200, 20), np.full(20, 100.0)])
     theta = rng.uniform(0, 2 * np.pi, size=(20, s.n_elements))
     pts = np.concatenate([reg.sample_volume(2000, rng), reg.sample_exclusion_sphere(300, rng)])
-    gm = channel_gain(s, uav, theta, pts, "spherical")
-    ub = jamming_gain_upper_bound(s, uav, "spherical")
+    gm = channel_gain(s, uav, theta, pts)
+    ub = jamming_gain_upper_bound(s, uav)
     assert np.all(gm.max(axis=1) <= ub)
     # with the jammer known the bound is the constructive sum at its position
     s0 = replace(s, jammer_radius_m=0.0)
@@ -164,13 +165,13 @@ def test_spherical_upper_bound_holds(rng):
     d_mr = np.linalg.norm(element_positions(s0) - s0.jammer_center_m, axis=1)
     d_ru = np.linalg.norm(uav[:, None, :] - element_positions(s0), axis=-1)
     exact = (np.sqrt(s0.rho) / d_mu + s0.rho * np.sum(1 / (d_mr * d_ru), axis=1)) ** 2
-    assert np.allclose(jamming_gain_upper_bound(s0, uav, "spherical"), exact, rtol=1e-12)
+    assert np.allclose(jamming_gain_upper_bound(s0, uav), exact, rtol=1e-12)
 
 
 @pytest.mark.parametrize("irs", [IRS_G, IRS_M])
-def test_spherical_evaluation_keeps_the_ordering_and_differs(irs):
+def test_exact_evaluation_keeps_the_ordering_and_differs(irs):
     params, s, sol = _setup(irs, 20.0)
-    sph = evaluate(sol, s, params.evaluation.model_copy(update={"channel_model": "spherical"}))
+    sph = evaluate(sol, replace(s, channel_model="exact"), params.evaluation)
     ff = evaluate(sol, s, params.evaluation)
     tol = 1e-12
     assert sph.rate_per_slot_worst_lower_bound_bps_hz <= sph.rate_per_slot_worst_bps_hz + tol

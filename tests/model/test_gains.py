@@ -124,4 +124,4 @@ def test_unknown_convention_or_channel_model_is_refused(paper, rng):
     with pytest.raises(ConfigError, match="cascade_convention"):
         link_vectors(replace(s, cascade_convention="mirror"), uav, s.gn_m)
     with pytest.raises(ConfigError, match="channel_model"):
-        signal_gain(s, uav, np.zeros((2, s.n_elements)), "near")
+        signal_gain(replace(s, channel_model="near"), uav, np.zeros((2, s.n_elements)))

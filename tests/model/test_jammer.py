@@ -85,3 +85,51 @@ def test_admissibility_has_one_tolerance():
     sph = reg.sample_exclusion_sphere(500, np.random.default_rng(4))
     rel = sph - c
     assert np.all(np.linalg.norm(rel, axis=1) <= 20.0 + ADMISSIBLE_TOL_M) and np.all(rel[:, 2] >= -ADMISSIBLE_TOL_M)
+
+
+def test_the_exact_region_keeps_every_admissible_point_r_min_from_every_element():
+    """Property test: under the exact model (every_element) every admissible point and every sample of every
+    sampler lies at least r_min from every element (within the one tolerance); the far-field region of the
+    same system admits points within r_min of a far element (IRS-M, 4 x 4), and is the reference ball."""
+    from irs_lib.model.channel_model import with_channel_model
+    from irs_lib.model.exact import element_positions
+
+    _, far = system_for("paper.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.irs.lx=4", "scenario.irs.lz=4")
+    exact = with_channel_model(far, "exact")
+    assert exact.jammer_exclusion == "every_element"
+    elements, r_min = element_positions(exact), exact.jammer_irs_min_distance_m
+    reg, reg_far = JammerRegion.from_system(exact), JammerRegion.from_system(far)
+    assert not reg_far.every_element and np.array_equal(reg_far.centers_m, far.irs_m[None, :])
+    rng = np.random.default_rng(4)
+    for trial in range(20):                      # random points about the array and the hemisphere
+        pts = far.irs_m + rng.normal(scale=rng.uniform(0.5, 15.0), size=(2000, 3))
+        ok = reg.admissible(pts)
+        d = np.linalg.norm(pts[:, None, :] - elements[None], axis=-1).min(axis=1)
+        assert np.all(d[ok] >= r_min - ADMISSIBLE_TOL_M)
+        assert np.all(ok == (reg_far.in_hemisphere(pts) & (d >= r_min - ADMISSIBLE_TOL_M)))
+    near_far_element = reg_far.admissible(pts) & (np.linalg.norm(pts[:, None, :] - elements[None], axis=-1).min(axis=1)
+                                                  < r_min - 1e-6)
+    assert near_far_element.any()
+    for sample in (reg.sample_volume(3000, rng), reg.sample_cap(500, rng), reg.sample_base(500, rng),
+                   reg.sample_exclusion_sphere(500, rng), design_samples(exact, 500, 3)):
+        assert len(sample) > 0
+        d = np.linalg.norm(sample[:, None, :] - elements[None], axis=-1).min(axis=1)
+        assert np.all(d >= r_min - ADMISSIBLE_TOL_M) and np.all(reg.admissible(sample))
+    sph = reg.sample_exclusion_sphere(500, rng)              # on the boundary of the union of the balls
+    assert np.allclose(np.linalg.norm(sph[:, None, :] - elements[None], axis=-1).min(axis=1), r_min)
+    assert reg.closest_irs_distance_m() == pytest.approx(r_min)
+
+
+def test_the_far_field_region_of_the_paper_profile_is_unchanged():
+    """The paper profile's region is the one ball about q_r: admissibility and every sampler give the bytes
+    of a region built without exclusion centres."""
+    _, s = system_for("paper.yaml", f"scenario.irs.position_m={IRS_M}")
+    reg = JammerRegion.from_system(s)
+    old = JammerRegion(s.jammer_center_m, s.jammer_radius_m, s.irs_m, s.jammer_irs_min_distance_m)
+    assert not reg.every_element
+    for name in ("sample_volume", "sample_cap", "sample_base", "sample_exclusion_sphere"):
+        a = getattr(reg, name)(300, np.random.default_rng(9))
+        b = getattr(old, name)(300, np.random.default_rng(9))
+        assert np.array_equal(a, b), name
+    pts = s.irs_m + np.random.default_rng(1).normal(scale=5.0, size=(1000, 3))
+    assert np.array_equal(reg.admissible(pts), old.admissible(pts))

@@ -13,7 +13,7 @@ from irs_lib.design.baseline import baseline_solution
 from irs_lib.evaluation.channel_models import COMPARED_RATES, comparison_system
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io.solution import METRICS_FILE, save_solution
-from irs_lib.model.spherical import closest_element_distances_m
+from irs_lib.model.exact import closest_element_distances_m
 from irs_lib.pipeline import channel_model_cache as C
 from irs_lib.pipeline.reuse import KEY_FILE, PACKAGE_DIR, fingerprinted_modules
 from tests.conftest import IRS_G, IRS_M, system_for
@@ -45,8 +45,8 @@ def test_channel_models_of_a_saved_design(tmp_path):
     for name in ("rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"):
         assert rows[name]["far_field"] >= rows[name]["far_field_certified_lower_bound"] - 1e-12
     for r in rows.values():
-        assert np.isclose(r["spherical_relative_difference"], (r["spherical"] - r["far_field"]) / abs(r["far_field"]))
-        assert r["spherical_differs"] == (abs(r["spherical_relative_difference"]) > 0.05)
+        assert np.isclose(r["exact_relative_difference"], (r["exact"] - r["far_field"]) / abs(r["far_field"]))
+        assert r["exact_differs"] == (abs(r["exact_relative_difference"]) > 0.05)
 
 
 def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(tmp_path):

@@ -1,4 +1,4 @@
-"""The exact spherical-wave IRS channel: every element at its own position, no far-field approximation.
+"""The exact IRS channel (the spherical wave): every element at its own position, no far-field approximation.
 
 Eq. (7)-(8) expand the path from a node to each element to first order about the reference element
 (a plane wave across the array). Here each element has its own distance. Element (ix, iz), at the
@@ -18,9 +18,9 @@ vector from q_r to x and o_l = p_l - q_r, so h_xr,l -> eq. (7)-(8); the neglecte
 order in |o_l| / d_xr in the amplitude and k0 |o_l|^2 / (2 d_xr) in the phase. The elements are
 isotropic (no element pattern), as in the far-field model.
 
-:func:`spherical_irs_channel` has the signature of :func:`irs_lib.model.channels.irs_channel`, so the
-gains of :mod:`irs_lib.model.gains` use either through their ``channel_model`` argument;
-:func:`spherical_jamming_gain_upper_bound` is the certified bound of the evaluator for this model.
+:func:`exact_irs_channel` has the signature of :func:`irs_lib.model.channels.irs_channel`; the gains of
+:mod:`irs_lib.model.gains` use it when ``System.channel_model`` is ``exact``;
+:func:`exact_jamming_gain_upper_bound` is the constructive bound for this model.
 """
 
 from __future__ import annotations
@@ -32,16 +32,21 @@ from irs_lib.model.channels import element_indices, los_channel
 from irs_lib.model.system import System
 
 
+def element_offsets_m(lx: int, lz: int, spacing_m: float) -> np.ndarray:
+    """o_l = p_l - q_r = -d (ix, 0, iz) of the L = lx * lz elements, (L, 3) metres; o_0 = 0 (the reference)."""
+    ix, iz = element_indices(lx, lz)
+    return -(spacing_m * np.stack([ix, np.zeros_like(ix), iz], axis=-1).astype(float))
+
+
 def element_positions(system: System) -> np.ndarray:
     """p_l = q_r - d (ix, 0, iz) of the L elements, (L, 3) metres (empty without an IRS)."""
     if system.irs_m is None:
         return np.zeros((0, 3))
-    ix, iz = element_indices(system.irs_lx, system.irs_lz)
-    offsets = system.element_spacing_m * np.stack([ix, np.zeros_like(ix), iz], axis=-1).astype(float)
-    return np.asarray(system.irs_m, dtype=float) - offsets
+    return np.asarray(system.irs_m, dtype=float) + element_offsets_m(system.irs_lx, system.irs_lz,
+                                                                     system.element_spacing_m)
 
 
-def spherical_irs_channel(node_m, system: System) -> np.ndarray:
+def exact_irs_channel(node_m, system: System) -> np.ndarray:
     """Exact channel between a node and each IRS element, sqrt(rho)/d_l exp(-j 2 pi d_l / lambda):
     (..., 3) -> (..., L)."""
     node = np.asarray(node_m, dtype=float)
@@ -54,21 +59,22 @@ def spherical_irs_channel(node_m, system: System) -> np.ndarray:
 def closest_element_distances_m(system: System) -> np.ndarray:
     """Lower bound on the distance from each element to any admissible jammer position, (L,) metres.
 
-    The admissible region is the hemisphere minus the open ball of radius r_min around q_r
-    (docs/admissible_region.md). For element l: at least the distance from p_l to the hemisphere, and
-    at least r_min - |p_l - q_r| (triangle inequality through q_r). Zero where an element itself is
-    admissible: the exclusion ball around the reference element does not cover the far elements.
+    The admissible region is the hemisphere minus the open balls of radius r_min
+    (docs/admissible_region.md). For element l: at least the distance from p_l to the hemisphere, and,
+    with one ball about q_r (``reference_element``), at least r_min - |p_l - q_r| (triangle inequality
+    through q_r), zero where an element itself is admissible: that ball does not cover the far
+    elements. With a ball about every element (``every_element``, the exact model's region) at least r_min.
     """
     pos = element_positions(system)
     d = hemisphere_closest_distance_m(pos, system.jammer_center_m, system.jammer_radius_m)
     if system.jammer_irs_min_distance_m > 0.0:
-        d = np.maximum(d, system.jammer_irs_min_distance_m - distance_m(pos, system.irs_m))
+        own = 0.0 if system.jammer_exclusion == "every_element" else distance_m(pos, system.irs_m)
+        d = np.maximum(d, system.jammer_irs_min_distance_m - own)
     return np.maximum(d, 0.0)
 
 
-def spherical_jamming_gain_upper_bound(system: System, uav_m: np.ndarray,
-                                       closest_jammer_uav_m: np.ndarray) -> np.ndarray:
-    """Certified upper bound on g_m[n] over all admissible jammers under the spherical model, (N,).
+def exact_jamming_gain_upper_bound(system: System, uav_m: np.ndarray, closest_jammer_uav_m: np.ndarray) -> np.ndarray:
+    """Certified upper bound on g_m[n] over all admissible jammers under the exact model, (N,).
 
     |h_mu + sum_l h_mr,l h_ru,l e^{j theta_l}| <= sqrt(rho)/d_mu,min[n] + sum_l rho / (d_mr,l,min ||q[n] - p_l||)
     (triangle inequality, any phases, either cascade convention), with d_mr,l,min from
