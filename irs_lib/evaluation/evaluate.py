@@ -37,7 +37,7 @@ from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.units import linear_to_db
 from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case
-from irs_lib.model.exact import exact_jamming_gain_upper_bound
+from irs_lib.model.channel_model import channel_model_of
 from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
@@ -113,19 +113,10 @@ def jamming_gain_upper_bound(system: System, uav_m: np.ndarray) -> np.ndarray:
     with d_mu,min the distance from the UAV to the hemisphere and d_mr,min the closest admissible
     jammer-IRS distance (triangle inequality; holds for any phases). With D_m = 0 the region is one
     point and the bound is the exact gain there (no IRS) or the constructive sum (with one).
-    Under the exact channel model each element has its own distances
-    (:func:`irs_lib.model.exact.exact_jamming_gain_upper_bound`).
+    Each channel model has its own (:meth:`irs_lib.model.channel_model.ChannelModel.jamming_gain_upper_bound`;
+    under the exact model each element has its own distances).
     """
-    region = JammerRegion.from_system(system)
-    uav = np.asarray(uav_m, dtype=float)
-    if system.channel_model == "exact":
-        return exact_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
-    d_mu = np.maximum(region.closest_distance_m(uav), 1e-12)
-    amp = np.sqrt(system.rho) / d_mu
-    if system.n_elements:
-        d_ru = np.linalg.norm(uav - system.irs_m, axis=-1)
-        amp = amp + system.n_elements * system.rho / (region.closest_irs_distance_m() * d_ru)
-    return amp**2
+    return channel_model_of(system).jamming_gain_upper_bound(system, uav_m, JammerRegion.from_system(system))
 
 
 def _compass_maximise(f, x0: np.ndarray, region: JammerRegion, step0_m: float, iterations: int):

@@ -28,7 +28,8 @@ import numpy as np
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.channels import irs_channel
-from irs_lib.model.exact import exact_irs_channel
+from irs_lib.model.exact import exact_irs_channel, exact_jamming_gain_upper_bound
+from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
 
 
@@ -41,6 +42,12 @@ class ChannelModel:
 
     def irs_channel(self, node_m, system: System) -> np.ndarray:
         """h_xr between node(s) and each element: (..., 3) metres -> (..., L) complex."""
+        raise NotImplementedError
+
+    def jamming_gain_upper_bound(self, system: System, uav_m: np.ndarray, region: JammerRegion) -> np.ndarray:
+        """Constructive upper bound on g_m[n] over every admissible jammer and any phases, (N,) linear:
+        the direct and every reflected amplitude added in phase, each at its smallest distance over the
+        region (the sampled evaluator's lower bound on the rate; docs/admissible_region.md)."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
@@ -56,6 +63,17 @@ class FarField(ChannelModel):
     def irs_channel(self, node_m, system: System) -> np.ndarray:
         return irs_channel(node_m, system)
 
+    def jamming_gain_upper_bound(self, system: System, uav_m: np.ndarray, region: JammerRegion) -> np.ndarray:
+        """(sqrt(rho)/d_mu,min[n] + L rho / (d_mr,min d_ru[n]))^2: every element sees the jammer at d_mr,
+        at least the region's closest distance to q_r."""
+        uav = np.asarray(uav_m, dtype=float)
+        d_mu = np.maximum(region.closest_distance_m(uav), 1e-12)
+        amp = np.sqrt(system.rho) / d_mu
+        if system.n_elements:
+            d_ru = np.linalg.norm(uav - system.irs_m, axis=-1)
+            amp = amp + system.n_elements * system.rho / (region.closest_irs_distance_m() * d_ru)
+        return amp**2
+
 
 class Exact(ChannelModel):
     """The spherical wave: sqrt(rho)/d_l exp(-j 2 pi d_l / lambda), d_l = |x - p_l| per element."""
@@ -65,6 +83,11 @@ class Exact(ChannelModel):
 
     def irs_channel(self, node_m, system: System) -> np.ndarray:
         return exact_irs_channel(node_m, system)
+
+    def jamming_gain_upper_bound(self, system: System, uav_m: np.ndarray, region: JammerRegion) -> np.ndarray:
+        """Each element at its own distances (:func:`irs_lib.model.exact.exact_jamming_gain_upper_bound`)."""
+        uav = np.asarray(uav_m, dtype=float)
+        return exact_jamming_gain_upper_bound(system, uav, region.closest_distance_m(uav))
 
 
 CHANNEL_MODELS: dict[str, ChannelModel] = {m.name: m for m in (FarField(), Exact())}
