@@ -45,6 +45,7 @@ from irs_lib.io import atomic
 from irs_lib.io.recording import DEFAULT_VIEWER_URL, LiveRecording, viewer_address
 from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
+from irs_lib.model.validity import far_field_validity, validity_warning
 from irs_lib.pipeline.channel_model_cache import CHANNEL_MODEL_SWEEPS, channel_model_sweep
 from irs_lib.pipeline.report import write_report
 from irs_lib.pipeline.sweep_metrics import write_sweep_metrics
@@ -75,7 +76,8 @@ def cmd_baseline(args) -> int:
     params = load_params(args.params, args.overrides)
     system = resolve(params)
     sol = baseline_solution(system)
-    metrics = {"scheme": "baseline", "status": "ok", **evaluate(sol, system, params.evaluation).metrics()}
+    metrics = {"scheme": "baseline", "status": "ok", **evaluate(sol, system, params.evaluation).metrics(),
+               "far_field_validity": far_field_validity(system, sol.uav_m)}
     save_solution(args.out, sol, params, system, metrics)
     print(atomic.to_json_text(metrics), end="")
     return 0
@@ -135,6 +137,9 @@ def cmd_solve(args) -> int:
         f"{m['rate_static_worst_bps_hz']:.4f}, nominal {m['rate_nominal_bps_hz']:.4f}, MC mean {m['rate_mc_mean_bps_hz']:.4f} "
         f"bit/s/Hz; {m['ao_iterations']} iterations, {wall:.1f} s, status {m['status']} -> {args.out}"
     )
+    warning = validity_warning(run.system, m["far_field_validity"])    # one line: a far-field link in the near field
+    if warning:
+        print(warning, file=sys.stderr)
     return 0
 
 

@@ -24,6 +24,7 @@ from irs_lib.design.ao import Designer, DesignResult, IterationHook, run_design
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.evaluation.evaluate import Evaluation, evaluate
 from irs_lib.model.system import System
+from irs_lib.model.validity import far_field_validity
 
 
 @dataclass
@@ -37,7 +38,8 @@ class SchemeRun:
     evaluation: Evaluation
 
     def metrics(self) -> dict:
-        """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings)."""
+        """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings), and the
+        far-field validity indicators of the design's links (:func:`irs_lib.model.validity.far_field_validity`)."""
         history = self.result.history
         gap = self.result.sdr_gap_db
         return {
@@ -55,6 +57,7 @@ class SchemeRun:
             "design_jammer_radius_m": self.design_system.jammer_radius_m,
             "sdr_gap_db_max": gap if gap == gap else None,
             **self.evaluation.metrics(),
+            "far_field_validity": far_field_validity(self.system, self.result.solution.uav_m),
         }
 
 
