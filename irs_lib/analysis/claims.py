@@ -65,20 +65,34 @@ AT_TOP = "at the top"        # at the highest point (4a: "then saturates")
 class Quantity:
     """A number a claim compares: ``value`` (a rate found by the evaluator's worst-case search, a
     trajectory length, ...) and ``lower``, a certified lower bound of the true value (NaN: none);
-    ``exact``: the value is exact (a descriptor of the design, not the result of a search)."""
+    ``exact``: the value is exact (a descriptor of the design, not the result of a search);
+    ``points``: the sweep points it is read from (their ``point`` names in the summary, the folders
+    under the sweep's results directory; empty when the table has no ``point`` column)."""
 
     value: float
     lower: float = math.nan
     exact: bool = False
+    points: tuple[str, ...] = ()
 
 
-def exact(value: float) -> Quantity:
-    return Quantity(float(value), float(value), True)
+def exact(value: float, points: tuple[str, ...] = ()) -> Quantity:
+    return Quantity(float(value), float(value), True, points)
+
+
+def _union(*groups: tuple[str, ...]) -> tuple[str, ...]:
+    """The point names of several groups, each once, in order of first appearance."""
+    return tuple(dict.fromkeys(p for g in groups for p in g))
+
+
+def point_names(*rows: pd.Series) -> tuple[str, ...]:
+    """The ``point`` names of summary rows (those that have one)."""
+    return _union(*(((str(r["point"]),) if "point" in r and not pd.isna(r["point"]) else ()) for r in rows))
 
 
 def larger(*qs: Quantity) -> Quantity:
     """max of several quantities (the lower bound of a max is the max of the lower bounds)."""
-    return Quantity(max(q.value for q in qs), max(q.lower for q in qs), all(q.exact for q in qs))
+    return Quantity(max(q.value for q in qs), max(q.lower for q in qs), all(q.exact for q in qs),
+                    _union(*(q.points for q in qs)))
 
 
 @dataclass(frozen=True)
@@ -132,6 +146,11 @@ class Condition:
         """Whether a certified bracket takes part (some side is a searched value with a lower bound)."""
         return any(not q.exact and not math.isnan(q.lower) for q in (self.lhs, self.rhs))
 
+    @property
+    def points(self) -> tuple[str, ...]:
+        """The sweep points both sides are read from, each once."""
+        return _union(self.lhs.points, self.rhs.points)
+
     def negated(self) -> "Condition":
         flip = {">": "<=", ">=": "<", "<": ">=", "<=": ">"}
         return Condition(f"not ({self.name})", self.lhs, flip[self.relation], self.rhs, self.unit)
@@ -175,15 +194,58 @@ def certified(conditions: list[Condition]) -> bool | None:
 
 
 @dataclass(frozen=True)
+class Tightest:
+    """One condition of a claim at the axis value where its margin is smallest.
+
+    x: that axis value (p_m in dBm or L); condition: the condition there (its ``margin`` in its
+    ``unit``, its ``points`` the sweep points compared); n_points: at how many axis values the claim
+    decides this condition.
+    """
+
+    x: float
+    condition: Condition
+    n_points: int
+
+
+@dataclass(frozen=True)
 class Claim:
     """One claim of the paper: its id (2a ... 4d), figure, the paper's words, the numbers that decide it
-    (as a sentence built from the results) and the verdict computed from them."""
+    (as a sentence built from the results) and the verdict computed from them.
+
+    As data: ``axis`` (the sweep axis column, "" when no point was read), ``radius_m`` (the D_m the
+    claim is stated at; None where it compares D_m = 0 with D_m = 20) and ``points``: (x, conditions)
+    at every axis value that decides the claim (its pattern applied: 3b's last point negated, 4a's
+    last point only), in axis order.
+    """
 
     claim_id: str
     figure: str
     text: str
     evidence: str
     verdict: str
+    axis: str = ""
+    radius_m: float | None = None
+    points: tuple[tuple[float, tuple[Condition, ...]], ...] = ()
+
+    @property
+    def tightest(self) -> tuple[Tightest, ...]:
+        """Per condition (by name, in the order they first appear) the point of its smallest margin."""
+        best: dict[str, Tightest] = {}
+        count: dict[str, int] = {}
+        for x, conds in self.points:
+            for c in conds:
+                count[c.name] = count.get(c.name, 0) + 1
+                if c.name not in best or c.margin < best[c.name].condition.margin:
+                    best[c.name] = Tightest(x, c, 0)
+        return tuple(Tightest(t.x, t.condition, count[name]) for name, t in best.items())
+
+    @property
+    def deciding(self) -> Tightest | None:
+        """The condition that decides the verdict: the failing one with the most negative margin where
+        some condition fails, else the one with the smallest margin (None without conditions). Margins
+        are compared as numbers, also between units (claim 4a: a rate and a share)."""
+        tight = self.tightest
+        return min(tight, key=lambda t: (t.condition.holds, t.condition.margin)) if tight else None
 
 
 # -- looking up the points of a sweep -------------------------------------------------------------
@@ -219,7 +281,7 @@ class SweepTable:
         if r is None or pd.isna(r.get(self.metric)):
             return None
         lb = r.get(lower_bound_column(self.metric), math.nan)
-        return Quantity(float(r[self.metric]), math.nan if pd.isna(lb) else float(lb))
+        return Quantity(float(r[self.metric]), math.nan if pd.isna(lb) else float(lb), points=point_names(r))
 
     def axis_values(self, labels, radius: float | None = None) -> list[float]:
         """Sorted axis values of the points (failed ones included) of ``labels`` (at D_m = radius, or any)."""
@@ -275,13 +337,14 @@ def _rate_gt(a: str, b: str) -> ConditionsFn:
 def _c2a(t, x, r):
     g = t.row(G, r, x)
     return [] if g is None else [Condition(f"IRS-G's share of slots within {HOVER_RADIUS_M:g} m of the GN >= "
-                                           f"{HOVER_SHARE:g}", exact(g["hover_share"]), ">=", exact(HOVER_SHARE))]
+                                           f"{HOVER_SHARE:g}", exact(g["hover_share"], point_names(g)), ">=",
+                                           exact(HOVER_SHARE))]
 
 
 def _c2b(t, x, r):
     m = t.row(M, r, x)
     return [] if m is None else [Condition(f"IRS-M's path / straight line <= {STRAIGHT_RATIO:g}",
-                                           exact(m["path_length_m"] / m["straight_length_m"]), "<=",
+                                           exact(m["path_length_m"] / m["straight_length_m"], point_names(m)), "<=",
                                            exact(STRAIGHT_RATIO))]
 
 
@@ -289,7 +352,7 @@ def _c2c(t, x, r):
     g, m, w = (t.row(lbl, r, x) for lbl in (G, M, W))
     if g is None or m is None or w is None:
         return []
-    d = {lbl: exact(row["mean_jammer_distance_m"]) for lbl, row in ((G, g), (M, m), (W, w))}
+    d = {lbl: exact(row["mean_jammer_distance_m"], point_names(row)) for lbl, row in ((G, g), (M, m), (W, w))}
     return [Condition("w/o IRS's mean distance to the jammer >= the IRS schemes' largest", d[W], ">=",
                       larger(d[G], d[M]), "m")]
 
@@ -298,7 +361,7 @@ def _c2d(t, x, r):
     g, m, w = (t.row(lbl, r, x) for lbl in (G, M, W))
     if g is None or m is None or w is None:
         return []
-    length = {lbl: exact(row["path_length_m"]) for lbl, row in ((G, g), (M, m), (W, w))}
+    length = {lbl: exact(row["path_length_m"], point_names(row)) for lbl, row in ((G, g), (M, m), (W, w))}
     return [Condition(f"{NAMES[lbl]}'s path < w/o IRS's", length[lbl], "<", length[W], "m") for lbl in (G, M)]
 
 
@@ -313,7 +376,8 @@ def _c2e(t, x, r):
         return []
     m0, w0, m20, w20 = rows
     return [Condition(f"IRS-M-w/o IRS path gap at D_m = {D_ROBUST:g} < at D_m = {D_KNOWN:g}",
-                      exact(path_gap_m(m20["q"], w20["q"])), "<", exact(path_gap_m(m0["q"], w0["q"])), "m")]
+                      exact(path_gap_m(m20["q"], w20["q"]), point_names(m20, w20)), "<",
+                      exact(path_gap_m(m0["q"], w0["q"]), point_names(m0, w0)), "m")]
 
 
 def _c3a(t, x, r):
@@ -359,8 +423,9 @@ def _c4a(t, x, r):
     rise = q.value - q_first.value
     share = (q.value - q_prev.value) / rise if rise > 0 else math.nan
     return [Condition("IRS-M above its rate at the smallest L", q, ">", q_first, RATE_UNIT),
-            Condition(f"last step's share of the rise since the smallest L < {SATURATION_SHARE:g}", Quantity(share),
-                      "<", exact(SATURATION_SHARE))]
+            Condition(f"last step's share of the rise since the smallest L < {SATURATION_SHARE:g}",
+                      Quantity(share, points=_union(q.points, q_prev.points, q_first.points)), "<",
+                      exact(SATURATION_SHARE))]
 
 
 def _c4b(t, x, r):
@@ -484,7 +549,8 @@ def decide(spec: ClaimSpec, table: SweepTable) -> Claim:
     if spec.at_point:
         ev = f"{spec.at_point}, at the first and (negated) at the last point: {ev}" if spec.pattern == CROSSOVER else \
             f"{spec.at_point}, at the last point: {ev}"
-    return Claim(spec.claim_id, spec.figure, spec.text, ev, verdict(conds))
+    return Claim(spec.claim_id, spec.figure, spec.text, ev, verdict(conds), spec.axis, spec.radius_m,
+                 tuple((x, tuple(c)) for x, c in pts))
 
 
 # -- trajectory descriptors (Fig. 2) --------------------------------------------------------------
