@@ -47,11 +47,18 @@ def style(label: str) -> dict:
 
 
 def save_figure(fig, figures_dir: str | Path, name: str) -> list[Path]:
-    """Save ``name``.png and ``name``.pdf under figures_dir (atomically, no timestamps)."""
+    """Save ``name``.png, ``name``.pdf and ``name``.svg under figures_dir (atomically, no timestamps).
+
+    The SVG (vector, text as paths, so it shows the same without the fonts) is what the report embeds;
+    its element ids are hashed with a fixed salt (the figure's name) instead of a random one, so the
+    same figure gives the same bytes.
+    """
     out = []
-    for ext, meta in (("png", {"Software": None}), ("pdf", {"CreationDate": None, "Producer": None})):
+    for ext, meta in (("png", {"Software": None}), ("pdf", {"CreationDate": None, "Producer": None}),
+                      ("svg", {"Date": None})):
         buf = io.BytesIO()
-        fig.savefig(buf, format=ext, dpi=150, bbox_inches="tight", metadata=meta)
+        with plt.rc_context({"svg.hashsalt": name, "svg.fonttype": "path"}):
+            fig.savefig(buf, format=ext, dpi=150, bbox_inches="tight", metadata=meta)
         out.append(atomic.write_bytes(Path(figures_dir) / f"{name}.{ext}", buf.getvalue()))
     return out
 
