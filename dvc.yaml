@@ -124,6 +124,7 @@ stages:
         - reports/notebooks/${key}.ipynb
         - reports/figures/${key}.png
         - reports/figures/${key}.pdf
+        - reports/figures/${key}.svg
 
   claims_map:                # every claim over every regime point: reads the Fig. 3 and Fig. 4 sweeps
     cmd: >-
@@ -148,6 +149,7 @@ stages:
       - reports/notebooks/claims_map.ipynb
       - reports/figures/claims_map.png
       - reports/figures/claims_map.pdf
+      - reports/figures/claims_map.svg
 
   channel_models:           # every final design of the figures under the exact spherical-wave channel (no redesign)
     cmd: python -m irs_lib channel-models --results results --sweeps fig2 fig3 fig4 --out results/channel_models.csv
@@ -205,6 +207,7 @@ stages:
       - reports/notebooks/ablations.ipynb
       - reports/figures/ablations.png
       - reports/figures/ablations.pdf
+      - reports/figures/ablations.svg
 
   report:
     cmd: python -m irs_lib report --results results --figures reports/figures --notebooks reports/notebooks --out reports/report.html
@@ -229,15 +232,17 @@ stages:
       - results/fig4.csv
       - results/robustness.csv
       - results/robustness
-      - reports/figures/fig2_trajectories.png
-      - reports/figures/fig3_rate_vs_pm.png
-      - reports/figures/fig4_rate_vs_L.png
-      - reports/figures/convergence.png
-      - reports/figures/robustness.png
-      - reports/figures/claims_map.png
-      - reports/figures/ablations.png
+      # the figures it embeds (SVG)
+      - reports/figures/fig2_trajectories.svg
+      - reports/figures/fig3_rate_vs_pm.svg
+      - reports/figures/fig4_rate_vs_L.svg
+      - reports/figures/convergence.svg
+      - reports/figures/robustness.svg
+      - reports/figures/claims_map.svg
+      - reports/figures/ablations.svg
       - results/fig3
       - results/fig2
+      - results/fig4
       - results/ablation_maxmin_pm.csv
       - results/ablation_maxmin_L.csv
       - results/ablation_non_robust_pm.csv
