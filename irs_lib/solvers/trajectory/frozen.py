@@ -1,4 +1,13 @@
-"""The frozen-phase model of P3: channel phases frozen at a trajectory q0, distances variable."""
+"""The frozen-phase model of P3: channel phases frozen at a trajectory q0, distances variable.
+
+The model's coefficients are the system's own link vectors at q0 (:mod:`irs_lib.model.gains`, the channel
+model of ``System.channel_model``), so it is exact at q0 under either model. In q only the direct
+distances and the reference element's distance d_ru vary. Under the far-field model that is the whole
+amplitude of the UAV-IRS link (every element at d_ru); under the exact model element l is at its own
+d_ru,l, and the model keeps the ratios d_ru / d_ru,l at their values at q0: the neglected second-order
+amplitude term is bounded by :func:`reference_scaling_error_bound` (docs/p3_trajectory.md, "P3 on the
+exact channel"). The GN-IRS and jammer-IRS vectors do not depend on q under either model.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +18,7 @@ import numpy as np
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.geometry import distance_m
 from irs_lib.model.channels import los_channel
+from irs_lib.model.exact import element_positions
 from irs_lib.model.gains import received_amplitude
 from irs_lib.model.rate import average_rate_bps_hz, slot_rates_bps_hz
 from irs_lib.model.system import System
@@ -149,3 +159,29 @@ def frozen_rate_bps_hz(system: System, model: FrozenModel, q_m, p_w) -> float:
     g0, gm = frozen_gains(system, model, q_m)
     rates = slot_rates_bps_hz(np.asarray(p_w, dtype=float), g0, gm, system.jammer_power_w, system.noise_w)
     return float(average_rate_bps_hz(rates))
+
+
+def reference_scaling_error_bound(system: System, q0_m, radius_m: float) -> np.ndarray:
+    """Bound on the amplitude term the frozen model neglects under the exact channel, per slot, (N,).
+
+    The exact frozen-phase reflected amplitude of a transmitter at slot n is sum_l C_l / d_ru,l(q), the
+    model's (1 / d_ru(q)) sum_l C_l rho_l(q0) with rho_l = d_ru / d_ru,l (exact at q0). For every q with
+    |q - q0[n]| <= radius_m and every element, |rho_l(q) / rho_l(q0) - 1| <= exp(eps[n]) - 1, returned, with
+
+        eps[n] = radius_m * max_l |o_l| / d_min[n]^2,   d_min[n] = d_ru(q0[n]) - radius_m - max_l |o_l|,
+
+    o_l = p_l - q_r: grad log rho_l = (q - q_r) / d_ru^2 - (q - p_l) / d_ru,l^2, and x / |x|^2 has gradient
+    norm 1 / |x|^2, so |grad log rho_l| <= |o_l| / d_min^2 on the segment from q - q_r to q - p_l
+    (docs/p3_trajectory.md). The error of the reflected amplitude is then at most that times
+    (1 / d_ru(q)) sum_l |C_l| rho_l(q0). Zero under the far-field model (every rho_l = 1) and without an
+    IRS; infinite where the ball reaches the array (d_min <= 0).
+    """
+    q0 = _check_trajectory(system, q0_m)
+    n = system.n_slots
+    if system.n_elements == 0 or system.channel_model == "far_field":
+        return np.zeros(n)
+    reach = float(np.max(distance_m(element_positions(system), system.irs_m)))
+    d_min = distance_m(q0[1:], system.irs_m) - float(radius_m) - reach
+    with np.errstate(divide="ignore", over="ignore"):
+        eps = np.where(d_min > 0, float(radius_m) * reach / np.where(d_min > 0, d_min, 1.0) ** 2, np.inf)
+        return np.expm1(eps)
