@@ -161,6 +161,11 @@ class DesignParams(_Strict):
     acceptance_seed: int = Field(default=11, ge=0, le=2**32 - 1,
                                  description="seed of the design-side sampled evaluator that accepts or rejects "
                                              "Algorithm 2's steps")
+    warm_start: Literal["none", "far_field"] = Field(
+        default="none",
+        description="none: Algorithm 2 from its initial trajectory | far_field: first the same scheme on the "
+                    "far-field model, then Algorithm 2 on scenario.channel_model = exact from that design "
+                    "(needs the exact model)")
 
     @field_validator("scheme")
     @classmethod
@@ -312,6 +317,9 @@ class Params(_Strict):
                 "evaluation.jammer_exclusion = reference_element with scenario.channel_model = exact: the ball about "
                 "the reference element leaves the far elements admissible, where the exact jamming gain is unbounded "
                 "(1 / d_mr,l); use every_element or null")
+        if des.warm_start == "far_field" and sc.channel_model != "exact":
+            raise ValueError(f"design.warm_start = far_field needs scenario.channel_model = exact (got "
+                             f"{sc.channel_model!r}): it designs on the far-field model, then on the exact one")
         if des.scheme == "no_irs" and sc.irs is not None:
             raise ValueError("scenario.irs must be null for design.scheme = 'no_irs' (got an IRS position)")
         if des.scheme != "no_irs" and sc.irs is None:

@@ -231,38 +231,56 @@ def _phase_summary(phase_design: PhaseDesign | None) -> dict:
 
 
 def run_design(params: Params, system: System, *, designer: Designer | None = None,
-               progress: bool = False, on_iteration: IterationHook | None = None) -> DesignResult:
+               progress: bool = False, on_iteration: IterationHook | None = None,
+               start: Solution | None = None) -> DesignResult:
     """Algorithm 2 from Q^(0); see the module docstring. ``system`` is the system designed for;
-    ``on_iteration`` (:data:`IterationHook`) is called as each iteration finishes."""
+    ``on_iteration`` (:data:`IterationHook`) is called as each iteration finishes.
+
+    start: a warm start (e.g. the far-field design of the same scheme, ``design.warm_start``): Q^(0) is
+    its trajectory, and iteration 0 keeps whichever of it and its P2/P1 re-optimisation on this system
+    scores higher on the design-side objective, so the run never ends below the warm start there (every
+    later step is accepted only if it raises that objective)."""
     design_params = params.design
     designer = designer or Designer(params, system)
     events: list[str] = []
-    if designer.fixed_trajectory is not None:
+    if start is not None:
+        start = start.validate(system)
+        q0 = np.array(start.q_m, dtype=float)
+    elif designer.fixed_trajectory is not None:
         q0 = np.array(designer.fixed_trajectory, dtype=float)
     else:
         q0 = initial_trajectory(system, design_params.initial_trajectory)
-    # start: p = p_avg, then P2 and P1 at Q^(0) (Algorithm 2, lines 3-6)
-    p_start = np.full(system.n_slots, system.p_avg_w)
+    # start: p = p_avg (a warm start's own power), then P2 and P1 at Q^(0) (Algorithm 2, lines 3-6)
+    p_start = np.full(system.n_slots, system.p_avg_w) if start is None else np.array(start.p_w, dtype=float)
     try:
         first = designer.consistent(q0, p_start)
         # one more pass so that P2 sees the water-filled power (Algorithm 2 alternates P1 and P2)
         p2_power = first.solution.p_w
         second = designer.consistent(q0, p2_power)
-        start = replace(second, time_p2_s=first.time_p2_s + second.time_p2_s,
-                        time_p1_s=first.time_p1_s + second.time_p1_s)
+        first_step = replace(second, time_p2_s=first.time_p2_s + second.time_p2_s,
+                             time_p1_s=first.time_p1_s + second.time_p1_s)
     except Exception as exc:  # noqa: BLE001 - any failure at the start falls back to the closed forms
         events.append(f"iteration 0: {type(exc).__name__}: {exc}; start kept with p = p_avg and aligned phases")
 
         base = baseline_solution(system)
         theta = base.theta if designer.fixed_theta is None else designer.fixed_theta
-        start, p2_power = ConsistentStep(Solution(q0, p_start, theta), None, 0.0, 0.0), p_start
-    sol, phase_design = start.solution, start.phase_design
+        first_step, p2_power = ConsistentStep(Solution(q0, p_start, theta), None, 0.0, 0.0), p_start
+    sol, phase_design = first_step.solution, first_step.phase_design
     t0 = time.perf_counter()
     evaluation = designer.evaluate(sol)
+    note = ""
+    if start is not None:                # the warm start as given, against its re-optimisation at Q^(0)
+        warm = designer.evaluate(start)
+        kept = getattr(warm, OBJECTIVE) >= getattr(evaluation, OBJECTIVE)
+        if kept:
+            sol, evaluation, phase_design, p2_power = start, warm, None, start.p_w
+            first_step = ConsistentStep(start, None, first_step.time_p2_s, first_step.time_p1_s)
+        note = "warm start kept" if kept else "warm start re-optimised"
     t_eval = time.perf_counter() - t0
     best = getattr(evaluation, OBJECTIVE)
     trust = design_params.trust_region_m
-    history = [_history_row(start, _IterationRecord(0, True, evaluation, None, trust, 0.0, t_eval, "start", ""))]
+    history = [_history_row(first_step, _IterationRecord(0, True, evaluation, None, trust, 0.0, t_eval, "start",
+                                                         note))]
     history[0]["best_objective_bps_hz"] = best
     trajectories = [sol.q_m.copy()]
     candidates: list[np.ndarray | None] = [sol.q_m.copy()]

@@ -8,11 +8,19 @@
 - ``random_phases``: trajectory and power with fixed random IRS phases (seeded).
 Every scheme's reported rates come from the evaluator on the true system. A new scheme is one
 :func:`register_scheme` call (docs/extending.md).
+
+``design.warm_start: far_field`` (with ``scenario.channel_model: exact``) runs the scheme twice: first on
+the far-field model (its own region), then Algorithm 2 on the exact model from that design
+(:func:`irs_lib.design.ao.run_design`'s ``start``). Monotone acceptance keeps the exact design no worse
+than the far-field one on the design-side objective; the reported objective (the per-slot worst rate)
+is then compared once on the true system, and the far-field design is kept where it is higher there,
+so the exact design is never below the far-field design on the reported evaluator (docs/p3_trajectory.md,
+"P3 on the exact channel").
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -20,28 +28,52 @@ import numpy as np
 from irs_lib.config.resolve import resolve
 from irs_lib.config.schema import SCHEMES, Params, accept_scheme
 from irs_lib.core.errors import ConfigError
-from irs_lib.design.ao import Designer, DesignResult, IterationHook, run_design
+from irs_lib.design.ao import OBJECTIVE, Designer, DesignResult, IterationHook, run_design
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.evaluation.evaluate import Evaluation, evaluate
+from irs_lib.model.channel_model import with_channel_model
 from irs_lib.model.system import System
 from irs_lib.model.validity import far_field_validity
 
 
+@dataclass(frozen=True)
+class WarmStart:
+    """The far-field design a warm-started run began from: its DesignResult (on the far-field model),
+    its reported evaluation on the true (exact) system, and which design the run kept (``exact`` or
+    ``far_field``: the one with the higher reported per-slot worst rate, the exact one on a tie)."""
+
+    far_field_result: DesignResult
+    far_field_evaluation: Evaluation
+    kept: str
+
+    def metrics(self) -> dict:
+        ev = self.far_field_evaluation
+        return {"from": "far_field", "kept": self.kept,
+                "far_field_design_rate_per_slot_worst_bps_hz": ev.rate_per_slot_worst_bps_hz,
+                "far_field_design_rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
+                "far_field_design_rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
+                "far_field_design_ao_iterations": len(self.far_field_result.history) - 1}
+
+
 @dataclass
 class SchemeRun:
-    """One scheme's run: its parameters, the true and the design system, the design and its evaluation."""
+    """One scheme's run: its parameters, the true and the design system, the design and its evaluation;
+    ``warm_start`` when the run began from a far-field design (``design.warm_start``)."""
 
     params: Params
     system: System
     design_system: System
     result: DesignResult
     evaluation: Evaluation
+    warm_start: WarmStart | None = None
 
     def metrics(self) -> dict:
-        """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings), and the
-        far-field validity indicators of the design's links (:func:`irs_lib.model.validity.far_field_validity`)."""
+        """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings), the
+        far-field validity indicators of the design's links (:func:`irs_lib.model.validity.far_field_validity`)
+        and, for a warm-started run, its far-field design's reported rates (:class:`WarmStart`)."""
         history = self.result.history
         gap = self.result.sdr_gap_db
+        warm = {} if self.warm_start is None else {"warm_start": self.warm_start.metrics()}
         return {
             "scheme": self.params.design.scheme,
             "p2_method": self.params.design.p2_method,
@@ -58,6 +90,7 @@ class SchemeRun:
             "sdr_gap_db_max": gap if gap == gap else None,
             **self.evaluation.metrics(),
             "far_field_validity": far_field_validity(self.system, self.result.solution.uav_m),
+            **warm,
         }
 
 
@@ -116,6 +149,27 @@ def run_scheme(params: Params, *, progress: bool = False, faults=None,
     passed to :func:`irs_lib.design.ao.run_design` (called as each Algorithm-2 iteration finishes)."""
     system = resolve(params)
     designer, design_system = designer_for(params, system, faults)
+    if params.design.warm_start == "far_field":
+        return _warm_started(params, system, designer, design_system, progress, faults, on_iteration)
     result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration)
     evaluation = evaluate(result.solution, system, params.evaluation)   # certified, on the true system: reported
     return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=evaluation)
+
+
+def _warm_started(params: Params, system: System, designer: Designer, design_system: System, progress: bool, faults,
+                  on_iteration: IterationHook | None) -> SchemeRun:
+    """``design.warm_start: far_field``: the scheme on the far-field model (its own region), then Algorithm 2
+    on the system's model from that design; the design with the higher reported objective on the true
+    system is kept (the module docstring)."""
+    ff_designer, ff_design_system = designer_for(params, with_channel_model(system, "far_field"), faults)
+    ff_result = run_design(params, ff_design_system, designer=ff_designer, progress=progress)
+    result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration,
+                        start=ff_result.solution)
+    evaluation = evaluate(result.solution, system, params.evaluation)   # reported, on the true system
+    ff_evaluation = evaluate(ff_result.solution, system, params.evaluation)
+    kept = "far_field" if getattr(ff_evaluation, OBJECTIVE) > getattr(evaluation, OBJECTIVE) else "exact"
+    if kept == "far_field":
+        result = replace(result, solution=ff_result.solution)
+        evaluation = ff_evaluation
+    return SchemeRun(params=params, system=system, design_system=design_system, result=result,
+                     evaluation=evaluation, warm_start=WarmStart(ff_result, ff_evaluation, kept))

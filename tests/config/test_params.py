@@ -167,6 +167,8 @@ def test_the_channel_model_sets_its_admissible_region():
     (["scenario.channel_model=exact", "evaluation.jammer_exclusion=reference_element"], "evaluation.jammer_exclusion"),
     (["evaluation.jammer_exclusion=everywhere"], "evaluation.jammer_exclusion"),
     (["evaluation.channel_model=exact"], "scenario.channel_model"),
+    (["design.warm_start=far_field"], "design.warm_start"),                   # a warm start needs the exact model
+    (["scenario.channel_model=exact", "design.warm_start=exact"], "design.warm_start"),
 ])
 def test_a_bad_channel_model_or_region_names_the_field(overrides, field):
     with pytest.raises(ConfigError) as exc:
