@@ -133,3 +133,16 @@ def test_the_far_field_region_of_the_paper_profile_is_unchanged():
         assert np.array_equal(a, b), name
     pts = s.irs_m + np.random.default_rng(1).normal(scale=5.0, size=(1000, 3))
     assert np.array_equal(reg.admissible(pts), old.admissible(pts))
+
+
+def test_same_admissible_region_knows_the_exact_models_balls():
+    """A region of one ball about q_r is the system's own under every_element only where no ball reaches the
+    hemisphere: IRS-M (inside it) no, IRS-G (50 m from it) yes; the far-field system with its own radius yes."""
+    from irs_lib.model.channel_model import with_channel_model
+    from irs_lib.model.jammer import same_admissible_region
+
+    for irs, inside in ((IRS_M, True), ([201.0, 100.0, 5.0], False)):
+        _, far = system_for("paper.yaml", f"scenario.irs.position_m={irs}")
+        exact = with_channel_model(far, "exact")
+        assert same_admissible_region(far, far.jammer_irs_min_distance_m)
+        assert same_admissible_region(exact, exact.jammer_irs_min_distance_m) is not inside
