@@ -1,6 +1,7 @@
 """A run streamed live to a rerun viewer: the entities arrive while Algorithm 2 runs, the saved run.rrd
 (and what the viewer received) holds the same entities and values as a run recorded without streaming,
-a viewer that goes away does not stop the run, and no viewer at the address stops it before any work.
+a viewer that goes away does not stop the run, and no viewer at the address stops it before any work;
+where a Vulkan driver exists (a software one will do), a headless viewer paints the run as it goes.
 
 The "viewer" is a gRPC server of the locked rerun-sdk (``rerun --serve-grpc --save FILE``, headless) on
 127.0.0.1 and a free port, which writes everything it receives to FILE as it arrives.
@@ -20,9 +21,12 @@ import numpy as np
 import pytest
 import rerun as rr
 import rerun_cli
+from matplotlib.image import imread
+from rerun.experimental import ViewerClient
 
+from irs_lib.core.errors import IrsLibError
 from irs_lib.design.schemes import run_scheme
-from irs_lib.io.recording import viewer_listening
+from irs_lib.io.recording import spawn_viewer, viewer_listening
 from irs_lib.io.run import RECORDING_FILE
 from tests.conftest import PARAMS, ROOT, system_for
 
@@ -252,3 +256,52 @@ def test_the_iteration_hook_sees_every_iteration_and_changes_no_number():
     assert untimed(result.history) == untimed(plain_run.result.history)
     for name in ("q_m", "p_w", "theta"):
         np.testing.assert_array_equal(getattr(result.solution, name), getattr(plain_run.result.solution, name))
+
+
+VULKAN_ICDS = sorted(Path("/usr/share/vulkan/icd.d").glob("*.json"))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not VULKAN_ICDS, reason="no Vulkan driver: the headless viewer needs one (on Debian, the "
+                    "software rasterizer lavapipe of mesa-vulkan-drivers)")
+def test_a_headless_viewer_renders_the_run_while_it_goes(tmp_path):
+    """A headless viewer of the locked rerun (rendering in software where there is no GPU) receives the
+    recording and paints it while the solver still runs: the screenshot is taken before the process ends,
+    holds more than a blank frame, and the viewer lists the run's recording."""
+    port = free_port()
+    viewer = ViewerClient.spawn(headless=True, port=port, executable_path=str(Path(sys.executable).parent / "rerun"))
+    shot = tmp_path / "live.png"
+    try:
+        url = f"rerun+http://127.0.0.1:{port}/proxy"
+        argv = [sys.executable, "-m", "irs_lib", "solve", str(PARAMS / "paper.yaml"), "--set",
+                "design.max_ao_iterations=1", "--quiet", "--out", str(tmp_path / "run"), "--connect", url]
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+        try:
+            deadline = time.monotonic() + 300
+            while not any("paper-proposed" in r.store_id for r in viewer.get_state().recordings):
+                assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()[-2000:]
+                time.sleep(0.2)
+            viewer.save_screenshot(str(shot))
+            running = proc.poll() is None
+            _, stderr = proc.communicate(timeout=600)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+    finally:
+        viewer.quit()
+    assert proc.returncode == 0, stderr[-3000:]
+    assert running
+    img = imread(shot)
+    assert img.shape[0] >= 480 and img[..., :3].std() > 0.02
+
+
+@pytest.mark.slow
+def test_a_viewer_that_cannot_start_is_named(monkeypatch):
+    """--spawn without a display: the native viewer cannot open a window, and the error says why."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    rec = rr.RecordingStream("irs_lib_test_spawn")
+    with pytest.raises(IrsLibError, match=r"--spawn: the rerun viewer did not start on port \d+ \(DISPLAY and "
+                                          r"WAYLAND_DISPLAY are unset"):
+        spawn_viewer(rec, free_port())
