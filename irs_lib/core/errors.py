@@ -43,3 +43,22 @@ class RegionError(ConfigError):
 class ResultFileError(IrsLibError):
     """A result file of the pipeline is missing, truncated or unreadable; the message names the file
     and the command that rebuilds it."""
+
+
+class ClusterError(IrsLibError):
+    """The Dask scheduler of a sweep cannot be reached, or was lost while the sweep ran; the message names
+    its address (completed points are kept, a rerun computes only the rest)."""
+
+
+class DiskFullError(IrsLibError, OSError):
+    """A result file could not be written for lack of space (ENOSPC, or a quota: EDQUOT); the message names
+    the file. Nothing half-written is left under its final name."""
+
+
+class SweepLockedError(IrsLibError):
+    """Another sweep holds the lock of the same results directory; the message names the lock file and its
+    holder (pid and host)."""
+
+
+class MemoryLimitError(IrsLibError):
+    """A run needed more memory than its limit (``--max-memory-gb``) allows; the message names the run."""

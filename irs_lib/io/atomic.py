@@ -2,11 +2,14 @@
 
 A reader (or a later ``dvc repro``) never sees a half-written file: either the old file, no file,
 or the complete new one. Writers also produce byte-identical files for identical content (no
-timestamps: the .npz writer fixes the zip entry dates).
+timestamps: the .npz writer fixes the zip entry dates). A write that runs out of space (ENOSPC, or a
+quota: EDQUOT) removes its temporary and raises :class:`~irs_lib.core.errors.DiskFullError` naming the
+file, instead of an OSError from deep inside the writer.
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -16,15 +19,33 @@ from pathlib import Path
 
 import numpy as np
 
+from irs_lib.core.errors import DiskFullError
+
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """Whether an exception is a write that ran out of space (ENOSPC, EDQUOT)."""
+    return isinstance(exc, DiskFullError) or (isinstance(exc, OSError) and exc.errno in NO_SPACE)
+
+
+def disk_full(path: str | Path) -> DiskFullError:
+    """The error for a file that could not be written for lack of space, naming it."""
+    return DiskFullError(f"{path}: no space left on device; free space (or move the results) and rerun")
 
 
 def write_bytes(path: str | Path, data: bytes) -> Path:
     """Atomically write ``data`` to ``path`` (its folder is created)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        if is_disk_full(exc):
+            raise disk_full(path) from None
+        raise
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)
         with os.fdopen(fd, "wb") as fh:
@@ -32,11 +53,13 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if is_disk_full(exc):
+            raise disk_full(path) from None
         raise
     return path
 

@@ -2,13 +2,21 @@
 and recording.
 
 Files: ``solution.npz`` and ``config.json`` (the solution format), ``history.csv`` (one row per
-Algorithm-2 iteration, no timings), ``timing.json`` (wall time, the SDR check's time and the
-per-iteration times: these are not reproducible), ``run.rrd`` (optional rerun recording) and,
-written last, ``metrics.json``. A directory without ``metrics.json`` is incomplete.
+Algorithm-2 iteration, no timings), ``run.rrd`` (optional rerun recording), ``timing.json`` (wall time,
+the SDR check's time, the per-iteration times and, from a sweep point or ``solve``, the run's peak
+resident memory: these are not reproducible) and, written last, ``metrics.json``. A directory without
+``metrics.json`` is incomplete.
+
+The recording is written in a temporary directory first and copied into place by the atomic writer:
+rerun's own file writer, meeting a full disk, raised in one try and hung in the next (measured on a
+300 kB tmpfs), while the atomic writer removes its temporary and names the file
+(:class:`~irs_lib.core.errors.DiskFullError`).
 """
 
 from __future__ import annotations
 
+import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
@@ -23,8 +31,12 @@ TIMING_FILE = "timing.json"
 RECORDING_FILE = "run.rrd"
 
 
-def write_run(out_dir: str | Path, run: SchemeRun, wall_s: float, rrd: bool = True) -> Path:
-    """Write solution.npz, config.json, history.csv, timing.json, run.rrd (optional) and, last, metrics.json."""
+def write_run(out_dir: str | Path, run: SchemeRun, wall_s: float, rrd: bool = True,
+              resources: Callable[[], dict] | None = None) -> Path:
+    """Write solution.npz, config.json, history.csv, run.rrd (optional), timing.json and, last, metrics.json.
+
+    ``resources``, if given, is called once the recording is written and its entries are added to
+    timing.json (e.g. the run's peak memory, :func:`irs_lib.pipeline.resources.PeakMemory.record`)."""
     out = Path(out_dir)
     atomic.remove_stale_temporaries(out)
     (out / METRICS_FILE).unlink(missing_ok=True)        # the directory is complete only once metrics.json is back
@@ -32,10 +44,13 @@ def write_run(out_dir: str | Path, run: SchemeRun, wall_s: float, rrd: bool = Tr
     hist = pd.DataFrame(run.result.history)
     time_columns = [c for c in hist.columns if c.startswith("time_")]
     atomic.write_text(out / HISTORY_FILE, hist.drop(columns=time_columns).to_csv(index=False, float_format="%.12g"))
+    if rrd:
+        with tempfile.TemporaryDirectory(prefix="irs_lib-rrd-") as tmp:
+            atomic.write_bytes(out / RECORDING_FILE, record_run(Path(tmp) / RECORDING_FILE, run).read_bytes())
     timing = {"wall_s": wall_s, "sdr_check_s": run.result.time_sdr_check_s,
               "per_iteration": hist[["iteration"] + time_columns].to_dict("records")}
+    if resources is not None:
+        timing.update(resources())
     atomic.write_json(out / TIMING_FILE, timing)
-    if rrd:
-        record_run(out / RECORDING_FILE, run)
     atomic.write_json(out / METRICS_FILE, run.metrics())
     return out

@@ -7,11 +7,14 @@ executor that runs the points (local spawned processes, or a Dask distributed cl
 from __future__ import annotations
 
 import hashlib
+import logging
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
 from importlib import metadata
 from pathlib import Path
+
+from irs_lib.core.errors import ClusterError
 
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
 KEY_FILE = "key.json"
@@ -54,21 +57,80 @@ def environment_fingerprint() -> str:
     return hashlib.sha256("\n".join(installed).encode()).hexdigest()
 
 
-def make_executor(workers: int | None, scheduler: str | None):
-    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
-    (default: all cores) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER), that cluster."""
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV)
-    if scheduler:
+class PointLost(RuntimeError):
+    """A point whose Dask workers died while computing it more often than the scheduler allows
+    (distributed's KilledWorker); the sweep records it as failed and goes on."""
+
+
+class _DaskExecutor:
+    """A Dask client whose lost scheduler is one :class:`~irs_lib.core.errors.ClusterError`, not a traceback.
+
+    While it is open, the library's own loggers (``distributed.*``) are quiet below CRITICAL in this
+    process: a lost scheduler is reported once, by the error, instead of by pages of reconnection tracebacks."""
+
+    def __init__(self, address: str):
         from distributed import Client  # optional: only with a Dask scheduler
 
-        client = Client(scheduler)
-        return client, lambda fn, *a: client.submit(fn, *a, pure=False), lambda fut: fut.result()
+        self.address = address
+        # distributed configures some of its loggers (distributed.client, ...) with levels of their own
+        names = ["distributed", *(n for n in logging.root.manager.loggerDict if n.startswith("distributed."))]
+        self._levels = {name: logging.getLogger(name).level for name in names}
+        for name in self._levels:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        try:
+            self.client = Client(address)
+        except (OSError, TimeoutError, ValueError) as exc:
+            self._restore_logging()
+            raise ClusterError(f"cannot reach the Dask scheduler at {address} ({type(exc).__name__}: {exc})") from None
+
+    def _restore_logging(self) -> None:
+        for name, level in self._levels.items():
+            logging.getLogger(name).setLevel(level)
+
+    def submit(self, fn, *args):
+        return self.client.submit(fn, *args, pure=False)
+
+    def result(self, fut):
+        from distributed import KilledWorker
+        from distributed.client import FutureCancelledError
+
+        try:
+            return fut.result()
+        except FutureCancelledError as exc:
+            if getattr(exc, "reason", None) == "scheduler-connection-lost" or self.client.status != "running":
+                raise ClusterError(f"lost the Dask scheduler at {self.address} "
+                                   f"({getattr(exc, 'reason', None) or 'the client was closed'})") from None
+            raise
+        except KilledWorker as exc:
+            raise PointLost(f"KilledWorker: the workers computing it died ({exc})") from None
+
+    def close(self, cancel: bool = False) -> None:
+        try:
+            self.client.close()
+        finally:
+            self._restore_logging()
+
+
+def make_executor(workers: int | None, scheduler: str | None):
+    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
+    (default: all cores) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER), that cluster.
+
+    With Dask, ``result`` raises ClusterError naming the scheduler when the scheduler is lost (and
+    ``make_executor`` when it cannot be reached), and PointLost for a point whose workers kept dying."""
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV)
+    if scheduler:
+        ex = _DaskExecutor(scheduler)
+        return ex, ex.submit, ex.result
 
     n = workers or os.cpu_count() or 1
     pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
     return pool, pool.submit, lambda fut: fut.result()
 
 
-def close_executor(ex) -> None:
-    """Close what :func:`make_executor` returned (a Dask client or a process pool)."""
-    ex.close() if hasattr(ex, "scheduler_info") else ex.shutdown()
+def close_executor(ex, cancel: bool = False) -> None:
+    """Close what :func:`make_executor` returned (a Dask client or a process pool); ``cancel``: drop the
+    points not started yet instead of waiting for them (a local pool)."""
+    if isinstance(ex, ProcessPoolExecutor):
+        ex.shutdown(wait=True, cancel_futures=cancel)
+    else:
+        ex.close(cancel)

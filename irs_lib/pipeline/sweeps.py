@@ -17,9 +17,11 @@ import hashlib
 import json
 import os
 import shutil
+import socket
 import time
 import traceback
-from dataclasses import dataclass, replace
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field, replace
 from itertools import product
 from pathlib import Path
 
@@ -30,7 +32,7 @@ from tqdm.auto import tqdm
 
 from irs_lib.config.loading import params_from_dict
 from irs_lib.config.schema import Params
-from irs_lib.core.errors import ConfigError
+from irs_lib.core.errors import ClusterError, ConfigError, DiskFullError, IrsLibError, MemoryLimitError
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
@@ -38,25 +40,35 @@ from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
 from irs_lib.io.run import write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
 from irs_lib.model.jammer import same_admissible_region
+from irs_lib.pipeline.locks import sweep_lock
+from irs_lib.pipeline.resources import PeakMemory, check_memory_limit, hit_memory_limit, memory_event, memory_limit
 from irs_lib.pipeline.reuse import (
     KEY_FILE,
     SCHEDULER_ENV,
+    PointLost,
     close_executor,
     code_fingerprint,
     environment_fingerprint,
     make_executor,
 )
 
+ATTEMPTS_FILE = ".attempts"      # one line per attempt at a point (pid@host); removed once the point is written
+FAILURE_FILE = "failure.json"
+MAX_ATTEMPTS = 3                 # attempts at a point whose worker process dies while computing it
+
 
 @dataclass(frozen=True)
 class SweepRun:
     """What :func:`run_sweep` did: the summary rows in point order, how many points it computed and
-    reused, and the ids of the points it found damaged (and recomputed)."""
+    reused, the ids of the points it found damaged (and recomputed) and of those it computed again
+    after their worker died, and the largest peak resident memory of a computed point (GiB)."""
 
     rows: list[dict]
     computed: int
     reused: int
     damaged: list[str]
+    retried: list[str] = field(default_factory=list)
+    peak_rss_gb: float | None = None
 
 
 @dataclass(frozen=True)
@@ -154,22 +166,77 @@ def damaged_files(folder: Path) -> list[str]:
     return out
 
 
-def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True) -> dict:
-    """Design, evaluate and write one point; returns its summary row. Never raises: failures are reported."""
+@dataclass(frozen=True)
+class PointResult:
+    """What :func:`run_point` returns: the point's summary row, which attempt wrote it (1 = the first; more
+    when a worker died while computing it) and its peak resident memory (GiB, :mod:`irs_lib.pipeline.resources`)."""
+
+    row: dict
+    attempt: int
+    peak_rss_gb: float | None
+
+
+def _start_attempt(out: Path) -> int:
+    """Record an attempt at the point in out/.attempts (one line per attempt: pid@host) and return its
+    number; what an earlier attempt left (its worker died mid-point) is removed first."""
+    out.mkdir(parents=True, exist_ok=True)
+    marker = out / ATTEMPTS_FILE
+    previous = marker.read_text().splitlines() if marker.is_file() else []
+    for f in out.iterdir() if previous else ():
+        if f.name != ATTEMPTS_FILE:
+            shutil.rmtree(f) if f.is_dir() else f.unlink()
+    atomic.write_text(marker, "".join(f"{line}\n" for line in [*previous, f"{os.getpid()}@{socket.gethostname()}"]))
+    return len(previous) + 1
+
+
+def _record_failure(out: Path, attempt: int, reason: str, trace: str, peak_gb: float | None) -> PointResult:
+    atomic.write_json(out / FAILURE_FILE, {"reason": reason, "traceback": trace})
+    (out / ATTEMPTS_FILE).unlink(missing_ok=True)
+    return PointResult({"status": "failed", "failure": reason}, attempt, peak_gb)
+
+
+def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
+              max_memory_gb: float | None = None) -> PointResult:
+    """Design, evaluate and write one point (its row, attempt and peak memory: :class:`PointResult`).
+
+    A failure of the point is recorded (failure.json, status ``failed``) and returned, never raised; so
+    is a point that needs more than ``max_memory_gb`` GiB (:func:`irs_lib.pipeline.resources.memory_limit`)
+    and one whose workers died in MAX_ATTEMPTS attempts. A full disk is not the point's failure: its
+    partial files are removed and DiskFullError stops the sweep."""
     threadpool_limits(1)
 
     out = Path(out_dir)
-    t0 = time.perf_counter()
     try:
-        params = params_from_dict(point_params)
-        run = run_scheme(params)
-        write_run(out, run, time.perf_counter() - t0, rrd=rrd)
-        atomic.write_json(out / KEY_FILE, {"key": key, "files": _file_hashes(out)})      # last: the point is complete
-        return {"status": run.result.status, **_metric_columns(run.metrics())}
-    except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
-        reason = f"{type(exc).__name__}: {exc}"
-        atomic.write_json(out / "failure.json", {"reason": reason, "traceback": traceback.format_exc()})
-        return {"status": "failed", "failure": reason}
+        attempt = _start_attempt(out)
+        if attempt > MAX_ATTEMPTS:
+            cap = "" if max_memory_gb is None else (f"; under --max-memory-gb {max_memory_gb:g} a library that "
+                                                     "cannot allocate may abort its process")
+            return _record_failure(out, attempt, f"WorkerLost: the worker process computing {out.name} died in "
+                                   f"each of {MAX_ATTEMPTS} attempts (killed, or out of memory{cap})", "", None)
+        peak = PeakMemory().start()
+        t0 = time.perf_counter()
+        try:
+            with memory_limit(max_memory_gb):           # the design and its evaluation; the files are small
+                params = params_from_dict(point_params)
+                run = run_scheme(params)
+            if max_memory_gb is not None and memory_event(run.result.events):
+                raise MemoryError(memory_event(run.result.events))
+            write_run(out, run, time.perf_counter() - t0, rrd=rrd, resources=peak.record)
+            atomic.write_json(out / KEY_FILE, {"key": key, "files": _file_hashes(out)})   # last: the point is complete
+            (out / ATTEMPTS_FILE).unlink(missing_ok=True)
+            return PointResult({"status": run.result.status, **_metric_columns(run.metrics())}, attempt, peak.gb())
+        except DiskFullError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
+            if max_memory_gb is not None and hit_memory_limit(exc):
+                exc = MemoryLimitError(f"{out.name} needs more memory than --max-memory-gb {max_memory_gb:g} "
+                                       f"allows ({type(exc).__name__}: {exc})")
+            return _record_failure(out, attempt, f"{type(exc).__name__}: {exc}", traceback.format_exc(), peak.gb())
+    except Exception as exc:
+        if atomic.is_disk_full(exc):
+            shutil.rmtree(out, ignore_errors=True)        # nothing partly written stays behind
+            raise exc if isinstance(exc, DiskFullError) else atomic.disk_full(out) from None
+        raise
 
 
 def _metric_columns(m: dict) -> dict:
@@ -198,64 +265,123 @@ def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
     return {"status": m.get("status", "ok"), **_metric_columns(m)}, []
 
 
+def _lost_point(out: Path, reason: str) -> PointResult:
+    """The failure of a point whose workers kept dying (the Dask scheduler gave up on it)."""
+    out.mkdir(parents=True, exist_ok=True)
+    marker = out / ATTEMPTS_FILE
+    attempts = len(marker.read_text().splitlines()) if marker.is_file() else 1
+    return _record_failure(out, attempts, reason, "", None)
+
+
+def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb: float | None,
+             workers: int | None, scheduler: str | None, bar) -> dict[str, PointResult]:
+    """Run every point of ``todo`` on the executor; returns their results by point id.
+
+    A local worker process that dies (SIGKILL, the kernel's OOM killer, a native abort under a memory
+    cap) breaks the whole process pool: the finished points are kept, the pool is made again and the
+    others are resubmitted (each point's own attempts are bounded by MAX_ATTEMPTS, see run_point). A Dask
+    cluster reschedules a lost worker's point itself."""
+    done: dict[str, PointResult] = {}
+    restarts = 0
+    while len(done) < len(todo):
+        pending = [(p, key) for p, key in todo if p.point_id not in done]
+        ex, submit, result = make_executor(workers, scheduler)
+        cancel, futs = True, {}
+        try:
+            futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb)
+                    for p, key in pending}
+            for pid, fut in futs.items():
+                try:
+                    done[pid] = result(fut)
+                except PointLost as exc:
+                    done[pid] = _lost_point(out / pid, str(exc))
+                bar.update(1)
+            cancel = False
+        except BrokenProcessPool:
+            for pid, fut in futs.items():
+                if pid not in done and fut.done() and fut.exception() is None:
+                    done[pid] = fut.result()
+                    bar.update(1)
+            restarts += 1
+            if restarts > MAX_ATTEMPTS * len(todo):
+                raise IrsLibError(f"{out}: the local worker processes keep dying ({restarts} times), "
+                                  "even between points; see the system log (out of memory?)") from None
+        finally:
+            close_executor(ex, cancel=cancel)
+    return done
+
+
 def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              rrd: bool = True, progress: bool = True) -> SweepRun:
+              rrd: bool = True, progress: bool = True, max_memory_gb: float | None = None,
+              announce=print) -> SweepRun:
     """Compute (or reuse) every point of the sweep under out_dir; returns the summary rows in point order
-    with the counts of computed, reused and damaged points (:class:`SweepRun`).
+    with the counts of computed, reused and damaged points, the retried points and the largest peak
+    memory of a computed point (:class:`SweepRun`).
 
     Directories of points no longer in the sweep are removed. ``workers`` local processes (default: all
     cores) or, when ``scheduler`` (or the environment variable IRS_LIB_DASK_SCHEDULER) names a Dask
-    scheduler address, that cluster's workers (they must see the same file system).
+    scheduler address, that cluster's workers (they must see the same file system). ``max_memory_gb``
+    caps each point's memory (:func:`irs_lib.pipeline.resources.memory_limit`; a point past it fails
+    with its name). The directory is locked for the whole sweep (:func:`irs_lib.pipeline.locks.sweep_lock`:
+    a second sweep of it is refused); ``announce`` prints the lines about damaged points and a stale lock.
+
+    A full disk (DiskFullError) or a lost Dask scheduler (ClusterError) stops the sweep with one error
+    that says how many points are complete: those are kept, with their keys, and a rerun computes only the
+    rest.
     """
     points = sweep_points(params)
+    max_memory_gb = check_memory_limit(max_memory_gb)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    wanted = {p.point_id for p in points}
-    for d in out.iterdir():
-        if d.is_dir() and d.name not in wanted:
-            shutil.rmtree(d)
-    fp, env = code_fingerprint(), environment_fingerprint()
-    rows: dict[str, dict] = {}
-    todo = []
-    damaged_points = []
-    for p in points:
-        key = point_key(p, fp, env)
-        cached, damaged = _cached_row(out / p.point_id, key)
-        if damaged:
-            damaged_points.append(p.point_id)
-            print(f"point {p.point_id}: damaged ({'; '.join(damaged)}); recomputing", flush=True)
-        if cached is not None:
-            rows[p.point_id] = cached
-        else:
-            if (out / p.point_id).exists():
-                shutil.rmtree(out / p.point_id)
-            todo.append((p, key))
-    if todo:
-        os.environ.setdefault("OMP_NUM_THREADS", "1")
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-        if len(todo) == 1 and not (scheduler or os.environ.get(SCHEDULER_ENV)):
-            p, key = todo[0]
-            rows[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd)
-        else:
-            ex, submit, result = make_executor(workers, scheduler)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        if atomic.is_disk_full(exc):
+            raise atomic.disk_full(out) from None
+        raise
+    with sweep_lock(out, announce=announce):
+        wanted = {p.point_id for p in points}
+        for d in out.iterdir():
+            if d.is_dir() and d.name not in wanted:
+                shutil.rmtree(d)
+        fp, env = code_fingerprint(), environment_fingerprint()
+        rows: dict[str, dict] = {}
+        todo = []
+        damaged_points = []
+        for p in points:
+            key = point_key(p, fp, env)
+            cached, damaged = _cached_row(out / p.point_id, key)
+            if damaged:
+                damaged_points.append(p.point_id)
+                announce(f"point {p.point_id}: damaged ({'; '.join(damaged)}); recomputing")
+            if cached is not None:
+                rows[p.point_id] = cached
+            else:
+                if (out / p.point_id).exists():
+                    shutil.rmtree(out / p.point_id)
+                todo.append((p, key))
+        results: dict[str, PointResult] = {}
+        if todo:
+            os.environ.setdefault("OMP_NUM_THREADS", "1")
+            os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+            dask = scheduler or os.environ.get(SCHEDULER_ENV)
             try:
-                futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd) for p, key in todo}
-                bar = None
-                if progress:
-
-                    bar = tqdm(total=len(futs), desc=f"sweep {params.name}", leave=False)
-                for pid, fut in futs.items():
-                    rows[pid] = result(fut)
-                    if bar is not None:
-                        bar.update(1)
-                if bar is not None:
-                    bar.close()
-            finally:
-                close_executor(ex)
-    summary = []
-    for p in points:
-        summary.append({**p.row(), **rows[p.point_id]})
-    return SweepRun(summary, len(todo), len(points) - len(todo), damaged_points)
+                if len(todo) == 1 and not dask and max_memory_gb is None:
+                    p, key = todo[0]
+                    results[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd)
+                else:
+                    with tqdm(total=len(todo), desc=f"sweep {params.name}", leave=False,
+                              disable=None if progress else True) as bar:
+                        results = _compute(todo, out, rrd, max_memory_gb, workers, scheduler, bar)
+            except (DiskFullError, ClusterError) as exc:
+                complete = sum(_cached_row(out / p.point_id, point_key(p, fp, env))[0] is not None for p in points)
+                raise type(exc)(f"{exc}; {complete} of {len(points)} points are complete and kept in {out}, "
+                                "a rerun computes only the rest") from None
+        rows.update({pid: r.row for pid, r in results.items()})
+        summary = [{**p.row(), **rows[p.point_id]} for p in points]
+        retried = [p.point_id for p, _ in todo if results[p.point_id].attempt > 1]
+        peaks = [r.peak_rss_gb for r in results.values() if r.peak_rss_gb is not None]
+        return SweepRun(summary, len(todo), len(points) - len(todo), damaged_points, retried,
+                        max(peaks) if peaks else None)
 
 
 def write_summary(rows: list[dict], path: str | Path) -> Path:

@@ -1,12 +1,18 @@
 """Sweeps: the points of each figure, per-point reuse, failures recorded, local and Dask runs agree."""
 
 import json
+import os
+import subprocess
+import sys
 
+import numpy as np
 import pytest
 
 from irs_lib.config.loading import load_params
-from irs_lib.core.errors import ConfigError
+from irs_lib.core.errors import ConfigError, SweepLockedError
 from irs_lib.pipeline import sweeps
+from irs_lib.pipeline.locks import SWEEP_LOCK_FILE, sweep_lock
+from irs_lib.pipeline.resources import PeakMemory
 from irs_lib.pipeline.reuse import code_fingerprint
 from irs_lib.pipeline.sweeps import damaged_files, point_key, run_sweep, sweep_points
 from tests.conftest import PARAMS
@@ -62,7 +68,12 @@ def test_reuse_recomputes_only_new_points(tmp_path):
     out = tmp_path / "pts"
     first = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=2, rrd=False, progress=False)
     assert [r["status"] for r in first.rows] == ["ok", "ok"]
-    assert (first.computed, first.reused, first.damaged) == (2, 0, [])
+    assert (first.computed, first.reused, first.damaged, first.retried) == (2, 0, [], [])
+    timings = [json.loads((d / "timing.json").read_text()) for d in out.iterdir()]
+    assert all(t["peak_rss_gb"] > 0 and t["peak_rss_scope"] == "run" for t in timings)
+    assert first.peak_rss_gb == max(t["peak_rss_gb"] for t in timings)
+    assert not any("peak_rss_gb" in r for r in first.rows)          # not in the summary: it is not reproducible
+    assert not list(out.glob("*/.attempts")) and not (out / SWEEP_LOCK_FILE).exists()
     stamps = {d.name: (d / "solution.npz").stat().st_mtime_ns for d in out.iterdir()}
     second = run_sweep(_tiny(tmp_path, "[30.0, 10.0]"), out, workers=2, rrd=False, progress=False)
     rows2 = second.rows
@@ -89,7 +100,7 @@ def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, monkeypatch
     out = tmp_path / "pts"
     rows = []
     for p in sweep_points(params):   # in-process, so the patch applies
-        rows.append(sweeps.run_point(p.params, str(out / p.point_id), point_key(p, code_fingerprint()), False))
+        rows.append(sweeps.run_point(p.params, str(out / p.point_id), point_key(p, code_fingerprint()), False).row)
     status = {r.get("status") for r in rows}
     assert status == {"ok", "failed"}
     failed = next(r for r in rows if r["status"] == "failed")
@@ -171,3 +182,53 @@ def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_
     assert m[0] < m[2] and m[0] <= m[1] + 1e-12 and m[1] <= m[2] + 1e-12
     worst = "rate_per_slot_worst_bps_hz"
     assert by[("proposed@irs_m", 2.0)][worst] == own["proposed@irs_m"][worst]
+
+
+def test_the_sweep_lock_refuses_a_second_holder_and_takes_over_a_dead_ones(tmp_path):
+    lines = []
+    with sweep_lock(tmp_path, announce=lines.append) as lock:
+        with pytest.raises(SweepLockedError, match=rf"{lock}: another sweep is writing this directory \(pid "
+                                                     rf"{os.getpid()} on "):
+            with sweep_lock(tmp_path):
+                pass
+    assert not lock.exists() and lines == []
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)                                             # a process that has exited
+    lock.write_text(json.dumps({"pid": pid, "host": "elsewhere", "since": "then"}))
+    with sweep_lock(tmp_path, announce=lines.append):
+        assert json.loads(lock.read_text())["pid"] != pid
+    assert lines == [f"{lock}: taking over the lock of a sweep that is gone (pid {pid} on elsewhere, since then)"]
+
+
+def test_peak_memory_is_the_runs_own():
+    """A 0.25 GiB array raises the peak of the run that holds it; the next run's peak starts from the
+    current resident size again (VmHWM reset). 0.01 GiB: the interpreter's own allocations meanwhile."""
+    first = PeakMemory().start()
+    if first.scope != "run":
+        pytest.skip("no per-run peak here (Linux /proc/self/clear_refs)")
+    a = np.ones(2**25)
+    held = first.gb()
+    del a
+    second = PeakMemory().start()
+    assert held >= second.gb() + 0.25 - 0.01
+
+
+CAPPED = """
+import json, numpy as np
+from irs_lib.pipeline.resources import memory_limit
+out = {}
+try:
+    with memory_limit(0.1):
+        np.ones(2**28)                  # 2 GiB past a 0.1 GiB cap
+except MemoryError as exc:
+    out["capped"] = str(exc)
+out["after"] = float(np.ones(2**26).sum())  # 0.5 GiB once the cap is lifted
+print(json.dumps(out))
+"""
+
+
+def test_memory_limit_turns_an_allocation_past_it_into_a_memory_error_and_is_lifted_after():
+    r = subprocess.run([sys.executable, "-c", CAPPED], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    got = json.loads(r.stdout)
+    assert got["after"] == float(2**26) and "2.00 GiB" in got["capped"], got

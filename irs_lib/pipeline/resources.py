@@ -1,0 +1,182 @@
+"""The memory of one run (a sweep point, a ``solve``): its peak, measured per run, and a limit.
+
+Peak: :class:`PeakMemory` resets the process's resident high-water mark when the run starts (Linux:
+writing ``5`` to ``/proc/self/clear_refs`` resets ``VmHWM`` to the current resident size) and reads
+``VmHWM`` from ``/proc/self/status`` when it ends, so a worker that runs many points reports each
+point's own peak, not its lifetime's. The peak includes what the process held before the run (the
+interpreter and the libraries, about 0.23 GB here). Where the reset is not available the lifetime peak
+(``getrusage``) is reported and ``peak_rss_scope`` says so.
+
+Limit: :func:`memory_limit` caps the address space the run may add beyond what the process holds when it
+starts (``RLIMIT_AS``, soft limit: the process's ``VmSize`` plus the limit), so that an allocation past
+it raises MemoryError instead of taking the machine's memory, and lifts the cap when the run ends. Two
+libraries allocate lazily in a way that does not survive a cap: OpenBLAS (numpy's and scipy's) retries
+its 32 MB work buffer and then exits or spins, so both are warmed before the cap is set; a Rust library
+(Clarabel) that cannot allocate aborts the process, which the sweep then sees as a lost worker and
+retries a bounded number of times (:mod:`irs_lib.pipeline.sweeps`). The cap is per process: one run
+at a time per process (Dask workers with ``--nthreads 1``).
+"""
+
+from __future__ import annotations
+
+import errno
+import multiprocessing as mp
+import re
+import resource
+import threading
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg.blas
+from threadpoolctl import threadpool_limits
+
+from irs_lib.config.schema import Params
+from irs_lib.core.errors import ConfigError, MemoryLimitError
+from irs_lib.design.schemes import SchemeRun, run_scheme
+
+GIB = 2**30
+_STATUS = Path("/proc/self/status")
+_CLEAR_REFS = Path("/proc/self/clear_refs")
+_capped = threading.Lock()          # one capped run at a time in a process: the cap is the process's
+
+
+def _status_bytes(field: str) -> int | None:
+    """A field of /proc/self/status in bytes (VmHWM, VmRSS, VmSize), or None where it does not exist."""
+    try:
+        m = re.search(rf"^{field}:\s+(\d+) kB", _STATUS.read_text(), re.MULTILINE)
+    except OSError:
+        return None
+    return int(m.group(1)) * 1024 if m else None
+
+
+class PeakMemory:
+    """The peak resident memory of the process from :meth:`start` to :meth:`gb` (see the module)."""
+
+    def __init__(self) -> None:
+        self.scope = "process lifetime"
+
+    def start(self) -> PeakMemory:
+        try:
+            _CLEAR_REFS.write_text("5")
+            self.scope = "run" if _status_bytes("VmHWM") is not None else "process lifetime"
+        except OSError:
+            self.scope = "process lifetime"
+        return self
+
+    def gb(self) -> float:
+        """Peak resident memory since :meth:`start`, GiB."""
+        hwm = _status_bytes("VmHWM") if self.scope == "run" else None
+        if hwm is None:
+            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / GIB     # ru_maxrss: kB on Linux
+        return hwm / GIB
+
+    def record(self) -> dict:
+        """The entries of timing.json: ``peak_rss_gb`` and ``peak_rss_scope`` ("run" or "process lifetime")."""
+        return {"peak_rss_gb": self.gb(), "peak_rss_scope": self.scope}
+
+
+def check_memory_limit(gb: float | None, field: str = "--max-memory-gb") -> float | None:
+    """A memory limit as given (GiB, > 0) or None; anything else is a ConfigError naming the field."""
+    if gb is None:
+        return None
+    if not (isinstance(gb, (int, float)) and np.isfinite(gb) and gb > 0):
+        raise ConfigError(f"{field}: {gb!r} is not a positive number of GB")
+    return float(gb)
+
+
+def _warm_blas() -> None:
+    """Allocate numpy's and scipy's OpenBLAS work buffers now, before a cap (they are kept for reuse)."""
+    a = np.ones((256, 256))
+    _ = a @ a
+    scipy.linalg.blas.dgemm(1.0, a, a)
+
+
+@contextmanager
+def memory_limit(gb: float | None) -> Iterator[None]:
+    """While the block runs, the process may grow its address space by at most ``gb`` GiB (None: no cap).
+
+    Raises ConfigError when another capped run is already active in this process (the cap is per
+    process) or when the limit is not a positive number."""
+    gb = check_memory_limit(gb)
+    if gb is None:
+        yield
+        return
+    if not _capped.acquire(blocking=False):
+        raise ConfigError("--max-memory-gb: another run is active in this process and the cap is per process; "
+                          "run one point per process (dask worker --nthreads 1)")
+    try:
+        _warm_blas()
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        size = _status_bytes("VmSize")
+        if size is None:
+            raise ConfigError("--max-memory-gb: the process's address space is unknown here (Linux /proc needed)")
+        cap = size + int(gb * GIB)
+        if hard != resource.RLIM_INFINITY:
+            cap = min(cap, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+        try:
+            yield
+        finally:
+            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+    finally:
+        _capped.release()
+
+
+# how the libraries here report an allocation refused under the cap, besides MemoryError: an OSError
+# ENOMEM or EAGAIN (a thread's stack), or a Rust library's text of the same (rerun: "Failed to spawn
+# background thread ...: Resource temporarily unavailable (os error 11)", measured)
+_REFUSED = ("os error 11)", "os error 12)", "Cannot allocate memory", "Resource temporarily unavailable")
+
+
+def _refused(text: str) -> bool:
+    return "MemoryError" in text or any(t in text for t in _REFUSED)
+
+
+def hit_memory_limit(exc: BaseException) -> bool:
+    """Whether a capped run's exception is its cap: MemoryError, or an allocation refused (_REFUSED)."""
+    if isinstance(exc, MemoryError) or (isinstance(exc, OSError) and exc.errno in (errno.ENOMEM, errno.EAGAIN)):
+        return True
+    return _refused(f"{type(exc).__name__}: {exc}")
+
+
+def memory_event(events: list[str]) -> str | None:
+    """The first event of Algorithm 2 that is a refused allocation: a failed sub-problem keeps the previous
+    iterate (docs/algorithm2.md), so under a cap such a design would depend on the cap; None if none."""
+    return next((e for e in events if _refused(e)), None)
+
+
+def _capped_child(params: Params, gb: float) -> tuple[SchemeRun, dict]:
+    threadpool_limits(1)
+    peak = PeakMemory().start()
+    with memory_limit(gb):
+        run = run_scheme(params, progress=False)
+    return run, peak.record()
+
+
+def run_scheme_capped(params: Params, gb: float) -> tuple[SchemeRun, dict]:
+    """``run_scheme(params)`` in a fresh spawned process capped at ``gb`` GiB (:func:`memory_limit`), and its
+    peak memory (:meth:`PeakMemory.record`); the caller's process is never capped.
+
+    Raises MemoryLimitError naming the run when it needs more: a MemoryError, a refused allocation
+    Algorithm 2 absorbed (:func:`memory_event`) or the process ended by a library that could not allocate
+    (measured at a 0.01 GB cap on the smoke profile: a segmentation fault)."""
+    def too_small(detail: str) -> MemoryLimitError:
+        return MemoryLimitError(f"{params.name}: needs more memory than --max-memory-gb {gb:g} allows ({detail})")
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
+        try:
+            run, peak = pool.submit(_capped_child, params, gb).result()
+        except BrokenProcessPool:
+            raise too_small("its process was ended by a library that could not allocate") from None
+        except Exception as exc:
+            if hit_memory_limit(exc):
+                raise too_small(f"{type(exc).__name__}: {exc}") from None
+            raise
+    event = memory_event(run.result.events)
+    if event:
+        raise too_small(event)
+    return run, peak
