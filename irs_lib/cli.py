@@ -13,10 +13,10 @@ Commands
 - ``channel-models --out CSV``: every final design of the figure sweeps under both IRS channel models
   (far field and exact spherical wave), the four rates and the points where they differ by more than 5 %;
 - ``report --out HTML``: the self-contained report from the result files;
-- ``view DIR [--web]``: open the run's recording ``DIR/run.rrd`` in the rerun viewer of this environment
-  (the ``rerun`` executable beside the Python running this); ``--web`` serves the web viewer instead
-  (for a machine without a display) and prints its URL. A directory without ``run.rrd`` exits with
-  status 2.
+- ``view DIR [--web] [--bind ADDR]``: open the run's recording ``DIR/run.rrd`` in the rerun viewer of this
+  environment (the ``rerun`` executable beside the Python running this); ``--web`` serves the web viewer
+  instead (for a machine without a display) and prints its URL. Its servers listen on 127.0.0.1 unless
+  ``--bind`` says otherwise. A directory without ``run.rrd`` exits with status 2.
 Parameters take ``--set key.path=value`` overrides. Every error a user can cause (bad parameters,
 missing or damaged files, an empty admissible region) prints one line and exits with status 2,
 without a traceback.
@@ -36,7 +36,7 @@ from threadpoolctl import threadpool_limits
 
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
-from irs_lib.core.errors import IrsLibError, SolutionError
+from irs_lib.core.errors import ConfigError, IrsLibError, SolutionError
 from irs_lib.design.baseline import baseline_solution
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
@@ -48,6 +48,7 @@ from irs_lib.io.solution import load_solution, save_solution
 from irs_lib.model.validity import far_field_validity, validity_warning
 from irs_lib.pipeline.channel_model_cache import CHANNEL_MODEL_SWEEPS, channel_model_sweep
 from irs_lib.pipeline.report import write_report
+from irs_lib.pipeline.resources import PeakMemory, check_memory_limit, run_scheme_capped
 from irs_lib.pipeline.sweep_metrics import write_sweep_metrics
 from irs_lib.pipeline.sweeps import (
     reevaluate_min_distance,
@@ -64,6 +65,13 @@ def _positive_float(text: str) -> float:
     if not (0.0 < value <= 1.0):
         raise argparse.ArgumentTypeError(f"{text} must lie in (0, 1] bit/s/Hz")
     return value
+
+
+def _memory_gb(text: str) -> float:
+    try:
+        return check_memory_limit(float(text))
+    except (ValueError, IrsLibError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of GB") from None
 
 
 def _add_params_args(p: argparse.ArgumentParser) -> None:
@@ -120,9 +128,17 @@ def cmd_solve(args) -> int:
         live = LiveRecording(params, resolve(params), args.connect or DEFAULT_VIEWER_URL,
                              None if args.no_rrd else Path(args.out) / RECORDING_FILE, spawn=args.spawn)
         print(f"streaming to the rerun viewer at {live.url}", file=sys.stderr, flush=True)
+    if args.max_memory_gb is not None and live is not None:
+        raise ConfigError("--max-memory-gb runs the design in a capped child process, which cannot stream to a "
+                          "viewer: drop --spawn/--connect or the limit (view run.rrd afterwards)")
     t0 = time.perf_counter()
+    resources = PeakMemory().start().record       # timing.json: the run's peak memory
     try:
-        run = run_scheme(params, progress=not args.quiet, on_iteration=None if live is None else live.on_iteration)
+        if args.max_memory_gb is not None:
+            run, measured = run_scheme_capped(params, args.max_memory_gb)
+            resources = lambda: measured            # noqa: E731 - the capped child's own peak
+        else:
+            run = run_scheme(params, progress=not args.quiet, on_iteration=None if live is None else live.on_iteration)
         wall = time.perf_counter() - t0
         if live is not None:
             live.finish(run)             # run.rrd in place before write_run writes metrics.json, last
@@ -130,7 +146,7 @@ def cmd_solve(args) -> int:
         if live is not None:
             live.close()
         raise
-    write_run(args.out, run, wall, rrd=not args.no_rrd and live is None)
+    write_run(args.out, run, wall, rrd=not args.no_rrd and live is None, resources=resources)
     m = run.metrics()
     print(
         f"{params.name} {m['scheme']}: per-slot worst {m['rate_per_slot_worst_bps_hz']:.4f}, static worst "
@@ -146,7 +162,8 @@ def cmd_solve(args) -> int:
 def cmd_sweep(args) -> int:
     params = load_params(args.params, args.overrides, base=args.base)
     t0 = time.perf_counter()
-    run = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd)
+    run = run_sweep(params, args.out, workers=args.workers, scheduler=args.scheduler, rrd=not args.no_rrd,
+                    max_memory_gb=args.max_memory_gb, announce=lambda line: print(line, flush=True))
     rows = run.rows
     write_summary(rows, args.summary)
     if args.metrics:
@@ -155,10 +172,13 @@ def cmd_sweep(args) -> int:
         extra = reevaluate_min_distance(params, args.out)
         atomic.write_text(args.min_distance_csv, pd.DataFrame(extra).to_csv(index=False, float_format="%.12g"))
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
-    damaged = run.damaged
+    damaged, retried = run.damaged, run.retried
+    peak = "" if run.peak_rss_gb is None else f", peak memory {run.peak_rss_gb:.2f} GB"
     print(f"{params.name}: {len(rows)} points ({run.computed} computed, {run.reused} reused; "
           f"{len(damaged)} damaged{': ' + ', '.join(damaged) if damaged else ''}; "
-          f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}), {time.perf_counter() - t0:.1f} s -> {args.summary}")
+          f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}; "
+          f"{len(retried)} retried{': ' + ', '.join(retried) if retried else ''}){peak}, "
+          f"{time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0
 
 
@@ -181,22 +201,31 @@ def cmd_report(args) -> int:
 
 WEB_VIEWER_PORT = 9090      # rerun's defaults
 GRPC_PORT = 9876
+VIEWER_BIND = "127.0.0.1"   # rerun's own default is 0.0.0.0, every interface: here loopback unless asked
 
 
-def viewer_argv(run_dir, web: bool = False, web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT) -> list[str]:
+def viewer_argv(run_dir, web: bool = False, web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT,
+                bind: str = VIEWER_BIND) -> list[str]:
     """The command line that shows ``run_dir/run.rrd``: this environment's ``rerun`` executable on the file,
     with ``web`` plus ``--serve-web`` (a web viewer over HTTP on ``web_port``, fed by a gRPC server on
-    ``grpc_port``; no display needed). Raises SolutionError when the directory has no recording."""
+    ``grpc_port``; no display needed). Its servers listen on ``bind`` only (rerun's ``--bind``: both the
+    web viewer and the gRPC server; 127.0.0.1 unless asked). Raises SolutionError when the directory has
+    no recording."""
     rrd = Path(run_dir) / RECORDING_FILE
     if not rrd.is_file():
         raise SolutionError(f"{rrd}: no recording here (not a run directory, or it was written with --no-rrd)")
     rerun = Path(sys.executable).parent / "rerun"
     if not rerun.is_file():
         raise IrsLibError(f"{rerun}: the rerun viewer is missing (install the environment from environment.lock)")
-    argv = [str(rerun), str(rrd)]
+    argv = [str(rerun), str(rrd), "--bind", bind]
     if web:
         argv += ["--serve-web", "--web-viewer-port", str(web_port), "--port", str(grpc_port)]
     return argv
+
+
+def _url_host(bind: str) -> str:
+    """The host a browser reaches a server bound to ``bind`` at (a wildcard address: this machine)."""
+    return "localhost" if bind in ("0.0.0.0", "::", "") else f"[{bind}]" if ":" in bind else bind
 
 
 def web_viewer_url(web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT, host: str = "localhost") -> str:
@@ -205,11 +234,12 @@ def web_viewer_url(web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT, 
 
 
 def cmd_view(args) -> int:
-    argv = viewer_argv(args.dir, args.web, args.web_port, args.grpc_port)
+    argv = viewer_argv(args.dir, args.web, args.web_port, args.grpc_port, args.bind)
     if args.web:
-        print(f"web viewer: {web_viewer_url(args.web_port, args.grpc_port)}\n"
-              f"  from another machine, forward both ports first: ssh -L {args.web_port}:localhost:{args.web_port} "
-              f"-L {args.grpc_port}:localhost:{args.grpc_port} THIS_HOST; Ctrl-C stops the server", flush=True)
+        host = _url_host(args.bind)
+        print(f"web viewer: {web_viewer_url(args.web_port, args.grpc_port, host)} (listening on {args.bind} only)\n"
+              f"  from another machine, forward both ports first: ssh -L {args.web_port}:{host}:{args.web_port} "
+              f"-L {args.grpc_port}:{host}:{args.grpc_port} THIS_HOST; Ctrl-C stops the server", flush=True)
     try:
         return subprocess.run(argv).returncode
     except KeyboardInterrupt:
@@ -246,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="solution directory to write")
     p.add_argument("--no-rrd", action="store_true", help="do not write the rerun recording run.rrd")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--max-memory-gb", type=_memory_gb, default=None, metavar="GB",
+                   help="memory the design may add beyond a fresh process's own (address space, GiB), in a child "
+                        "process; past it the run stops with one line and writes nothing (default: no limit)")
     viewer = p.add_mutually_exclusive_group()
     viewer.add_argument("--spawn", action="store_true",
                         help="start this environment's rerun viewer and stream the recording to it as the run goes")
@@ -263,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, else local processes")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd recordings")
+    p.add_argument("--max-memory-gb", type=_memory_gb, default=None, metavar="GB",
+                   help="memory a point may add beyond its worker's own (address space, GiB); a point past it "
+                        "fails with its name (default: no limit)")
     p.add_argument("--min-distance-csv", default=None,
                    help="also re-evaluate each point for sweep.min_irs_distance_m and write this CSV")
     p.add_argument("--metrics", default=None, metavar="JSON",
@@ -290,6 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed) and print its URL")
     p.add_argument("--web-port", type=int, default=WEB_VIEWER_PORT, help="HTTP port of the web viewer (with --web)")
     p.add_argument("--grpc-port", type=int, default=GRPC_PORT, help="port of the gRPC server the web viewer reads from (with --web)")
+    p.add_argument("--bind", default=VIEWER_BIND, metavar="ADDR",
+                   help=f"address the viewer's servers listen on (default {VIEWER_BIND}, this machine only; "
+                        "0.0.0.0 for every interface)")
     p.set_defaults(func=cmd_view)
     return parser
 

@@ -1,9 +1,16 @@
+import ipaddress
 import json
+import os
+import signal
+import socket
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 
+import irs_lib.cli as cli
 from irs_lib.io.atomic import write_npz
 from tests.conftest import PARAMS
 
@@ -60,9 +67,7 @@ def test_evaluate_with_a_tolerance_and_worst_of_one_slot(tmp_path):
 
 
 def test_view_without_recording_exits_2_with_one_line(tmp_path, capsys):
-    from irs_lib.cli import main
-
-    assert main(["view", str(tmp_path)]) == 2
+    assert cli.main(["view", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "run.rrd" in err and "Traceback" not in err
     r = _run("view", str(tmp_path / "missing"))
@@ -70,26 +75,27 @@ def test_view_without_recording_exits_2_with_one_line(tmp_path, capsys):
 
 
 def test_view_command_lines(tmp_path, monkeypatch, capsys):
-    """The viewer is this environment's rerun on DIR/run.rrd; --web serves it (flags the installed rerun has) and prints the URL."""
-    from pathlib import Path
-
-    import irs_lib.cli as cli
-
+    """The viewer is this environment's rerun on DIR/run.rrd, listening on 127.0.0.1 unless --bind says otherwise;
+    --web serves it (flags the installed rerun has) and prints the URL."""
     (tmp_path / "run.rrd").write_bytes(b"")
     rerun = str(Path(sys.executable).parent / "rerun")
-    assert cli.viewer_argv(tmp_path) == [rerun, str(tmp_path / "run.rrd")]
+    assert cli.viewer_argv(tmp_path) == [rerun, str(tmp_path / "run.rrd"), "--bind", "127.0.0.1"]
     web = cli.viewer_argv(tmp_path, web=True, web_port=9100, grpc_port=9200)
-    assert web == [rerun, str(tmp_path / "run.rrd"), "--serve-web", "--web-viewer-port", "9100", "--port", "9200"]
+    assert web == [rerun, str(tmp_path / "run.rrd"), "--bind", "127.0.0.1", "--serve-web", "--web-viewer-port", "9100",
+                   "--port", "9200"]
+    assert cli.viewer_argv(tmp_path, bind="0.0.0.0")[2:4] == ["--bind", "0.0.0.0"]
     help_text = subprocess.run([rerun, "--help"], capture_output=True, text=True).stdout
-    assert all(flag in help_text for flag in ("--serve-web", "--web-viewer-port", "--port"))
+    assert all(flag in help_text for flag in ("--serve-web", "--web-viewer-port", "--port", "--bind"))
     assert cli.web_viewer_url(9100, 9200) == "http://localhost:9100/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9200%2Fproxy"
     # the command runs exactly that command line (here recorded instead of launched)
     launched = []
     monkeypatch.setattr(cli.subprocess, "run", lambda argv: launched.append(argv) or subprocess.CompletedProcess(argv, 0))
     assert cli.main(["view", str(tmp_path), "--web", "--web-port", "9100", "--grpc-port", "9200"]) == 0
     assert launched == [web]
-    assert cli.web_viewer_url(9100, 9200) in capsys.readouterr().out
+    assert cli.web_viewer_url(9100, 9200, "127.0.0.1") in capsys.readouterr().out
     assert cli.main(["view", str(tmp_path)]) == 0 and launched[-1] == cli.viewer_argv(tmp_path)
+    assert cli.main(["view", str(tmp_path), "--bind", "0.0.0.0"]) == 0
+    assert launched[-1] == cli.viewer_argv(tmp_path, bind="0.0.0.0")
 
 
 def test_channel_models_without_results_exits_2_naming_the_file(tmp_path):
@@ -97,3 +103,53 @@ def test_channel_models_without_results_exits_2_naming_the_file(tmp_path):
     r = _run("channel-models", "--results", str(tmp_path / "results"), "--sweeps", "fig2", "--out", str(out))
     assert r.returncode == 2 and "fig2.csv" in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def _listening(port: int) -> set[str]:
+    """The local addresses of the sockets listening on ``port`` (/proc/net/tcp and tcp6, state 0A)."""
+    out = set()
+    for table, v6 in (("/proc/net/tcp", False), ("/proc/net/tcp6", True)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:
+                raw = bytes.fromhex(address)
+                words = [raw[i:i + 4][::-1] for i in range(0, len(raw), 4)]      # each 32-bit word little-endian
+                out.add(ipaddress.ip_address(b"".join(words)).compressed if v6 else
+                        ipaddress.ip_address(raw[::-1]).compressed)
+    return out
+
+
+def test_the_web_viewer_listens_on_loopback_only(tmp_path):
+    """``view --web`` with the defaults: rerun's web viewer and gRPC server listen on 127.0.0.1, nowhere else."""
+    assert _run("solve", str(PARAMS / "smoke.yaml"), "--out", str(tmp_path), "--quiet").returncode == 0
+    ports = []
+    for _ in range(2):
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            ports.append(s.getsockname()[1])
+    proc = subprocess.Popen([sys.executable, "-m", "irs_lib", "view", str(tmp_path), "--web", "--web-port",
+                             str(ports[0]), "--grpc-port", str(ports[1])], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not all(_listening(p) for p in ports):
+            assert proc.poll() is None, "the viewer exited"
+            time.sleep(0.2)
+        assert [_listening(p) for p in ports] == [{"127.0.0.1"}, {"127.0.0.1"}]
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    assert f"http://127.0.0.1:{ports[0]}/" in proc.stdout.read()
+
+
+def test_solve_past_its_memory_limit_exits_2_naming_the_run_and_writes_nothing(tmp_path):
+    """0.01 GB beyond a fresh process's own: the smoke design needs 30 to 50 MB more (measured)."""
+    out = tmp_path / "capped"
+    r = _run("solve", str(PARAMS / "smoke.yaml"), "--out", str(out), "--quiet", "--max-memory-gb", "0.01")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1
+    assert r.stderr.startswith("error: smoke: needs more memory than --max-memory-gb 0.01"), r.stderr
+    assert not out.exists()
+    r = _run("solve", str(PARAMS / "smoke.yaml"), "--out", str(out), "--quiet", "--max-memory-gb", "0")
+    assert r.returncode == 2 and "--max-memory-gb" in r.stderr and "positive" in r.stderr
