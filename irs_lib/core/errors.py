@@ -45,6 +45,11 @@ class ResultFileError(IrsLibError):
     and the command that rebuilds it."""
 
 
+class CertificationError(IrsLibError, ValueError):
+    """The certified evaluator has no bound for a design's channel model or cascade convention: the entry
+    point refuses in one line instead of reporting a rate it cannot certify."""
+
+
 class ClusterError(IrsLibError):
     """The Dask scheduler of a sweep cannot be reached, or was lost while the sweep ran; the message names
     its address (completed points are kept, a rerun computes only the rest)."""

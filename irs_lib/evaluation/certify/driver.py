@@ -55,6 +55,13 @@ class BoxStack:
         self.size -= n
         return out
 
+    def pop_weighted(self, column: int, cap: int):
+        """The last boxes pushed whose values in ``column`` (non-negative integers) sum to at most cap, at
+        least one box."""
+        weights = self._cols[column][: self.size][::-1]
+        n = int(np.searchsorted(np.cumsum(weights), cap, side="right"))
+        return self.pop(max(1, n))
+
 
 def within_budget(used: np.ndarray, key: np.ndarray, live: np.ndarray, budget: int) -> np.ndarray:
     """Mask of the live parents that may still be split: counting 8 children per split, in order,
@@ -146,4 +153,69 @@ def branch_and_bound(search: Search, max_depth: int) -> SearchState:
         state.iterations[np.unique(key[keep])] += 1
         lo_c, hi_c, parent = split_octants(lo[keep], hi[keep])
         bound_and_push(key[keep][parent], lo_c, hi_c, depth[keep][parent] + 1)
+    return state
+
+
+class SharedSearch(Search, Protocol):
+    """A :class:`Search` whose keys share their boxes (the per-slot search of a channel model that bounds a box
+    once for all its slots): bound_shared(lo_m, hi_m (B, 3), active (B, K) bool) -> scores (B, K), NaN where
+    a box is not active for a key; pair_cap: (box, key) pairs bounded at once (and at most chunk_boxes boxes)."""
+
+    pair_cap: int
+
+    def bound_shared(self, lo_m: np.ndarray, hi_m: np.ndarray, active: np.ndarray) -> np.ndarray: ...
+
+
+def branch_and_bound_shared(search: SharedSearch, max_depth: int) -> SearchState:
+    """:func:`branch_and_bound` with the keys' boxes shared: every box of the octree carries the keys for which
+    it is still open and is bounded once for all of them, so the box's own work (a channel model's element
+    geometry) is done once; each (box, key) pair is pruned, settled, counted against its key's budget and split
+    exactly as in :func:`branch_and_bound`. The stack holds a box's scores for every key (NaN: not active)."""
+    n_keys = search.n_keys
+    keys = np.arange(n_keys)
+    state = SearchState.start(n_keys, search.settled_start)
+    cap = max(1, int(search.pair_cap))
+
+    def bound_and_push(lo, hi, active, depth):
+        counts = np.cumsum(active.sum(axis=1))
+        start = 0
+        while start < len(lo):
+            stop = int(np.searchsorted(counts, counts[start] - active[start].sum() + cap, side="right"))
+            stop = min(max(start + 1, stop), start + search.chunk_boxes)
+            b_lo, b_hi, act, dp = lo[start:stop], hi[start:stop], active[start:stop], depth[start:stop]
+            start = stop
+            meet = meets_region(search.region, b_lo, b_hi)
+            b_lo, b_hi, act, dp = b_lo[meet], b_hi[meet], act[meet], dp[meet]
+            if len(b_lo) == 0:
+                continue
+            score = search.bound_shared(b_lo, b_hi, act)
+            state.boxes += act.sum(axis=0)
+            live = act & search.is_open(keys[None, :], score)
+            done = act & ~live
+            box_i, key_i = np.nonzero(done)
+            search.settle(state.settled, key_i, score[box_i, key_i])
+            keep = np.any(live, axis=1)
+            stored = np.where(live, score, np.nan)[keep]
+            state.stack.push(b_lo[keep], b_hi[keep], live[keep].sum(axis=1), stored, dp[keep])
+
+    lo0, hi0 = initial_boxes(search.region)
+    bound_and_push(lo0, hi0, np.ones((len(lo0), n_keys), dtype=bool), np.zeros(len(lo0), dtype=np.int32))
+    while state.stack.size:
+        lo, hi, _, score, depth = state.stack.pop_weighted(2, max(1, cap // 8))
+        act = ~np.isnan(score)
+        live = act & search.is_open(keys[None, :], score)
+        box_i, key_i = np.nonzero(live)                                                    # box-major order
+        ok = within_budget(state.boxes, key_i, (depth[box_i] < max_depth), search.budget)
+        done = act & ~live
+        done[box_i[~ok], key_i[~ok]] = True                                                # unresolved: settled as is
+        d_box, d_key = np.nonzero(done)
+        search.settle(state.settled, d_key, score[d_box, d_key])
+        split = np.zeros_like(act)
+        split[box_i[ok], key_i[ok]] = True
+        parents = np.any(split, axis=1)
+        if not np.any(parents):
+            continue
+        state.iterations[np.any(split, axis=0)] += 1
+        lo_c, hi_c, parent = split_octants(lo[parents], hi[parents])
+        bound_and_push(lo_c, hi_c, split[parents][parent], depth[parents][parent] + 1)
     return state

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irs_lib.evaluation.certify.boxes import box_farthest_m, box_nearest_m, project_admissible, unit_and_distance
-from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE, BoxBounds
+from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE, BoxBounds, cascade_sign
 from irs_lib.evaluation.certify.jets import SQRT3, Jet, inverse_distance_jet, max_cos, unit_deviation
 from irs_lib.model.channels import element_indices, irs_channel
 from irs_lib.model.jammer import JammerRegion
@@ -33,14 +33,16 @@ class FarFieldGain:
     leading N axis.
 
     weights (N, L): c_l = h_ru,l[n] e^{j theta_l[n]} (l = ix * Lz + iz); the reflected jamming amplitude is
-    sqrt(rho)/d_mr e^{j kappa (d_mr + v.u)} AF_c(u_x, u_z) with the centred array factor
-    AF_c(phi) = sum_l c_l e^{j k (ixc_l phi_x + izc_l phi_z)}, ixc = ix - (Lx-1)/2, izc = iz - (Lz-1)/2,
-    k = kappa * spacing, v = spacing * ((Lx-1)/2, 0, (Lz-1)/2) (the array centre from the reference element).
+    sqrt(rho)/d_mr e^{j sigma kappa (d_mr + v.u)} AF_c(u_x, u_z) with the centred array factor
+    AF_c(phi) = sum_l c_l e^{j sigma k (ixc_l phi_x + izc_l phi_z)}, ixc = ix - (Lx-1)/2, izc = iz - (Lz-1)/2,
+    k = kappa * spacing, v = spacing * ((Lx-1)/2, 0, (Lz-1)/2) (the array centre from the reference element),
+    and sigma = +1 for the paper's cascade convention (conj(h_mr,l)), -1 for the physical one (h_mr,l).
     """
 
     region: JammerRegion
     sqrt_rho: float
     wavenumber_rad_per_m: float          # kappa = 2 pi / lambda
+    sign: float                          # sigma: +1 paper (conj(h_mr,l)), -1 physical (h_mr,l)
     element_wavenumber_rad: float        # k = kappa * spacing
     uav_m: np.ndarray                    # (N, 3)
     uav_hemisphere_near_m: np.ndarray    # (N,) closest distance UAV -> hemisphere
@@ -95,6 +97,7 @@ class FarFieldGain:
             region=region,
             sqrt_rho=float(np.sqrt(system.rho)),
             wavenumber_rad_per_m=kappa,
+            sign=cascade_sign(system),
             element_wavenumber_rad=k_el,
             uav_m=uav,
             uav_hemisphere_near_m=region.closest_distance_m(uav),
@@ -135,7 +138,7 @@ class PointTerms:
     u_mr: np.ndarray            # (P, 3) unit vector IRS -> x
     af: np.ndarray              # (P,) AF_c(u_x, u_z)
     af_grad: np.ndarray | None  # (P, 2) d AF_c / d(phi_x, phi_z)
-    phase_rad: np.ndarray       # (P,) kappa (d_mu + d_mr + v.u_mr) + arg AF_c: the relative phase of F and D
+    phase_rad: np.ndarray       # (P,) kappa (d_mu + sigma (d_mr + v.u_mr)) + arg AF_c: the relative phase of F and D
 
     def gain(self, model: FarFieldGain) -> np.ndarray:
         """|D + F|^2 = a^2 + b^2 |AF_c|^2 + 2 a b |AF_c| cos(phase), (P,) (eq. 1 of the note)."""
@@ -154,6 +157,8 @@ def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradie
     being gathered per pair.
     """
     k, ixc, izc = model.element_wavenumber_rad, model.ixc, model.izc
+    if model.sign < 0.0:
+        k = -k
     lx, lz = len(ixc), len(izc)
     n = len(model.weights)
     rows = u_mr[::n] if slots_tiled else u_mr
@@ -188,9 +193,17 @@ def point_terms(model: FarFieldGain, slot: np.ndarray, x_m: np.ndarray, gradient
                           np.zeros((p, 2), dtype=complex) if gradient else None, zeros)
     u_mr, d_mr = unit_and_distance(x_m, model.irs_m)
     af, af_grad = array_factor(model, slot, u_mr, gradient, slots_tiled)
-    path = d_mu + d_mr + u_mr @ model.centre_offset_m
+    path = signed_path_m(model, d_mu, d_mr, u_mr @ model.centre_offset_m)
     phase = model.wavenumber_rad_per_m * path + np.angle(af)
     return PointTerms(d_mu, u_mu, d_mr, u_mr, af, af_grad, phase)
+
+
+def signed_path_m(model: FarFieldGain, d_mu: np.ndarray, d_mr: np.ndarray, v_u: np.ndarray) -> np.ndarray:
+    """s = d_mu + sigma (d_mr + v.u_mr), metres (P,): the path length whose phase kappa s separates the
+    reflected jamming from the direct one."""
+    if model.sign > 0.0:
+        return d_mu + d_mr + v_u
+    return d_mu - d_mr - v_u
 
 
 # ---------------------------------------------------------------------------------------------
@@ -240,12 +253,17 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         # ... and the path length s = d_mu + d_mr + v.u_mr: linear part at x0 plus remainders
         v = model.centre_offset_m
         v_norm = float(np.sqrt(v @ v))
-        grad_s = t.u_mu + t.u_mr + (v[None, :] - (t.u_mr @ v)[:, None] * t.u_mr) / t.d_mr_m[:, None]
+        grad_mr = t.u_mr + (v[None, :] - (t.u_mr @ v)[:, None] * t.u_mr) / t.d_mr_m[:, None]
+        grad_s = t.u_mu + grad_mr if model.sign > 0.0 else t.u_mu - grad_mr
         lin = np.einsum("pk,pk->p", np.abs(grad_s), half)
         with np.errstate(divide="ignore", invalid="ignore"):
             rem_v = v_norm * r2 / (SQRT3 * d_mr_box**2)
-            dev_hi = lin + 0.5 * r2 / d_mu_box + 0.5 * r2 / d_mr_box + rem_v
-            dev_lo = -lin - rem_v
+            if model.sign > 0.0:        # d_mu and d_mr are convex: their remainders are >= 0 (G3)
+                dev_hi = lin + 0.5 * r2 / d_mu_box + 0.5 * r2 / d_mr_box + rem_v
+                dev_lo = -lin - rem_v
+            else:                       # s = d_mu - d_mr - v.u: the d_mr remainder enters with its sign
+                dev_hi = lin + 0.5 * r2 / d_mu_box + rem_v
+                dev_lo = -lin - 0.5 * r2 / d_mr_box - rem_v
         smooth = (d_mr_box > 0.0) & (d_mu_box > 0.0)
         dev_hi, dev_lo = np.where(smooth, dev_hi, 0.0), np.where(smooth, dev_lo, 0.0)
         cos_max = np.where(smooth, max_cos(t.phase_rad + kappa * dev_lo, t.phase_rad + kappa * dev_hi), 1.0)
@@ -256,7 +274,7 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
 
         # exact gradient at x0 of g = |a + b E A|, E = e^{j kappa s}, A = AF_c(u(x))
         b0 = sr / t.d_mr_m
-        e0 = np.exp(1j * kappa * (t.d_mu_m + t.d_mr_m + t.u_mr @ v))             # E at x0
+        e0 = np.exp(1j * kappa * signed_path_m(model, t.d_mu_m, t.d_mr_m, t.u_mr @ v))     # E at x0
         e_a = e0 * t.af
         grad_b = -sr * t.u_mr / t.d_mr_m[:, None] ** 2
         proj_x = (np.array([1.0, 0.0, 0.0]) - t.u_mr[:, 0:1] * t.u_mr) / t.d_mr_m[:, None]
@@ -271,7 +289,8 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         dub_mu = unit_deviation(radius, d_mu_box, t.d_mu_m)
         dub_mr = unit_deviation(radius, d_mr_box, t.d_mr_m)
         with np.errstate(divide="ignore", invalid="ignore"):
-            s1 = np.minimum(2.0, np.linalg.norm(t.u_mu + t.u_mr, axis=-1) + dub_mu + dub_mr) + v_norm / d_mr_box
+            u_sum = t.u_mu + t.u_mr if model.sign > 0.0 else t.u_mu - t.u_mr
+            s1 = np.minimum(2.0, np.linalg.norm(u_sum, axis=-1) + dub_mu + dub_mr) + v_norm / d_mr_box
             s2 = 1.0 / d_mu_box + 1.0 / d_mr_box + v_norm * (2.0 / SQRT3) / d_mr_box**2
             g1 = np.minimum(grad_af_norm + h_curv * dub_mr, model.af_gradient_bound[slot])
             af_box = np.minimum(af_abs + grad_af_norm * dub_mr + 0.5 * h_curv * dub_mr**2, model.weight_abs_sum[slot])

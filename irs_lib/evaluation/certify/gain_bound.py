@@ -13,9 +13,23 @@ from typing import Protocol
 
 import numpy as np
 
+from irs_lib.core.errors import CertificationError
+from irs_lib.evaluation.certify.boxes import admissible_points
 from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.system import System
 
 ROUNDING_ALLOWANCE = 1e-11       # relative slack added to every bound for floating-point rounding (phases ~1e3 rad)
+CASCADE_SIGN = {"paper": 1.0, "physical": -1.0}     # sigma: the sign of each element's jammer-IRS phase
+
+
+def cascade_sign(system: System) -> float:
+    """sigma of the system's cascade convention (irs_lib.model.gains.cascade_factor): +1 for ``paper``
+    (conj(h_mr,l): the jammer-element phase enters with +), -1 for ``physical`` (h_mr,l)."""
+    try:
+        return CASCADE_SIGN[system.cascade_convention]
+    except KeyError:
+        raise CertificationError(f"scenario.cascade_convention = {system.cascade_convention!r}: the certified "
+                                 f"evaluator has no bound for it (certified: {', '.join(CASCADE_SIGN)})") from None
 
 
 @dataclass
@@ -61,7 +75,7 @@ class GainBound(Protocol):
 def gains_at(model: GainBound, slot: np.ndarray, x_m: np.ndarray, chunk: int) -> np.ndarray:
     """g_slot[p](x_m[p]) for P pairs, chunk pairs at a time; -inf where x is not admissible. (P,)."""
     g = np.full(len(slot), -np.inf)
-    ok = model.region.admissible(x_m)
+    ok = admissible_points(model.region, x_m)
     idx = np.nonzero(ok)[0]
     for s in range(0, len(idx), chunk):
         sel = idx[s: s + chunk]

@@ -7,13 +7,15 @@ import numpy as np
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.evaluation.certify.certificates import PerSlotCertificate
-from irs_lib.evaluation.certify.driver import PRUNE_SAFETY, branch_and_bound
+from irs_lib.evaluation.certify.driver import PRUNE_SAFETY, branch_and_bound, branch_and_bound_shared
 from irs_lib.evaluation.certify.gain_bound import gains_at
 from irs_lib.evaluation.certify.problem import Problem, prepare, slot_seeds
 from irs_lib.evaluation.certify.rates import SlotRates
 from irs_lib.evaluation.certify.settings import CertifySettings
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
+
+SHARED_PAIRS = 2**15             # (box, slot) pairs bounded at once when the slots share their boxes
 
 
 class SlotIncumbents:
@@ -66,6 +68,20 @@ class PerSlotSearch:
         self.incumbents.offer(key, bb.g_point, bb.point_m)
         return bb.ub
 
+    @property
+    def pair_cap(self) -> int:
+        """(box, slot) pairs bounded at once by the shared search: the pairs' own arrays are a few hundred
+        bytes each, the boxes' element rows are bounded by the model's chunk."""
+        return SHARED_PAIRS
+
+    def bound_shared(self, lo_m, hi_m, active):
+        """Scores (B, N) of the boxes for their active slots (NaN elsewhere), each box's geometry once."""
+        bb, box, slot = self.problem.model.box_bounds_shared(lo_m, hi_m, active)
+        self.incumbents.offer(slot, bb.g_point, bb.point_m)
+        score = np.full(active.shape, np.nan)
+        score[box, slot] = bb.ub
+        return score
+
     def is_open(self, key, score):
         return score > self.incumbents.threshold[key]
 
@@ -110,7 +126,11 @@ def per_slot_certificate(problem: Problem, seed_points_m=None) -> PerSlotCertifi
         seed_slot = np.repeat(slots, k)
         seed_pts = seeds.reshape(-1, 3)
         inc.offer(seed_slot, gains_at(model, seed_slot, seed_pts, chunk), seed_pts)
-        state = branch_and_bound(PerSlotSearch(problem, inc), settings.max_depth)
+        search = PerSlotSearch(problem, inc)
+        if getattr(model, "shares_boxes", False):
+            state = branch_and_bound_shared(search, settings.max_depth)
+        else:
+            state = branch_and_bound(search, settings.max_depth)
         boxes, iterations, settled_ub = state.boxes, state.iterations, state.settled
 
     if not np.all(np.isfinite(inc.gain)):

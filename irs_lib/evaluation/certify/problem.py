@@ -6,20 +6,47 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irs_lib.core.errors import ConfigError
+from irs_lib.core.errors import CertificationError, ConfigError
 from irs_lib.evaluation.certify.boxes import onto_region, project_admissible
+from irs_lib.evaluation.certify.exact import ExactGain
 from irs_lib.evaluation.certify.far_field import FarFieldGain
-from irs_lib.evaluation.certify.gain_bound import GainBound
+from irs_lib.evaluation.certify.gain_bound import CASCADE_SIGN, GainBound
 from irs_lib.evaluation.certify.rates import SlotRates
 from irs_lib.evaluation.certify.settings import CertifySettings
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
 
+GAIN_BOUNDS = {"far_field": FarFieldGain, "exact": ExactGain}    # channel model -> its GainBound
+
+
+def check_certifiable(system: System) -> None:
+    """Refuse, before any work, a system whose channel model or cascade convention has no certified bound:
+    raises CertificationError naming it (every model of :data:`GAIN_BOUNDS` is certified under both
+    conventions, CASCADE_SIGN)."""
+    if system.channel_model not in GAIN_BOUNDS:
+        raise CertificationError(f"scenario.channel_model = {system.channel_model!r}: the certified evaluator has no "
+                                 f"bound for this channel model (certified: {', '.join(GAIN_BOUNDS)})")
+    if system.cascade_convention not in CASCADE_SIGN:
+        raise CertificationError(f"scenario.cascade_convention = {system.cascade_convention!r}: the certified "
+                                 f"evaluator has no bound for it (certified: {', '.join(CASCADE_SIGN)})")
+
+
+def gain_bound_for(system: System, uav_m: np.ndarray, theta: np.ndarray) -> GainBound:
+    """The :class:`GainBound` of one design under ``system.channel_model`` (each class reads the cascade
+    convention itself): uav_m (N, 3) metres, theta (N, L) rad. Without an IRS both models are the direct
+    path alone (the far-field class). Raises CertificationError for a model or convention without a bound
+    (:func:`check_certifiable`)."""
+    check_certifiable(system)
+    if system.irs_m is None or system.n_elements == 0:
+        return FarFieldGain.from_design(system, uav_m, theta)
+    return GAIN_BOUNDS[system.channel_model].from_design(system, uav_m, theta)
+
 
 @dataclass(frozen=True)
 class Problem:
-    """A validated design of N slots: uav_m (N, 3) metres, its gain model (far field), its rates, the
-    chunk size in (slot, box) pairs and the settings."""
+    """A validated design of N slots: uav_m (N, 3) metres, its gain model (the system's channel model and
+    cascade convention, :func:`gain_bound_for`), its rates, the chunk size in (slot, box) pairs and the
+    settings."""
 
     uav_m: np.ndarray
     model: GainBound
@@ -49,9 +76,10 @@ def prepare(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | N
     """
     settings = CertifySettings() if settings is None else settings
     uav, theta, p, g0 = _check_design(system, uav_m, theta, p_w, g0)
-    model = FarFieldGain.from_design(system, uav, theta)
+    model = gain_bound_for(system, uav, theta)
     rates = SlotRates(p * g0, float(system.jammer_power_w), float(system.noise_w))
-    return Problem(uav, model, rates, settings.chunk_for(model.n_elements), settings)
+    rows = model.n_elements * getattr(model, "rows_per_pair", 1)        # length-L rows a pair holds
+    return Problem(uav, model, rates, settings.chunk_for(rows), settings)
 
 
 def _check_design(system: System, uav_m, theta, p_w, g0):

@@ -8,6 +8,7 @@ import numpy as np
 from irs_lib.config.loading import load_params
 from irs_lib.config.resolve import resolve
 from irs_lib.evaluation.certify.boxes import project_admissible
+from irs_lib.model.exact import element_positions
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.rate import slot_rates_bps_hz
@@ -46,9 +47,11 @@ def samples_in_box(region, lo, hi, rng, n):
     return pts[inside & region.admissible(pts)]
 
 
-def random_box(region, rng, uav_m):
+def random_box(region, rng, uav_m, cut_at_base=True):
     """A random box near the region: around a volume, cap or exclusion-sphere sample, or around the
-    UAV's closest admissible point (where the direct term peaks), half-widths 10^-3.5 .. 10^0.5 m."""
+    UAV's closest admissible point (where the direct term peaks), half-widths 10^-3.5 .. 10^0.5 m; cut at
+    the hemisphere's base plane (as the branch and bound's boxes are) unless cut_at_base is False, when
+    the box may reach below it."""
     kind = rng.integers(4)
     sphere = region.sample_exclusion_sphere(1, rng)
     if kind == 1:
@@ -60,18 +63,68 @@ def random_box(region, rng, uav_m):
     else:
         centre = region.sample_volume(2, rng)[1]
     half = 10.0 ** rng.uniform(-3.5, 0.5, 3)
+    if not cut_at_base:
+        return centre - half, centre + half
     lo = np.maximum(centre - half, region.center_m - np.array([region.radius_m, region.radius_m, 0.0]))
     return lo, centre + half
+
+
+def element_box(system, rng):
+    """A random box near one IRS element p_l: centred at p_l + t r_min e (e a uniform direction, t in
+    0.5 .. 1.5, so inside or outside its exclusion ball), half-widths 10^-2.5 .. 10^0 m (some boxes hold the
+    element itself)."""
+    pos = element_positions(system)
+    e = rng.normal(size=3)
+    offset = rng.uniform(0.5, 1.5) * system.jammer_irs_min_distance_m * e / np.linalg.norm(e)
+    centre = pos[rng.integers(len(pos))] + offset
+    half = 10.0 ** rng.uniform(-2.5, 0.0, 3)
+    return centre - half, centre + half
+
+
+_COMPASS = np.concatenate([np.eye(3), -np.eye(3)])
+
+
+def box_maximum(gain, region, lo, hi, rng, uav_m, n_samples=3000, starts=6, iterations=60):
+    """The largest gain found at admissible points of the box [lo, hi]: dense samples (:func:`samples_in_box`,
+    and the UAV's closest admissible point if it lies in the box), then a compass search from the best
+    ``starts`` of them, each trial clipped to the box, projected onto the region and kept only if it stays in
+    the box (the step halves on failure). gain maps (P, 3) -> (P,); None when no admissible point was found."""
+    pts = samples_in_box(region, lo, hi, rng, n_samples)
+    closest, ok = project_admissible(region, np.asarray(uav_m, dtype=float)[None])
+    if ok[0] and np.all((closest[0] >= lo) & (closest[0] <= hi)):
+        pts = np.concatenate([pts, closest])
+    if len(pts) == 0:
+        return None
+    g = gain(pts)
+    x = pts[np.argsort(-g, kind="stable")[:starts]].copy()
+    fx = gain(x)
+    step = np.full(len(x), 0.25 * float(np.max(hi - lo)))
+    for _ in range(iterations):
+        trials = np.clip(x[:, None, :] + step[:, None, None] * _COMPASS[None], lo, hi).reshape(-1, 3)
+        proj, ok = project_admissible(region, trials)
+        ok &= np.all((proj >= lo) & (proj <= hi), axis=1)
+        ft = np.full(len(proj), -np.inf)
+        if np.any(ok):
+            ft[ok] = gain(proj[ok])
+        ft = ft.reshape(len(x), -1)
+        j = np.argmax(ft, axis=1)
+        better = ft[np.arange(len(x)), j] > fx
+        x[better] = proj.reshape(len(x), -1, 3)[better, j[better]]
+        fx[better] = ft[better, j[better]]
+        step[~better] *= 0.5
+    return float(max(g.max(), fx.max()))
 
 
 SMALL = ("scenario.irs.position_m=[250.8,50.0,0.5]", "scenario.irs.lx=2", "scenario.irs.lz=2",
          "scenario.jammer_radius_m=1.5", "evaluation.jammer_irs_min_distance_m=0.4")
 
 
-def small_case():
-    """L = 4, 3 slots, a 1.5 m hemisphere cut by the exclusion ball, and a brute-force grid over it:
-    (system, (uav, theta, p, g0), grid (M, 3), rates (3, M))."""
-    system = smoke_system(*SMALL)
+def small_case(*extra: str):
+    """L = 4, 3 slots, a 1.5 m hemisphere cut by the exclusion ball (or balls: ``extra`` overrides, e.g. the
+    exact channel model with a ball about every element, or the physical cascade convention), and a
+    brute-force grid over it: (system, (uav, theta, p, g0), grid (M, 3), rates (3, M)). The grid is a
+    0.02 m lattice of the admissible volume plus 20,000 samples of each boundary surface."""
+    system = smoke_system(*SMALL, *extra)
     rng = np.random.default_rng(2024)
     uav, theta, p, g0 = random_design(system, rng, 3)
     region = JammerRegion.from_system(system)
@@ -83,6 +136,23 @@ def small_case():
     rates = np.concatenate([rates_of(system, p, g0, channel_gain(system, uav, theta, part))
                             for part in np.array_split(grid, 20)], axis=1)              # (3, M)
     return system, (uav, theta, p, g0), grid, rates
+
+
+# the small case under each channel model and cascade convention: (channel model, convention) -> overrides
+MODEL_CASES = {
+    ("far_field", "paper"): (),
+    ("far_field", "physical"): ("scenario.cascade_convention=physical",),
+    ("exact", "paper"): ("scenario.channel_model=exact",),
+    ("exact", "physical"): ("scenario.channel_model=exact", "scenario.cascade_convention=physical"),
+}
+_BUILT = {}
+
+
+def model_case(key):
+    """:func:`small_case` of one (channel model, convention) of MODEL_CASES, built once per process."""
+    if key not in _BUILT:
+        _BUILT[key] = small_case(*MODEL_CASES[key])
+    return _BUILT[key]
 
 
 def region_excess_m(region, x_m):

@@ -1,0 +1,436 @@
+"""The exact (spherical-wave) channel as a :class:`~irs_lib.evaluation.certify.gain_bound.GainBound`: the
+jamming gain at points and its certified upper bound over a box (docs/certified_worst_case.md, section 10).
+
+Every element l sits at its own position p_l = p_c + o_l (p_c the array centre) and the jammer at x sees it
+at its own distance d_l(x) = |x - p_l|. With the direct path's phase taken out, the jamming amplitude is
+
+    h~(x) = a(x) + E(x) B(x),   a = sqrt(rho)/d_mu,   E = e^{j kappa s},   s = d_mu + sigma d_c,
+    B(x) = sum_l w_l e^{j sigma kappa (d_l - d_c)} / d_l,   w_l = sqrt(rho) h_ru,l[n] e^{j theta_l[n]},
+
+with d_c = |x - p_c| and sigma = +1 for the paper's cascade convention (conj(h_mr,l)), -1 for the physical
+one (h_mr,l). E carries the common phase of the reflected paths and B the slowly varying rest; the bounds
+are those of the far-field model (an envelope bound and a second-order Taylor bound) with the array factor
+replaced by B and its derivatives bounded element by element (distance ranges, phase ranges, jets).
+
+Everything is vectorised over (slot, box) pairs and over the L elements; the callers evaluate it in chunks
+of bounded size (each pair holds a few length-L rows).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from irs_lib.core.errors import ConfigError
+from irs_lib.evaluation.certify.boxes import (
+    admissible_floor_m,
+    box_farthest_m,
+    box_nearest_m,
+    project_admissible,
+    unit_and_distance,
+)
+from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE, BoxBounds, cascade_sign
+from irs_lib.evaluation.certify.jets import SQRT3, Jet, inverse_distance_jet, max_cos, unit_deviation
+from irs_lib.model.exact import element_positions, exact_irs_channel
+from irs_lib.model.jammer import JammerRegion
+from irs_lib.model.system import System
+
+
+def offset_moments(offsets_m: np.ndarray, axes: tuple) -> np.ndarray:
+    """m_k(o_l) = (1, o_a for a in axes, o_a o_b for a <= b in axes): (L, K) with K = 1 + A + A (A + 1) / 2."""
+    cols = [np.ones(len(offsets_m))] + [offsets_m[:, a] for a in axes]
+    cols += [offsets_m[:, a] * offsets_m[:, b] for i, a in enumerate(axes) for b in axes[i:]]
+    return np.stack(cols, axis=-1)
+
+
+def _vector(moments: np.ndarray, axes: tuple) -> np.ndarray:
+    """The first-order moments (P, A) as 3-vectors (P, 3) (zero on the other axes)."""
+    out = np.zeros(moments.shape[:1] + (3,), dtype=moments.dtype)
+    out[:, list(axes)] = moments
+    return out
+
+
+@dataclass(frozen=True)
+class ExactGain:
+    """What the exact gains and bounds read, precomputed once per design; per-slot arrays have a leading N axis.
+
+    centre_m (3,): the array centre p_c; offsets_m (L, 3): o_l = p_l - p_c (l = ix * Lz + iz);
+    element_floor_m (L,): a lower bound on d_l over the admissible region (> 0: no element is admissible);
+    weights (N, L): w_l = sqrt(rho) h_ru,l[n] e^{j theta_l[n]} with the exact UAV-element channel, and
+    weight_max (N,) = max_l |w_l|, which scales the element sums of the jets (section 10.3).
+    """
+
+    region: JammerRegion
+    sqrt_rho: float
+    wavenumber_rad_per_m: float          # kappa = 2 pi / lambda
+    sign: float                          # sigma
+    uav_m: np.ndarray                    # (N, 3)
+    uav_hemisphere_near_m: np.ndarray    # (N,)
+    uav_hemisphere_far_m: np.ndarray     # (N,)
+    centre_m: np.ndarray                 # (3,)
+    offsets_m: np.ndarray                # (L, 3)
+    offset_norm_m: np.ndarray            # (L,) |o_l|
+    offset_powers: np.ndarray            # (L, 4): |o_l|^k, k = 0..3
+    element_floor_m: np.ndarray          # (L,)
+    weights: np.ndarray                  # (N, L) complex
+    weight_max: np.ndarray               # (N,)
+    axes: tuple                          # the coordinates a in which some o_l,a != 0 (x and z for the planar array)
+    weight_moments: np.ndarray           # (N, L, K) complex: w_l m_k(o_l), m = (1, o_a, o_a o_b (a <= b))
+
+    rows_per_pair = 8                    # length-L rows a (slot, box) pair may hold: sizes the chunks
+    shares_boxes = True                  # the per-slot search bounds each box once for all its open slots
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.weights.shape[1])
+
+    @classmethod
+    def from_design(cls, system: System, uav: np.ndarray, theta: np.ndarray) -> "ExactGain":
+        """The model of one design: uav (N, 3) metres (q[1..N]), theta (N, L) rad; the system has an IRS.
+
+        Raises ConfigError when the admissible region reaches an element (there the exact gain is unbounded)."""
+        if system.irs_m is None or system.n_elements == 0:
+            raise ConfigError("scenario.irs: the exact gain bound needs an IRS (without one both models agree)")
+        region = JammerRegion.from_system(system)
+        pos = element_positions(system)
+        centre = pos.mean(axis=0)
+        floor = admissible_floor_m(region, pos)
+        if not np.all(floor > 0.0):
+            raise ConfigError("evaluation.jammer_irs_min_distance_m: the admissible region reaches an IRS element, "
+                              "where the exact jamming gain is unbounded; keep the jammer at least r_min from "
+                              "every element (evaluation.jammer_exclusion = every_element)")
+        sqrt_rho = float(np.sqrt(system.rho))
+        weights = sqrt_rho * np.exp(1j * theta) * exact_irs_channel(uav, system)
+        offsets = pos - centre
+        norm = np.sqrt(np.einsum("lk,lk->l", offsets, offsets))
+        axes = tuple(a for a in range(3) if np.any(offsets[:, a] != 0.0))
+        return cls(
+            region=region,
+            sqrt_rho=sqrt_rho,
+            wavenumber_rad_per_m=2.0 * np.pi / float(system.wavelength_m),
+            sign=cascade_sign(system),
+            uav_m=uav,
+            uav_hemisphere_near_m=region.closest_distance_m(uav),
+            uav_hemisphere_far_m=region.farthest_distance_m(uav),
+            centre_m=centre,
+            offsets_m=offsets,
+            offset_norm_m=norm,
+            offset_powers=np.stack([np.ones_like(norm), norm, norm**2, norm**3], axis=-1),
+            element_floor_m=floor,
+            weights=weights,
+            weight_max=np.max(np.abs(weights), axis=1),
+            axes=axes,
+            weight_moments=weights[:, :, None] * offset_moments(offsets, axes)[None],
+        )
+
+    def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
+        """g_slot[p](x_m[p]), (P,) linear; slot (P,) int, x_m (P, 3) metres."""
+        u_mu, d_mu = unit_and_distance(x_m, self.uav_m[slot])
+        geo = element_geometry(self, x_m)
+        b0 = np.einsum("pl,pl->p", np.take(self.weights, slot, axis=0), geo.e)
+        e0 = np.exp(1j * self.wavenumber_rad_per_m * (d_mu + self.sign * geo.d_c))
+        h = self.sqrt_rho / d_mu + e0 * b0
+        return h.real**2 + h.imag**2
+
+    def box_bounds(self, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray, slots_tiled: bool = False) -> BoxBounds:
+        """Certified bounds on g_slot(x) over each box [lo, hi], and an incumbent (:func:`exact_box_bounds`)."""
+        return exact_box_bounds(self, slot, lo_m, hi_m, slots_tiled)
+
+    def box_bounds_shared(self, lo_m: np.ndarray, hi_m: np.ndarray, active: np.ndarray):
+        """The bounds of the boxes (B, 3) for the slots that are active on each, active (B, N) bool: each box's
+        element geometry once, then its active pairs. Returns (BoxBounds of the P active pairs, box (P,),
+        slot (P,)), the pairs in slot-major order."""
+        slot, box = np.nonzero(active.T)
+        return pair_bounds(self, slot, box, lo_m, hi_m), box, slot
+
+
+@dataclass
+class ElementGeometry:
+    """The elements seen from R points (rows): d_c (R,) and u_c (R, 3) the distance and unit vector from the
+    array centre; d (R, L) the element distances; e (R, L) = e^{j sigma kappa (d_l - d_c)} / d_l."""
+
+    d_c: np.ndarray
+    u_c: np.ndarray
+    d: np.ndarray
+    e: np.ndarray
+
+
+def element_geometry(model: ExactGain, x_m: np.ndarray, out: np.ndarray | None = None) -> ElementGeometry:
+    """:class:`ElementGeometry` at the points x_m (R, 3). d_l^2 = |y|^2 - 2 y.o_l + |o_l|^2 with y = x - p_c, and
+    d_l - d_c = (|o_l|^2 - 2 y.o_l) / (d_l + d_c), so that the small phase differences carry no cancellation.
+    out: an optional (R, L) complex array that receives e."""
+    y = x_m - model.centre_m
+    d_c = np.sqrt(np.einsum("pk,pk->p", y, y))
+    yo2 = 2.0 * (y @ model.offsets_m.T) - model.offset_norm_m**2                     # 2 y.o_l - |o_l|^2
+    d = np.sqrt(np.maximum(d_c[:, None] ** 2 - yo2, 0.0))
+    e = np.empty(d.shape, dtype=complex) if out is None else out
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        yo2 *= (-model.sign * model.wavenumber_rad_per_m)
+        yo2 /= d + d_c[:, None]                                                          # the phase, rad
+        np.multiply(np.cos(yo2), inv, out=e.real)
+        np.multiply(np.sin(yo2), inv, out=e.imag)
+    return ElementGeometry(d_c, y / np.maximum(d_c, 1e-300)[:, None], d, e)
+
+
+@dataclass
+class BoxRows:
+    """What a box contributes whatever the slot (one row per box), section 10.3: the geometry at its centre
+    x0 (R, 3), its half-widths (R, 3) and half-diagonal (R,), the complex element rows (4, R, L)
+    (e, e / d, e / d^2, e c_alpha with c_alpha = -kappa^2 / d^2 - 3 j sigma kappa / d^3 + 3 / d^4), the distance
+    of the box to the array centre (R,), and the element sums of the jets (14, R) (unit weights; a slot's sums
+    are at most these times its largest |w_l|)."""
+
+    x0: np.ndarray
+    half: np.ndarray
+    radius: np.ndarray
+    geometry: ElementGeometry
+    rows: np.ndarray
+    d_c_box: np.ndarray
+    sums: np.ndarray
+
+
+def box_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxRows:
+    """:class:`BoxRows` of the boxes [lo, hi] (R, 3)."""
+    kappa, jsk = model.wavenumber_rad_per_m, 1j * model.sign * model.wavenumber_rad_per_m
+    x0 = 0.5 * (lo_m + hi_m)
+    half = 0.5 * (hi_m - lo_m)
+    radius = np.sqrt(np.einsum("pk,pk->p", half, half))
+    rows = np.empty((4, len(x0), model.n_elements), dtype=complex)
+    geo = element_geometry(model, x0, out=rows[0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_d = 1.0 / geo.d
+    np.multiply(rows[0], inv_d, out=rows[1])
+    np.multiply(rows[1], inv_d, out=rows[2])
+    inv2 = inv_d * inv_d
+    np.multiply(rows[2], (3.0 * inv2 - kappa**2) - (3.0 * jsk) * inv_d, out=rows[3])
+    # element distances over the box (d_l(x0) - R, and the admissible floor) and the jets' element sums
+    d_c_box = box_nearest_m(model.centre_m, lo_m, hi_m)
+    d_box = np.maximum(geo.d - radius[:, None], 0.0)
+    powers = np.empty((11,) + d_box.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(1.0, np.maximum(d_box, model.element_floor_m), out=powers[0])          # 1 / d over admissible x
+        inv = np.divide(1.0, d_box, out=powers[1])                                        # 1 / d over the box
+        np.multiply(inv, inv, out=powers[2])
+        np.multiply(powers[2], inv, out=powers[3])
+        np.multiply(powers[3], inv, out=powers[4])                                        # 1 / d^4
+        mx = np.maximum(inv, 1.0 / d_c_box[:, None])                                      # m_l >= |(d_l - d_c)''|
+        np.multiply(mx, inv, out=powers[5])
+        np.multiply(mx, powers[2], out=powers[6])
+        np.multiply(np.sqrt(inv), inv, out=powers[7])                                     # 1 / d^1.5
+        np.multiply(powers[7], inv, out=powers[8])                                        # 1 / d^2.5
+        np.multiply(powers[8], inv, out=powers[9])                                        # 1 / d^3.5
+        np.multiply(powers[7], mx, out=powers[10])                                        # m_l / d^1.5
+        op = model.offset_powers
+        sums = np.concatenate([powers[:7] @ op[:, 0], powers[7:11] @ op[:, 1], powers[2:4] @ op[:, 2],
+                               powers[8:9] @ op[:, 3]], axis=0)                          # (14, R)
+    return BoxRows(x0, half, radius, geo, rows, d_c_box, np.where(np.isnan(sums), np.inf, sums))
+
+
+# the element sums of BoxRows.sums: (power row, |o|^k) -> index
+(_ADM, _I1, _I2, _I3, _I4, _MI1, _MI2, _O_I15, _O_I25, _O_I35, _O_MI15, _O2_I2, _O2_I3, _O3_I25) = range(14)
+
+
+def _moments(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray):
+    """The weighted element sums of the pairs (slot (P,), box (P,), sorted by slot): B0 = sum_l w_l e_l (P,),
+    M1 = sum_l w_l m_k e_l / d_l and M2 = sum_l w_l m_k e_l / d_l^2 (P, 1 + A), and the alpha moments
+    Ma = sum_l w_l m_k e_l c_alpha,l (P, K). One product per slot over its boxes' rows (gathered), or, when
+    most (box, slot) pairs are wanted, one product over every slot."""
+    n_ax = len(model.axes)
+    n, k = model.weight_moments.shape[0], model.weight_moments.shape[2]
+    cols = (1, 1 + n_ax, 1 + n_ax, k)
+    out = [np.empty((len(slot), c), dtype=complex) for c in cols]
+    if len(slot) >= 0.5 * rows.shape[1] * n:
+        wm = model.weight_moments.transpose(1, 0, 2)                                      # (L, N, K)
+        for i, c in enumerate(cols):
+            full = (rows[i] @ wm[:, :, :c].reshape(wm.shape[0], n * c)).reshape(-1, n, c)  # (R, N, c)
+            out[i][:] = full[box, slot]
+        return out[0][:, 0], out[1], out[2], out[3]
+    cut = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1], True])
+    for a, b in zip(cut[:-1], cut[1:]):
+        wm = model.weight_moments[slot[a]]
+        r = rows[:, box[a:b]] if b - a < rows.shape[1] or np.any(box[a:b] != np.arange(rows.shape[1])) else rows
+        for i, c in enumerate(cols):
+            out[i][a:b] = r[i] @ wm[:, :c]
+    return out[0][:, 0], out[1], out[2], out[3]
+
+
+def _gain_at_rows(model: ExactGain, slot: np.ndarray, row: np.ndarray, x_m: np.ndarray) -> np.ndarray:
+    """g_slot[p] at the points x_m[row[p]] (R, 3): the element geometry once per point, (P,)."""
+    geo = element_geometry(model, x_m)
+    u_mu, d_mu = unit_and_distance(x_m[row], model.uav_m[slot])
+    b0 = np.einsum("pl,pl->p", np.take(model.weights, slot, axis=0), geo.e[row])
+    e0 = np.exp(1j * model.wavenumber_rad_per_m * (d_mu + model.sign * geo.d_c[row]))
+    h = model.sqrt_rho / d_mu + e0 * b0
+    return h.real**2 + h.imag**2
+
+
+def exact_box_bounds(model: ExactGain, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
+                     slots_tiled: bool = False) -> BoxBounds:
+    """Certified bounds on g_slot(x) over each box [lo, hi] (slot (P,) int, lo_m/hi_m (P, 3)), and an incumbent.
+
+    Each distinct box's element geometry is computed once (slots_tiled: the pairs are box-major blocks holding
+    every slot once, slot = tile(arange(N), B)); ub = min(envelope bound, second-order Taylor bound),
+    docs/certified_worst_case.md, section 10.
+    """
+    n = len(model.weights)
+    if slots_tiled:
+        box = np.repeat(np.arange(len(slot) // n), n)
+        lo_r, hi_r = lo_m[::n], hi_m[::n]
+    else:
+        _, first, box = np.unique(np.concatenate([lo_m, hi_m], axis=1), axis=0, return_index=True,
+                                  return_inverse=True)
+        box = box.ravel()
+        lo_r, hi_r = lo_m[first], hi_m[first]
+    order = np.lexsort((box, slot))
+    bb = pair_bounds(model, slot[order], box[order], lo_r, hi_r)
+    back = np.empty_like(order)
+    back[order] = np.arange(len(order))
+    return BoxBounds(*(getattr(bb, f.name)[back] for f in fields(BoxBounds)))
+
+
+def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxBounds:
+    """The bounds of the pairs (slot[p], box[p]) (sorted by slot) over the boxes [lo, hi] (R, 3)."""
+    br = box_rows(model, lo_m, hi_m)
+    b0, m1, m2, ma = _moments(model, br.rows, slot, box)
+    sr, kappa, sigma, axes = model.sqrt_rho, model.wavenumber_rad_per_m, model.sign, model.axes
+    jsk = 1j * sigma * kappa
+    x0, half, radius = br.x0[box], br.half[box], br.radius[box]
+    r2 = radius * radius
+    q = model.uav_m[slot]
+    lo_p, hi_p = lo_m[box], hi_m[box]
+
+    # the direct path
+    u_mu, d_mu = unit_and_distance(x0, q)
+    d_mu_box = box_nearest_m(q, lo_p, hi_p)
+    a_max = sr / np.maximum(np.maximum(d_mu_box, model.uav_hemisphere_near_m[slot]), 1e-300)
+    a_min = sr / np.minimum(box_farthest_m(q, lo_p, hi_p), model.uav_hemisphere_far_m[slot])
+    a0 = sr / d_mu
+    grad_a = -sr * u_mu / d_mu[:, None] ** 2
+    jet_a = inverse_distance_jet(sr, d_mu_box)
+
+    # B, its gradient and its Hessian at x0 (section 10.3)
+    y = x0 - model.centre_m
+    d_c, u_c = br.geometry.d_c[box], br.geometry.u_c[box]
+    s1, t1 = m1[:, 0], _vector(m1[:, 1:], axes)
+    s2, t2 = m2[:, 0], _vector(m2[:, 1:], axes)
+    # grad B = sum_l w_l e_l [j sigma kappa (u_l - u_c) - u_l / d_l], u_l = (y - o_l) / d_l
+    grad_b = jsk * (y * s1[:, None] - t1 - u_c * b0[:, None]) - (y * s2[:, None] - t2)
+    hess_b_norm, hess_b_box = _hessian_b_norms(model, y, u_c, d_c, b0, s1, s2, m1, m2, ma, half)
+
+    # the jets of B over the box: element sums times the slot's largest |w_l| (section 10.3)
+    sums = br.sums[:, box] * model.weight_max[slot]
+    d_c_box = br.d_c_box[box]
+    grad_b_norm = np.sqrt(np.sum(np.abs(grad_b) ** 2, axis=-1))
+    b0_abs = np.abs(b0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rc = 1.0 / np.sqrt(d_c_box)
+        k2, k3 = kappa * kappa, kappa**3
+        jb1 = kappa * rc * sums[_O_I15] + sums[_I2]
+        jb2 = k2 * rc**2 * sums[_O2_I2] + kappa * sums[_MI1] + 2.0 * kappa * rc * sums[_O_I25] + 2.0 * sums[_I3]
+        jb3 = (k3 * rc**3 * sums[_O3_I25] + 3.0 * k2 * rc * sums[_O_MI15]
+               + kappa * (2.0 / SQRT3) * (sums[_I3] + rc**4 * sums[_I1]) + 3.0 * k2 * rc**2 * sums[_O2_I3]
+               + 3.0 * kappa * sums[_MI2] + 6.0 * kappa * rc * sums[_O_I35] + 6.0 * sums[_I4])
+        jb3 = np.where(np.isfinite(jb3), jb3, np.inf)
+        jb2 = np.where(np.isfinite(jb2), np.minimum(jb2, hess_b_norm + jb3 * radius), np.inf)
+        jb1 = np.minimum(jb1, grad_b_norm + hess_b_norm * radius + 0.5 * jb3 * r2)
+        jb1 = np.where(np.isfinite(jb1), jb1, np.inf)
+        # |B(x) - B(x0)| on the box: third-order Taylor with the exact gradient and Hessian at x0
+        dev_b = grad_b_norm * radius + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + jb3 * r2 * radius / 6.0
+        dev_b = np.where(np.isfinite(dev_b), dev_b, np.inf)
+        jb0 = np.minimum(sums[_I1], b0_abs + dev_b)
+    jet_b = Jet(jb0, jb1, jb2)
+
+    # envelope bound over the admissible points: |B| <= F, Re(E B) <= |B0| cos(range) + dev_b (section 10.4)
+    f_max = np.minimum(sums[_ADM], b0_abs + dev_b)
+    grad_s = u_mu + sigma * u_c
+    lin = np.einsum("pk,pk->p", np.abs(grad_s), half)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rem_mu, rem_c = 0.5 * r2 / d_mu_box, 0.5 * r2 / d_c_box
+        dev_hi = lin + rem_mu + (rem_c if sigma > 0 else 0.0)
+        dev_lo = -lin - (rem_c if sigma < 0 else 0.0)
+    smooth = (d_c_box > 0.0) & (d_mu_box > 0.0)
+    path = d_mu + sigma * d_c
+    psi = kappa * path + np.angle(b0)
+    dev_hi, dev_lo = np.where(smooth, dev_hi, 0.0), np.where(smooth, dev_lo, 0.0)
+    cos_max = np.where(smooth, max_cos(psi + kappa * dev_lo, psi + kappa * dev_hi), 1.0)
+    cross = np.minimum(b0_abs * cos_max + dev_b, f_max)
+    a_ext = np.where(cross >= 0.0, a_max, a_min)
+    ub_env = a_max * a_max + f_max * f_max + 2.0 * a_ext * cross
+    scale = (a_max + f_max) ** 2
+
+    # exact gradient at x0 of g = |a + E B|^2 (section 10.5)
+    e0 = np.exp(1j * kappa * path)
+    h0 = a0 + e0 * b0
+    grad_h = grad_a + e0[:, None] * (1j * kappa * b0[:, None] * grad_s + grad_b)
+    g_centre = h0.real**2 + h0.imag**2
+    grad_g = 2.0 * np.real(np.conj(h0)[:, None] * grad_h)
+
+    # jets over the whole box: E = e^{j kappa s}, |s'| <= S1, |s''| <= S2
+    du_mu = unit_deviation(radius, d_mu_box, d_mu)
+    du_c = unit_deviation(radius, d_c_box, d_c)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s1_bound = np.minimum(2.0, np.linalg.norm(grad_s, axis=-1) + du_mu + du_c)
+        s2_bound = 1.0 / d_mu_box + 1.0 / d_c_box
+        jet_e = Jet(np.ones_like(s1_bound), kappa * s1_bound, kappa**2 * s1_bound**2 + kappa * s2_bound)
+        jet_cross = jet_a * jet_e * jet_b
+        jet_g = jet_a * jet_a + jet_b * jet_b + jet_cross + jet_cross
+        hess_g = np.where(np.isfinite(jet_g.d2), jet_g.d2, np.inf)
+        ub_taylor = g_centre + np.einsum("pk,pk->p", np.abs(grad_g), half) + 0.5 * hess_g * r2
+    ub_taylor = np.where(np.isfinite(ub_taylor), ub_taylor, np.inf)
+    ub = np.minimum(ub_env, ub_taylor) + ROUNDING_ALLOWANCE * scale
+
+    # incumbent: the centre where it lies in the region, else its projection onto it (geometry once per box)
+    point_r, ok_r = project_admissible(model.region, br.x0)
+    point, ok = point_r[box], ok_r[box]
+    g_point = np.where(ok, g_centre, -np.inf)
+    moved = ok_r & np.any(point_r != br.x0, axis=1)
+    sel = np.nonzero(moved[box])[0]
+    if len(sel):
+        rows_moved = np.flatnonzero(moved)
+        where = np.empty(len(moved), dtype=np.int64)
+        where[rows_moved] = np.arange(len(rows_moved))
+        g_point[sel] = _gain_at_rows(model, slot[sel], where[box[sel]], point_r[rows_moved])
+    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)
+
+
+def _hessian_b_norms(model: ExactGain, y, u_c, d_c, b0, s1, s2, m1, m2, ma, half):
+    """Two bounds on |Delta^T H_B Delta| from the Hessian of B at the box centres (section 10.3):
+
+        H_B = sum_l w_l e_l [c1_l u_l u_l^T + c2_l (u_l u_c^T + u_c u_l^T) + c3 u_c u_c^T + c4_l I],
+        c1 = -kappa^2 - 3 j sigma kappa / d_l + 3 / d_l^2,  c2 = kappa^2 + j sigma kappa / d_l,
+        c3 = -kappa^2 + j sigma kappa / d_c,  c4 = j sigma kappa (1 / d_l - 1 / d_c) - 1 / d_l^2,
+
+    with u_l = (y - o_l) / d_l, from the moments M1, M2 (P, 1 + A) and Ma = sum_l w_l e_l c1_l m_k / d_l^2 (P, K).
+    Returns (|H_B|_F (P,), sum_ij |H_ij| w_i w_j (P,)), w the box's half-widths (P, 3): the first bounds it per
+    |Delta|^2, the second over the box."""
+    kappa, sigma, axes = model.wavenumber_rad_per_m, model.sign, model.axes
+    jsk = 1j * sigma * kappa
+    n_ax = len(axes)
+    a_vec = _vector(ma[:, 1:1 + n_ax], axes)                                              # sum alpha o
+    beta = kappa**2 * m1 + jsk * m2                                                       # (P, 1 + A): c2 / d
+    v = y * beta[:, :1] - _vector(beta[:, 1:], axes)                                      # sum_l w_l e_l c2_l u_l
+    c3 = (-kappa**2 + jsk / d_c) * b0
+    c4 = jsk * (s1 - b0 / d_c) - s2
+    second = {}
+    k = 1 + n_ax
+    for i, a in enumerate(axes):
+        for b in axes[i:]:
+            second[(a, b)] = ma[:, k]
+            k += 1
+    frob2 = np.zeros(len(y))
+    boxed = np.zeros(len(y))
+    for i in range(3):
+        for j in range(i, 3):
+            h = (ma[:, 0] * y[:, i] * y[:, j] - y[:, i] * a_vec[:, j] - a_vec[:, i] * y[:, j]
+                 + v[:, i] * u_c[:, j] + u_c[:, i] * v[:, j] + c3 * u_c[:, i] * u_c[:, j])
+            if (i, j) in second:
+                h = h + second[(i, j)]
+            if i == j:
+                h = h + c4
+            mag = np.abs(h)
+            twice = 1.0 if i == j else 2.0
+            frob2 += twice * mag * mag
+            boxed += twice * mag * half[:, i] * half[:, j]
+    return np.sqrt(frob2), boxed

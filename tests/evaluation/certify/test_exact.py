@@ -1,0 +1,170 @@
+"""The exact (spherical-wave) gain and its box bound (irs_lib.evaluation.certify.exact): the point gain is the
+channel model's, the bound holds on random boxes of random instances (near the elements, on the exclusion
+spheres, across the hemisphere's base; L = 16 to 100; both cascade conventions) against dense samples refined
+by local maximisation, it tends to the exact gain as the box shrinks, and the Taylor ingredients are right."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from irs_lib.core.errors import ConfigError
+from irs_lib.evaluation.certify.exact import ExactGain, element_geometry
+from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE
+from irs_lib.model.gains import channel_gain
+from irs_lib.model.jammer import JammerRegion
+from tests.conftest import IRS_G, IRS_M
+from tests.evaluation.certify.cases import box_maximum, deployment, element_box, random_box, random_design
+
+CONVENTIONS = ("paper", "physical")
+
+
+def exact_deployment(irs, lx, lz, convention="paper", *extra):
+    """A smoke system under the exact channel model (its region: r_min from every element)."""
+    return deployment(irs, lx, lz, "scenario.channel_model=exact", f"scenario.cascade_convention={convention}", *extra)
+
+
+def _amplitude_scale(model, slot, x):
+    """(a + sum_l |w_l| / d_l)^2 at the points: the scale of the rounding allowance, (P,)."""
+    d_mu = np.linalg.norm(x - model.uav_m[slot], axis=1)
+    geo = element_geometry(model, x)
+    return (model.sqrt_rho / d_mu + np.einsum("pl,pl->p", np.abs(model.weights[slot]), np.abs(geo.e))) ** 2
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_point_gain_matches_the_channel_model(irs, convention, rng):
+    """Within the rounding allowance the bounds carry (ROUNDING_ALLOWANCE of the amplitude sum squared)."""
+    system = exact_deployment(irs, 7, 4, convention)
+    uav, theta, _, _ = random_design(system, rng, 4)
+    model = ExactGain.from_design(system, uav, theta)
+    region = JammerRegion.from_system(system)
+    pts = np.concatenate([region.sample_volume(60, rng), region.sample_exclusion_sphere(60, rng)])
+    slot, x = np.repeat(np.arange(4), len(pts)), np.tile(pts, (4, 1))
+    mine = model.gain(slot, x)
+    ref = channel_gain(system, uav, theta, pts).ravel()
+    assert np.all(np.abs(mine - ref) <= ROUNDING_ALLOWANCE * _amplitude_scale(model, slot, x))
+
+
+def test_tiled_sums_match_the_gathered_ones(rng):
+    """The static search's matrix-product path gives the same bounds and gradient as the per-pair one."""
+    system = exact_deployment(IRS_M, 6, 3)
+    uav, theta, _, _ = random_design(system, rng, 5)
+    model = ExactGain.from_design(system, uav, theta)
+    region = JammerRegion.from_system(system)
+    lo = np.repeat(region.sample_volume(7, rng), 5, axis=0) - 0.05
+    hi = lo + 0.1
+    slot = np.tile(np.arange(5), 7)
+    a = model.box_bounds(slot, lo, hi)
+    b = model.box_bounds(slot, lo, hi, slots_tiled=True)
+    for name in ("ub", "ub_envelope", "ub_taylor", "g_centre", "hess_g"):
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, err_msg=name)
+    np.testing.assert_allclose(b.grad_g, a.grad_g, rtol=1e-10, atol=1e-12 * np.abs(a.grad_g).max())
+
+
+def _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng):
+    """The bound of box [lo, hi] for slot s is at least the largest admissible gain found in it (dense
+    samples refined by local maximisation); False when the box holds no admissible point."""
+    def gain(pts):
+        return channel_gain(system, uav[s:s + 1], theta[s:s + 1], pts)[0]
+
+    found = box_maximum(gain, region, lo, hi, rng, uav[s])
+    if found is None:
+        return False
+    bb = model.box_bounds(np.array([s]), lo[None], hi[None])
+    slack = 1e-12 * bb.ub[0]
+    assert found <= bb.ub[0]
+    assert found <= bb.ub_envelope[0] + slack
+    assert found <= bb.ub_taylor[0] + slack
+    return True
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_box_bounds_hold_on_random_boxes(irs, convention):
+    """Random arrays of L = 16 to 100 elements, random phases and UAV positions; boxes around volume, cap,
+    exclusion-sphere and closest-point samples, boxes around single elements (half inside their balls) and
+    boxes across the hemisphere's base plane."""
+    rng = np.random.default_rng([17, int(irs == IRS_M), CONVENTIONS.index(convention)])
+    checked = 0
+    for _ in range(4):
+        lx, lz = rng.integers(4, 11, 2)
+        system = exact_deployment(irs, lx, lz, convention)
+        region = JammerRegion.from_system(system)
+        uav, theta, _, _ = random_design(system, rng, 3)
+        model = ExactGain.from_design(system, uav, theta)
+        for k in range(15):
+            s = int(rng.integers(3))
+            if k % 3 == 0:
+                lo, hi = element_box(system, rng)
+            elif k % 3 == 1:
+                lo, hi = random_box(region, rng, uav[s])
+            else:
+                lo, hi = random_box(region, rng, uav[s], cut_at_base=False)
+            checked += _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng)
+    assert checked >= 35          # IRS-G lies outside the hemisphere: its element boxes hold no admissible point
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_taylor_ingredients(irs, convention, rng):
+    """The gradient at the centre matches central differences (step 1e-6 m: truncation ~ g''' h^2, rounding
+    ~ 1e-16 g / h, both below 1e-5 of the gradient's scale), and the curvature bound exceeds second
+    differences along random lines in the box."""
+    system = exact_deployment(irs, 10, 10, convention)
+    region = JammerRegion.from_system(system)
+    uav, theta, _, _ = random_design(system, rng, 2)
+    model = ExactGain.from_design(system, uav, theta)
+
+    def g(pts):
+        return channel_gain(system, uav[1:], theta[1:], pts)[0]
+
+    starts = np.concatenate([region.sample_volume(3, rng)[1:], region.sample_exclusion_sphere(2, rng)])
+    for x0 in starts:
+        half = 0.05
+        bb = model.box_bounds(np.array([1]), (x0 - half)[None], (x0 + half)[None])
+        eps = 1e-6
+        fd = [(g((x0 + eps * e)[None])[0] - g((x0 - eps * e)[None])[0]) / (2 * eps) for e in np.eye(3)]
+        np.testing.assert_allclose(bb.grad_g[0], fd, rtol=1e-5, atol=1e-5 * np.abs(fd).max())
+        v = rng.normal(size=(100, 3))
+        v /= np.linalg.norm(v, axis=1, keepdims=True)
+        y = x0 + rng.uniform(-0.9 * half, 0.9 * half, (100, 3))
+        step = 1e-4
+        gl = g(np.concatenate([y - step * v, y, y + step * v])).reshape(3, 100)
+        second = np.abs(gl[0] - 2 * gl[1] + gl[2]) / step**2
+        assert second.max() <= bb.hess_g[0]
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_bound_tends_to_the_gain_as_the_box_shrinks(irs, convention, rng):
+    """ub / g(x) - 1 >= 0, never grows as the box shrinks onto an admissible point (interior, cap, exclusion
+    sphere), and is below 1e-4 at half-width 1e-6 m (first order in the half-width)."""
+    system = exact_deployment(irs, 10, 10, convention)
+    region = JammerRegion.from_system(system)
+    uav, theta, _, _ = random_design(system, rng, 1)
+    model = ExactGain.from_design(system, uav, theta)
+    points = np.concatenate([region.sample_volume(4, rng)[1:], region.sample_cap(2, rng),
+                             region.sample_exclusion_sphere(2, rng)])
+    for x in points:
+        g = channel_gain(system, uav, theta, x[None])[0, 0]
+        excess = []
+        for half in (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
+            ub = model.box_bounds(np.array([0]), (x - half)[None], (x + half)[None]).ub[0]
+            excess.append(ub / g - 1.0)
+        excess = np.array(excess)
+        assert np.all(excess >= 0.0)
+        assert np.all(np.diff(excess) <= 1e-12)
+        assert excess[-1] < 1e-4 and excess[-1] < 1e-2 * excess[0]
+
+
+def test_a_region_that_reaches_an_element_is_refused(rng):
+    """IRS-M's 10 x 10 array with one ball about the reference element only: the far elements are
+    admissible, the exact gain is unbounded there, and the bound refuses naming the setting."""
+    system = replace(deployment(IRS_M, 10, 10), channel_model="exact")
+    assert system.jammer_exclusion == "reference_element"
+    uav, theta, _, _ = random_design(system, rng, 2)
+    with pytest.raises(ConfigError, match="jammer_exclusion"):
+        ExactGain.from_design(system, uav, theta)
