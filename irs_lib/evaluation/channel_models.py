@@ -1,12 +1,11 @@
 """One design evaluated under both IRS channel models: the far-field model of eq. (7)-(8), which the
 designs use, and the exact spherical-wave model (:mod:`irs_lib.model.exact`).
 
-The design (q, p, theta) is fixed; only the evaluator's channel changes (the system's ``channel_model``).
-The branch and bound is derived for the far-field model only, so both models are evaluated by the
-same sampled search (:func:`~irs_lib.evaluation.evaluate.sampled_evaluation`, the same candidate
-positions, seed ``evaluation.seed``): the comparison is like for like, and its worst cases are found,
-not certified (each is an upper bound on the true worst case under its model). The nominal and the
-Monte Carlo rates involve no search. Both are evaluated on one admissible region,
+The design (q, p, theta) and its cascade convention are fixed; only the evaluator's channel changes (the
+system's ``channel_model``). Both models are evaluated by the certified evaluator
+(:func:`~irs_lib.evaluation.evaluate.evaluate`: branch and bound under each model's own bound, the same
+tolerance; the same Monte Carlo positions, seed ``evaluation.seed``): every worst case on either side is
+a bracket of at most ``evaluation.certify_tolerance_bps_hz``. Both are evaluated on one admissible region,
 :func:`comparison_system`'s: the far-field model's region keeps the jammer ``r_min`` from the
 reference element only, and the far elements of the array (up to 2.53 m away for 10 x 10) would be
 admissible jammer positions, where the exact gain has no bound; the comparison's exclusion ball
@@ -26,7 +25,7 @@ import numpy as np
 
 from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.geometry import distance_m
-from irs_lib.evaluation.evaluate import Evaluation, sampled_evaluation
+from irs_lib.evaluation.evaluate import Evaluation, evaluate
 from irs_lib.model.channel_model import CHANNEL_MODEL_NAMES, FarField
 from irs_lib.model.exact import element_positions
 from irs_lib.model.solution import Solution
@@ -49,13 +48,12 @@ def comparison_system(system: System) -> System:
 
 def evaluate_channel_models(solution: Solution, system: System, settings: EvaluationParams,
                             models: tuple[str, ...] = CHANNEL_MODEL_NAMES) -> dict[str, Evaluation]:
-    """The sampled search's results for one design under each channel model, on
-    :func:`comparison_system`'s admissible region (the same candidate positions and seed
-    ``settings.seed`` for every model)."""
+    """The certified evaluation of one design under each channel model (its own cascade convention), on
+    :func:`comparison_system`'s admissible region (the same Monte Carlo positions, seed ``settings.seed``,
+    for every model)."""
     solution.validate(system)
     compared = comparison_system(system)
-    return {m: sampled_evaluation(solution, replace(compared, channel_model=m), settings, settings.seed)
-            for m in models}
+    return {m: evaluate(solution, replace(compared, channel_model=m), settings) for m in models}
 
 
 def compare_rates(evaluations: dict[str, Evaluation], threshold: float = DIFFERENCE_THRESHOLD,

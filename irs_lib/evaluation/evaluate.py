@@ -1,7 +1,8 @@
 """The evaluators: the certified one, the only source of reported rates, and the sampled design-side one.
 
-:func:`evaluate` (reported; no seed for the worst cases) computes from a solution (q, p, theta) and the
-true channel model, each under its own name:
+:func:`evaluate` (reported; no seed for the worst cases) computes from a solution (q, p, theta), under the
+system's channel model (``system.channel_model``: far_field, eq. 7-8, or exact, each element at its own
+distance) and cascade convention (paper or physical), each under its own name:
 
 - ``rate_nominal_bps_hz``: the jammer at the nominal centre;
 - ``rate_per_slot_worst_bps_hz``: for each slot the worst admissible jammer position, found and
@@ -19,11 +20,11 @@ true channel model, each under its own name:
 boundary surface, then a compass refinement) with its own seed: Algorithm 2 accepts or rejects its
 steps on it (``design.acceptance_seed``), so the numbers a design was selected on are never the
 numbers that are reported. The admissible region: docs/admissible_region.md.
-Every gain of the sampled search is computed under the system's channel model, ``system.channel_model``
-(far_field: eq. 7-8; exact: each element at its own distance, :mod:`irs_lib.model.exact`), which the gain
-functions and :func:`jamming_gain_upper_bound` read. The branch and bound
-is derived for the far-field model only: with ``exact`` the reported worst cases come from the
-sampled search (seed ``evaluation.seed``) and are marked ``evaluator: sampled`` (not certified).
+Every gain of either evaluator is computed under the system's channel model and convention, which the gain
+functions, :func:`jamming_gain_upper_bound` and the branch and bound read (its bound for each model:
+docs/certified_worst_case.md, sections 4-5 and 10). A model or convention the branch and bound has no bound
+for is refused (:class:`~irs_lib.core.errors.CertificationError`): no reported rate comes from the sampled
+search.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.units import linear_to_db
-from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case
+from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case, check_certifiable
 from irs_lib.model.channel_model import channel_model_of
 from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
@@ -298,26 +299,17 @@ def _mc_positions(region: JammerRegion, settings: EvaluationParams) -> np.ndarra
     return region.sample_volume(settings.mc_samples, np.random.default_rng([settings.seed, 1]), include_center=False)
 
 
-def certifiable(system: System, settings: EvaluationParams) -> bool:
-    """Whether the branch-and-bound bounds apply: they are derived for the far-field channel with the
-    paper's cascade convention (docs/certified_worst_case.md). The ablations that change either are
-    evaluated by the sampled search instead, and their metrics say ``evaluator: sampled``."""
-    return system.channel_model == "far_field" and system.cascade_convention == "paper"
-
-
 def evaluate(solution: Solution, system: System, settings: EvaluationParams,
              tolerance_bps_hz: float | None = None) -> Evaluation:
-    """All reported rates of one solution: certified worst cases (no seed), nominal and Monte Carlo.
-
-    Outside :func:`certifiable` cases (the exact channel, the physical cascade convention)
-    the worst cases come from the sampled search, seeded by ``settings.seed``, and are not certified.
+    """All reported rates of one solution: certified worst cases (no seed), nominal and Monte Carlo, under the
+    system's channel model and cascade convention (a CertificationError, before any work, where the branch
+    and bound has no bound for them).
 
     tolerance_bps_hz: the bracket each certified worst case must reach (default
     ``settings.certify_tolerance_bps_hz``). Evaluating the same solution twice gives the same numbers.
     """
     solution.validate(system)
-    if not certifiable(system, settings):
-        return sampled_evaluation(solution, system, settings, settings.seed)
+    check_certifiable(system)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)
     tol = certify_settings.tolerance_bps_hz
@@ -360,8 +352,11 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams,
 def slot_worst_case(solution: Solution, system: System, settings: EvaluationParams, slot: int,
                     tolerance_bps_hz: float | None = None) -> dict:
     """The certified worst jammer position of one slot (0-based) with its bracket, as a JSON-ready dict:
-    slot, uav_m, jammer_m, worst rate, certified lower bound, bracket, jamming gain (dB), converged."""
+    slot, uav_m, jammer_m, worst rate, certified lower bound, bracket, jamming gain (dB), converged, and the
+    channel model and cascade convention certified (the design's own; a CertificationError where the
+    branch and bound has no bound for them)."""
     solution.validate(system)
+    check_certifiable(system)
     if not 0 <= slot < system.n_slots:
         raise ConfigError(f"--slot {slot}: must lie in [0, {system.n_slots - 1}] (0-based slot index)")
     certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)
@@ -381,4 +376,6 @@ def slot_worst_case(solution: Solution, system: System, settings: EvaluationPara
         "tolerance_bps_hz": tol,
         "converged": bool(ps.converged),
         "boxes": int(ps.boxes_explored[0]),
+        "channel_model": system.channel_model,
+        "cascade_convention": system.cascade_convention,
     }

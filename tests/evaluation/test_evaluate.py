@@ -3,13 +3,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from irs_lib.core.errors import CertificationError
 from irs_lib.design.baseline import baseline_solution
+from irs_lib.evaluation.certify import CertifySettings, certify_per_slot
+from irs_lib.evaluation.channel_models import evaluate_channel_models
 from irs_lib.evaluation.evaluate import (
     evaluate,
     jamming_gain_upper_bound,
     sampled_evaluation,
+    slot_worst_case,
 )
 from irs_lib.io.atomic import to_json_text
+from irs_lib.model.channel_model import CHANNEL_MODELS, FarField, with_channel_model
 from irs_lib.model.exact import element_positions
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
@@ -18,6 +23,7 @@ from irs_lib.model.solution import Solution
 from tests.conftest import IRS_G, IRS_M, system_for
 
 CASES = [(irs, d) for irs in (IRS_G, IRS_M) for d in (0.0, 20.0)]
+MODELS = [(m, c) for m in ("far_field", "exact") for c in ("paper", "physical")]
 
 
 def _setup(irs, d, *more):
@@ -122,11 +128,14 @@ def test_certified_brackets_are_within_the_tolerance(irs, d):
     assert np.all(reg.admissible(ev.slot_worst_jammer_m)) and reg.admissible(ev.static_worst_jammer_m)
 
 
-def test_independent_searches_never_beat_the_certified_bound():
+@pytest.mark.parametrize("model, convention", MODELS)
+def test_independent_searches_never_beat_the_certified_bound(model, convention):
     """Denser sampled searches with other seeds (the kind that found worse positions than the old
-    evaluator's) land inside the certified bracket: never below the certified lower bound."""
-    params, s, sol = _setup(IRS_M, 20.0)
+    evaluator's, under the physical convention and the exact channel too) land inside the certified
+    bracket: never below the certified lower bound."""
+    params, s, sol = _setup(IRS_M, 20.0, f"scenario.channel_model={model}", f"scenario.cascade_convention={convention}")
     ev = evaluate(sol, s, params.evaluation)
+    assert ev.method == "certified" and ev.certify_converged
     dense = params.evaluation.model_copy(update={"volume_samples": 3000, "surface_samples": 1000,
                                                  "refine_iterations": 30,
                                                  "refine_candidates": 4})
@@ -171,9 +180,11 @@ def test_exact_upper_bound_holds(rng):
 @pytest.mark.parametrize("irs", [IRS_G, IRS_M])
 def test_exact_evaluation_keeps_the_ordering_and_differs(irs):
     params, s, sol = _setup(irs, 20.0)
-    sph = evaluate(sol, replace(s, channel_model="exact"), params.evaluation)
+    sph = evaluate(sol, with_channel_model(s, "exact"), params.evaluation)
     ff = evaluate(sol, s, params.evaluation)
     tol = 1e-12
+    assert sph.method == "certified" and sph.certify_converged
+    assert sph.per_slot_bracket_width_bps_hz <= params.evaluation.certify_tolerance_bps_hz
     assert sph.rate_per_slot_worst_lower_bound_bps_hz <= sph.rate_per_slot_worst_bps_hz + tol
     assert sph.rate_per_slot_worst_bps_hz <= sph.rate_static_worst_bps_hz + tol <= sph.rate_nominal_bps_hz + 2 * tol
     assert np.all(sph.slot_worst_jamming_gain <= sph.slot_jamming_gain_upper_bound * (1 + 1e-12))
@@ -192,3 +203,49 @@ def test_chunked_evaluation_equals_the_unchunked_one(irs, d):
         a, b = getattr(whole, name), getattr(parts, name)
         same = a == b if isinstance(a, (str, bool, int)) else np.array_equal(a, b, equal_nan=True)
         assert same, name
+
+
+@pytest.mark.parametrize("model, convention", MODELS)
+def test_worst_certifies_the_designs_own_model_and_convention(model, convention):
+    """``python -m irs_lib worst`` (slot_worst_case) certifies under the system's channel model and cascade
+    convention: it names them, and its bracket is the per-slot certificate of that slot under them, which the
+    other convention's certificate is not (the paper's convention certified for every design was the bug)."""
+    params, s, sol = _setup(IRS_M, 20.0, "scenario.irs.lx=4", "scenario.irs.lz=4",
+                            f"scenario.channel_model={model}", f"scenario.cascade_convention={convention}")
+    slot = 7
+    out = slot_worst_case(sol, s, params.evaluation, slot)
+    assert (out["channel_model"], out["cascade_convention"]) == (model, convention)
+    assert out["converged"] and out["bracket_bps_hz"] <= params.evaluation.certify_tolerance_bps_hz
+    sl = slice(slot, slot + 1)
+    uav, theta, p = sol.uav_m[sl], sol.theta[sl], sol.p_w[sl]
+    own = certify_per_slot(s, uav, theta, p, signal_gain(s, uav, theta), CertifySettings())
+    assert out["rate_lower_bound_bps_hz"] == float(own.rate_lower_bound_bps_hz[0])
+    # the rate at the reported position, under the design's own channel
+    g0 = signal_gain(s, uav, theta)
+    gm = channel_gain(s, uav, theta, np.array([out["worst_jammer_m"]]))
+    at = slot_rates_bps_hz(p[:, None], g0[:, None], gm, s.jammer_power_w, s.noise_w)[0, 0]
+    assert at == pytest.approx(out["rate_worst_bps_hz"], rel=1e-9)
+    other = replace(s, cascade_convention="physical" if convention == "paper" else "paper")
+    theirs = certify_per_slot(other, uav, theta, p, g0, CertifySettings())
+    assert abs(float(theirs.rate_lower_bound_bps_hz[0]) - out["rate_lower_bound_bps_hz"]) > 2 * out["tolerance_bps_hz"]
+
+
+class _Pattern(FarField):
+    """A third channel model registered without a certified bound (the far field's channel, another name)."""
+
+    name = "pattern"
+
+
+def test_a_model_without_a_bound_is_refused_by_every_entry_point(monkeypatch):
+    """evaluate, slot_worst_case (the CLI's worst) and the channel-model comparison refuse in one line, before
+    any work, a channel model the branch and bound has no bound for; none falls back to the sampled search."""
+    monkeypatch.setitem(CHANNEL_MODELS, _Pattern.name, _Pattern())
+    params, s, sol = _setup(IRS_M, 20.0)
+    third = replace(s, channel_model="pattern")
+    assert signal_gain(third, sol.uav_m, sol.theta).shape == (s.n_slots,)       # the model itself works
+    for call in (lambda: evaluate(sol, third, params.evaluation),
+                 lambda: slot_worst_case(sol, third, params.evaluation, 0),
+                 lambda: evaluate_channel_models(sol, s, params.evaluation, models=("far_field", "pattern"))):
+        with pytest.raises(CertificationError, match="'pattern'") as err:
+            call()
+        assert "\n" not in str(err.value) and "certified" in str(err.value)
