@@ -93,7 +93,8 @@ def cmd_baseline(args) -> int:
 
 def cmd_evaluate(args) -> int:
     sol, params, system = load_solution(args.dir)
-    print(atomic.to_json_text(evaluate(sol, system, params.evaluation, tolerance_bps_hz=args.tolerance).metrics()), end="")
+    ev = evaluate(sol, system, params.evaluation, tolerance_bps_hz=args.tolerance)
+    print(atomic.to_json_text(ev.metrics()), end="")
     return 0
 
 
@@ -123,14 +124,14 @@ def _viewer_url(text: str) -> str:
 
 def cmd_solve(args) -> int:
     params = load_params(args.params, args.overrides)     # validated before any work or output
+    if args.max_memory_gb is not None and (args.spawn or args.connect):     # refused before anything is opened
+        raise ConfigError("--max-memory-gb runs the design in a capped child process, which cannot stream to a "
+                          "viewer: drop --spawn/--connect or the limit (view run.rrd afterwards)")
     live = None
     if args.spawn or args.connect:       # stream to a viewer as Algorithm 2 runs; run.rrd from the same stream
         live = LiveRecording(params, resolve(params), args.connect or DEFAULT_VIEWER_URL,
                              None if args.no_rrd else Path(args.out) / RECORDING_FILE, spawn=args.spawn)
         print(f"streaming to the rerun viewer at {live.url}", file=sys.stderr, flush=True)
-    if args.max_memory_gb is not None and live is not None:
-        raise ConfigError("--max-memory-gb runs the design in a capped child process, which cannot stream to a "
-                          "viewer: drop --spawn/--connect or the limit (view run.rrd afterwards)")
     t0 = time.perf_counter()
     resources = PeakMemory().start().record       # timing.json: the run's peak memory
     try:
@@ -150,7 +151,8 @@ def cmd_solve(args) -> int:
     m = run.metrics()
     print(
         f"{params.name} {m['scheme']}: per-slot worst {m['rate_per_slot_worst_bps_hz']:.4f}, static worst "
-        f"{m['rate_static_worst_bps_hz']:.4f}, nominal {m['rate_nominal_bps_hz']:.4f}, MC mean {m['rate_mc_mean_bps_hz']:.4f} "
+        f"{m['rate_static_worst_bps_hz']:.4f}, nominal {m['rate_nominal_bps_hz']:.4f}, "
+        f"MC mean {m['rate_mc_mean_bps_hz']:.4f} "
         f"bit/s/Hz; {m['ao_iterations']} iterations, {wall:.1f} s, status {m['status']} -> {args.out}"
     )
     warning = validity_warning(run.system, m["far_field_validity"])    # one line: a far-field link in the near field
@@ -188,7 +190,8 @@ def cmd_channel_models(args) -> int:
     atomic.write_text(args.out, table.to_csv(index=False, float_format="%.12g"))
     n = table.attrs
     flagged = table.groupby(["sweep", "point"])["exact_differs"].any() if len(table) else pd.Series(dtype=bool)
-    print(f"channel models: {len(flagged)} designs ({n['computed']} computed, {n['reused']} reused), {int(flagged.sum())} "
+    print(f"channel models: {len(flagged)} designs ({n['computed']} computed, {n['reused']} reused), "
+          f"{int(flagged.sum())} "
           f"differ by more than 5 % in some rate, {time.perf_counter() - t0:.1f} s -> {args.out}")
     return 0
 
@@ -258,7 +261,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="recompute and print a solution's metrics, worst cases certified (JSON)")
     p.add_argument("dir")
     p.add_argument("--tolerance", type=_positive_float, default=None, metavar="T",
-                   help="bracket of the certified worst cases, bit/s/Hz (default: the run's evaluation.certify_tolerance_bps_hz)")
+                   help="bracket of the certified worst cases, bit/s/Hz "
+                        "(default: the run's evaluation.certify_tolerance_bps_hz)")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("worst", help="the certified worst jammer position of one slot, with its bracket (JSON)")
@@ -271,7 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("solve", help="run the design (Algorithm 2 or a benchmark scheme) and write a solution directory")
+    p = sub.add_parser("solve", help="run the design (Algorithm 2 or a benchmark scheme) and write a solution "
+                                     "directory")
     _add_params_args(p)
     p.add_argument("--out", required=True, help="solution directory to write")
     p.add_argument("--no-rrd", action="store_true", help="do not write the rerun recording run.rrd")
@@ -291,10 +296,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params_args(p)
     p.add_argument("--out", required=True, help="directory of the points (one sub-directory each)")
     p.add_argument("--summary", required=True, help="summary CSV to write")
-    p.add_argument("--base", default=None, help="profile that takes the place of the root of the sweep file's extends chain, normally paper.yaml (e.g. params/smoke.yaml)")
+    p.add_argument("--base", default=None, help="profile that takes the place of the root of the sweep file's extends "
+                                                "chain, normally paper.yaml (e.g. params/smoke.yaml)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", default=None,
-                   help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, else local processes")
+                   help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, "
+                        "else local processes")
     p.add_argument("--no-rrd", action="store_true", help="do not write run.rrd recordings")
     p.add_argument("--max-memory-gb", type=_memory_gb, default=None, metavar="GB",
                    help="memory a point may add beyond its worker's own (address space, GiB); a point past it "
@@ -305,9 +312,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write the sweep's metrics for DVC (certified rates per point, the claims it decides)")
     p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser("channel-models", help="every final design of the figure sweeps under the far-field and the spherical-wave channel (CSV)")
+    p = sub.add_parser("channel-models", help="every final design of the figure sweeps under the far-field and the "
+                                              "spherical-wave channel (CSV)")
     p.add_argument("--results", default="results", help="folder of the sweeps' summaries and points")
-    p.add_argument("--sweeps", nargs="+", default=list(CHANNEL_MODEL_SWEEPS), help="sweeps whose designs are re-evaluated")
+    p.add_argument("--sweeps", nargs="+", default=list(CHANNEL_MODEL_SWEEPS),
+                   help="sweeps whose designs are re-evaluated")
     p.add_argument("--cache", default=None, help="per-point cache folder (default: RESULTS/channel_models)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--out", required=True, help="CSV to write (one row per design and rate)")
@@ -325,7 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", help="run directory (written by solve, or a Fig. 2 point)")
     p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed) and print its URL")
     p.add_argument("--web-port", type=int, default=WEB_VIEWER_PORT, help="HTTP port of the web viewer (with --web)")
-    p.add_argument("--grpc-port", type=int, default=GRPC_PORT, help="port of the gRPC server the web viewer reads from (with --web)")
+    p.add_argument("--grpc-port", type=int, default=GRPC_PORT,
+                   help="port of the gRPC server the web viewer reads from (with --web)")
     p.add_argument("--bind", default=VIEWER_BIND, metavar="ADDR",
                    help=f"address the viewer's servers listen on (default {VIEWER_BIND}, this machine only; "
                         "0.0.0.0 for every interface)")

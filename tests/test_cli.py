@@ -89,7 +89,8 @@ def test_view_command_lines(tmp_path, monkeypatch, capsys):
     assert cli.web_viewer_url(9100, 9200) == "http://localhost:9100/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9200%2Fproxy"
     # the command runs exactly that command line (here recorded instead of launched)
     launched = []
-    monkeypatch.setattr(cli.subprocess, "run", lambda argv: launched.append(argv) or subprocess.CompletedProcess(argv, 0))
+    monkeypatch.setattr(cli.subprocess, "run",
+                        lambda argv: launched.append(argv) or subprocess.CompletedProcess(argv, 0))
     assert cli.main(["view", str(tmp_path), "--web", "--web-port", "9100", "--grpc-port", "9200"]) == 0
     assert launched == [web]
     assert cli.web_viewer_url(9100, 9200, "127.0.0.1") in capsys.readouterr().out
@@ -153,3 +154,8 @@ def test_solve_past_its_memory_limit_exits_2_naming_the_run_and_writes_nothing(t
     assert not out.exists()
     r = _run("solve", str(PARAMS / "smoke.yaml"), "--out", str(out), "--quiet", "--max-memory-gb", "0")
     assert r.returncode == 2 and "--max-memory-gb" in r.stderr and "positive" in r.stderr
+    # with a viewer address too: refused before the viewer is asked or run.rrd's temporary file opened
+    r = _run("solve", str(PARAMS / "smoke.yaml"), "--out", str(out), "--quiet", "--max-memory-gb", "1",
+             "--connect", "rerun+http://127.0.0.1:9/proxy")
+    assert r.returncode == 2 and "--max-memory-gb" in r.stderr and "streaming" not in r.stderr, r.stderr
+    assert not out.exists()
