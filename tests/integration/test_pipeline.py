@@ -5,14 +5,17 @@ Runs every stage (sweeps, notebooks, report), then checks: every output exists; 
 that then has nothing to run; damaged point files are found by name and recomputed; changing one
 sweep value reruns only that figure's stages and the ablations that extend it (and only their new
 points); the ablations run end to end; the report is a working web
-page (headless Chromium: every figure loaded, every link resolves).
+page (headless Chromium: every figure loaded, every link resolves, every anchor of the table of contents
+and every claim's anchor scrolls its element into view, and at a 1400 px window the page is no wider
+than the window).
 """
 
+import json
 import os
 import re
 import shutil
 import subprocess
-from html import escape
+from html import escape, unescape
 from pathlib import Path
 
 import nbformat
@@ -53,7 +56,7 @@ def test_every_output_exists(repo):
     for name in ["fig2", "fig3", "fig4", "robustness", "channel_models"] + ABLATION_SWEEPS:
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
-        for ext in ("png", "pdf"):
+        for ext in ("png", "pdf", "svg"):
             assert (dst / "reports" / "figures" / f"{fig}.{ext}").stat().st_size > 1000
         assert (dst / "reports" / "notebooks" / f"{fig}.ipynb").is_file()
     assert (dst / "reports" / "report.html").stat().st_size > 10000
@@ -177,37 +180,93 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     assert m and int(m.group(2)) == 4 and int(m.group(3)) == int(m.group(1)) - 4, log
 
 
+# Runs in the report once it has loaded: counts the images that did not load; then, for every anchor of the
+# table of contents and every claim's row, scrolls to the top, navigates to the anchor and records where its
+# element lies in the window (and whether the page is scrolled to its end); and the page's width against the
+# window's. The result goes into <pre id="probe">.
+PROBE = """<script>window.addEventListener('load', function () {
+  var im = document.images, bad = 0;
+  for (var i = 0; i < im.length; i++) { if (!im[i].complete || im[i].naturalWidth === 0) bad++; }
+  var targets = [];
+  document.querySelectorAll('nav#toc a[href^="#"]').forEach(function (a) {
+    targets.push(['toc', a.getAttribute('href').slice(1)]); });
+  document.querySelectorAll('tr[id^="claim-"]').forEach(function (tr) { targets.push(['claim', tr.id]); });
+  var anchors = targets.map(function (t) {
+    window.scrollTo(0, 0);
+    location.hash = '#' + t[1];
+    var el = document.getElementById(t[1]), r = el ? el.getBoundingClientRect() : null;
+    var end = window.scrollY + window.innerHeight >= document.documentElement.scrollHeight - 1;
+    return {kind: t[0], id: t[1], found: !!el, top: r ? r.top : null, bottom: r ? r.bottom : null, at_end: end};
+  });
+  var out = {images: im.length, broken: bad, scrollWidth: document.documentElement.scrollWidth,
+             innerWidth: window.innerWidth, innerHeight: window.innerHeight, anchors: anchors};
+  var pre = document.createElement('pre'); pre.id = 'probe'; pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});</script>"""
+
+
+def _chromium_flags(profile: Path) -> list[str]:
+    return ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            f"--user-data-dir={profile}"]
+
+
 def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:
         pytest.skip("chromium is not installed (.ci/run installs it)")
     dst, _ = repo
-    html = (dst / "reports" / "report.html").read_text()
-    probe = ("<script>window.addEventListener('load',function(){var im=document.images,bad=0;"
-             "for(var i=0;i<im.length;i++){if(!im[i].complete||im[i].naturalWidth===0)bad++;}"
-             "document.title='IMAGES '+im.length+' BROKEN '+bad;});</script>")
+    reports = dst / "reports"
+    html = (reports / "report.html").read_text()
     page = tmp_path / "probe.html"
-    page.write_text(html.replace("</body>", probe + "</body>"))
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([chromium, *flags, "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
-                         capture_output=True, text=True, timeout=120).stdout
-    m = re.search(r"IMAGES (\d+) BROKEN (\d+)", dom)
+    page.write_text(html.replace("</body>", PROBE + "</body>"))
+    flags = _chromium_flags(tmp_path / "profile")
+    dom = subprocess.run([chromium, *flags, "--window-size=1400,2000", "--virtual-time-budget=5000", "--dump-dom",
+                          page.as_uri()], capture_output=True, text=True, timeout=120).stdout
+    m = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
     assert m, dom[:500]
-    assert int(m.group(1)) == len(FIGS) and int(m.group(2)) == 0
-    # every link of the report resolves to a file that the browser opens
-    links = re.findall(r'href="([^"#]+)"', html)
+    probe = json.loads(unescape(m.group(1)))
+    # every figure is an SVG that loaded
+    assert probe["images"] == len(FIGS) and probe["broken"] == 0
+    assert html.count('src="data:image/svg+xml;base64,') == len(FIGS)
+    # at a 1400 px window the page is not wider than the window (wide tables scroll in their own box)
+    assert probe["innerWidth"] == 1400 and probe["scrollWidth"] <= probe["innerWidth"], probe
+    # every anchor of the contents and every claim's anchor: its element exists and is in view after the jump
+    # from the top of the page (the contents list every claim, figure and section)
+    claims = {f"claim-{c}" for c in ("2a", "2b", "2c", "2d", "2e", "2f", "3a", "3b", "3c", "3d", "3e", "4a", "4b",
+                                      "4c", "4d")}
+    toc = {a["id"] for a in probe["anchors"] if a["kind"] == "toc"}
+    assert claims | {f"figure-{f}" for f in FIGS} | {"section-claims", "section-figures", "section-runs"} <= toc
+    assert {a["id"] for a in probe["anchors"] if a["kind"] == "claim"} == claims
+    for a in probe["anchors"]:
+        assert a["found"], a
+        assert 0 <= a["top"] < probe["innerHeight"] and a["bottom"] > 0, a
+        assert a["top"] < 50 or a["at_end"], a     # at the top of the window, unless the page ends first
+    # every link of the report resolves to a file that the browser opens (a summary CSV, which a browser
+    # downloads, holds the point named on the line the report gives)
+    links = sorted(set(re.findall(r'href="([^"#]+)"', html)))
     assert len(links) >= len(FIGS)
+    assert any(h.endswith("/metrics.json") for h in links) and any(h.endswith(".pdf") for h in links)
     for href in links:
-        target = (dst / "reports" / href).resolve()
+        target = (reports / href).resolve()
         assert target.is_file(), href
+        if target.suffix == ".csv":
+            pd.read_csv(target)
+            continue
         shown = subprocess.run([chromium, *flags, "--dump-dom", target.as_uri()], capture_output=True, text=True,
                                timeout=120).stdout
         assert len(shown) > 100, href
+    rows = re.findall(r'<tr id="claim-.*?</tr>(?=<tr id="claim-|</tbody></table></div>)', html, re.S)
+    assert len(rows) == len(claims)
+    for row in rows:            # every claim links its deciding points and names their lines in the summary
+        m = re.search(r'href="([^"]+\.csv)">[^<]+</a> lines? ([\d, ]+)', row)
+        assert m, row[:200]
+        lines = (reports / m.group(1)).read_text().splitlines()
+        points = re.findall(r'/([^/"]+)/metrics\.json"', row)
+        assert [lines[int(n) - 1].split(",")[0] for n in m.group(2).split(", ")] == points, row[:200]
     shot = tmp_path / "shot.png"
     subprocess.run([chromium, *flags, "--window-size=1200,3000", f"--screenshot={shot}",
-                    (dst / "reports" / "report.html").as_uri()],
+                    (reports / "report.html").as_uri()],
                    capture_output=True, timeout=120)
     img = imread(shot)
     assert img.shape[0] > 1000 and img[..., :3].std() > 0.05     # not a blank page
@@ -224,8 +283,8 @@ def test_report_verdicts_are_computed_from_the_results(repo, tmp_path):
     df.loc[sel, "rate_per_slot_worst_bps_hz"] = 99.0
     df.to_csv(res / "fig3.csv", index=False)
     after = build_report(res, dst / "reports" / "figures", dst / "params", dst / "DEVIATIONS.md")
-    row = re.search(r"<td>3e</td>.*?</tr>", after, re.S).group(0)
-    assert "does not hold" in row
+    verdict = re.search(r'<tr id="claim-3e">.*?<td class="verdict"[^>]*>([^<]*)</td>', after, re.S).group(1)
+    assert verdict == "does not hold"
     assert before != after
 
 
