@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import irs_lib.cli as cli
 from irs_lib.io.atomic import write_npz
@@ -19,6 +20,7 @@ def _run(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "irs_lib", *args], capture_output=True, text=True, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_baseline_evaluate_check(tmp_path):
     out = tmp_path / "bl"
     r = _run("baseline", str(PARAMS / "smoke.yaml"), "--out", str(out))
@@ -38,6 +40,7 @@ def test_baseline_evaluate_check(tmp_path):
     assert r.returncode == 1 and "p_max" in r.stdout and "mean p" in r.stdout
 
 
+@pytest.mark.slow
 def test_bad_parameter_exits_2_without_traceback_and_writes_nothing(tmp_path):
     out = tmp_path / "never"
     r = _run("baseline", str(PARAMS / "smoke.yaml"), "--set", "scenario.jammer_radius_m=-3", "--out", str(out))
@@ -46,6 +49,7 @@ def test_bad_parameter_exits_2_without_traceback_and_writes_nothing(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_evaluate_with_a_tolerance_and_worst_of_one_slot(tmp_path):
     out = tmp_path / "bl"
     assert _run("baseline", str(PARAMS / "smoke.yaml"), "--out", str(out)).returncode == 0
@@ -144,6 +148,7 @@ def test_the_web_viewer_listens_on_loopback_only(tmp_path):
     assert f"http://127.0.0.1:{ports[0]}/" in proc.stdout.read()
 
 
+@pytest.mark.slow
 def test_solve_past_its_memory_limit_exits_2_naming_the_run_and_writes_nothing(tmp_path):
     """0.01 GB beyond a fresh process's own: the smoke design needs 30 to 50 MB more (measured)."""
     out = tmp_path / "capped"

@@ -39,6 +39,7 @@ def test_notebooks_papermill_and_make_name_one_kernel():
     assert re.search(rf"^KERNEL := {re.escape(name)}$", (ROOT / "Makefile").read_text(), re.M)
 
 
+@pytest.mark.slow
 def test_jupyter_lab_runs_from_the_environment():
     r = jupyter("lab", "--version")
     assert r.returncode == 0, r.stderr

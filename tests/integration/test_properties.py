@@ -1,6 +1,7 @@
 """Property-based tests of the model and the evaluator over random geometries and powers."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -16,6 +17,7 @@ SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, suppress_h
 
 
 @SETTINGS
+@pytest.mark.slow
 @given(gx=coord, gy=coord, jx=coord, jy=coord, ix=coord, iy=coord, iz=st.floats(0, 30), radius=st.floats(0, 40),
        pm_dbm=st.floats(-80, 50), p_dbm=st.floats(-20, 31), lx=st.integers(1, 4), lz=st.integers(1, 4))
 def test_evaluator_is_finite_ordered_and_bounded(gx, gy, jx, jy, ix, iy, iz, radius, pm_dbm, p_dbm, lx, lz):

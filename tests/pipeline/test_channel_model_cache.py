@@ -49,6 +49,7 @@ def test_channel_models_of_a_saved_design(tmp_path):
         assert r["exact_differs"] == (abs(r["exact_relative_difference"]) > 0.05)
 
 
+@pytest.mark.slow
 def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(tmp_path):
     """IRS-M lies inside the hemisphere: the far-field region admits positions on the far elements,
     the comparison region none within r_min of any element; its certified worst cases and Monte Carlo
@@ -68,6 +69,7 @@ def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(t
     assert not np.isnan(rows["rate_nominal_bps_hz"]["far_field_certified"])
 
 
+@pytest.mark.slow
 def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path, monkeypatch):
     res = tmp_path / "results"
     sps = {"irs_g": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20"),

@@ -29,6 +29,7 @@ def test_per_slot_agrees_with_brute_force(small_case):
     assert np.all(cert.gain_upper_bound >= cert.worst_gain)
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_chunk_size(small_case):
     system, design, _, rates = small_case
     a = certify_per_slot(system, *design)

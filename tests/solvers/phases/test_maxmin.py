@@ -87,6 +87,7 @@ def test_matches_or_beats_the_per_slot_reference_in_line_of_sight(irs):
     assert np.all(fast.worst_sinr >= fast.start_worst_sinr)
 
 
+@pytest.mark.slow
 def test_matches_the_per_slot_reference_on_iid_channels_with_its_starts():
     # (P2-mm) has local maxima here; with the same 4 extra starts the two methods can still end in
     # different ones (the largest loss seen in 72 slots was 1.8e-3 bit/s/Hz), so the per-slot
@@ -192,6 +193,7 @@ def test_factored_and_dense_jammer_vectors_give_the_same_design():
 
 # -- the certificate -------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_never_exceeds_the_max_min_sdr_bound():
     rng = np.random.default_rng(26)
     (a_los, b_los), (a_iid, b_iid) = los_instance(rng, 2, 2, n_samples=30), rayleigh_instance(rng, 2, 6, 20)
