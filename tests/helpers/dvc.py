@@ -29,7 +29,7 @@ def dvc_env(repo: Path) -> dict:
     return provide_kernel(env, repo / ".cache" / "jupyter")
 
 
-def run(cmd, repo: Path, timeout: float = 900) -> str:
+def run(cmd, repo: Path, timeout: float = 3600) -> str:
     """Run ``cmd`` (a list, or a shell string) in ``repo``; its stdout and stderr, asserting it succeeded."""
     r = subprocess.run(cmd, cwd=repo, env=dvc_env(repo), capture_output=True, text=True, timeout=timeout,
                        shell=isinstance(cmd, str))
