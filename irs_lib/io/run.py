@@ -10,7 +10,12 @@ resident memory: these are not reproducible) and, written last, ``metrics.json``
 The recording is written in a temporary directory first and copied into place by the atomic writer:
 rerun's own file writer, meeting a full disk, raised in one try and hung in the next (measured on a
 300 kB tmpfs), while the atomic writer removes its temporary and names the file
-(:class:`~irs_lib.core.errors.DiskFullError`).
+(:class:`~irs_lib.core.errors.DiskFullError`). rerun-sdk 0.41 keeps the threads of a dropped recording
+stream until it sweeps its orphaned recordings (``rr.init`` does, for the same reason): measured, 4
+threads and 1.6 MB of resident memory more per recording in a process that writes many (a sweep's
+worker, the soak). write_run runs that sweep after each recording, which reclaims the recording's own
+stream; the blueprint's in-memory stream still keeps its 2 threads (1.1 MB per recording, measured:
+about 50 MB and 100 threads for a worker that writes 50 points; docs/cluster.md).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
+import rerun as rr
 
 from irs_lib.design.schemes import SchemeRun
 from irs_lib.io import atomic
@@ -47,6 +53,7 @@ def write_run(out_dir: str | Path, run: SchemeRun, wall_s: float, rrd: bool = Tr
     if rrd:
         with tempfile.TemporaryDirectory(prefix="irs_lib-rrd-") as tmp:
             atomic.write_bytes(out / RECORDING_FILE, record_run(Path(tmp) / RECORDING_FILE, run).read_bytes())
+        rr.bindings.flush_and_cleanup_orphaned_recordings()     # else the recording's threads stay (see above)
     timing = {"wall_s": wall_s, "sdr_check_s": run.result.time_sdr_check_s,
               "per_iteration": hist[["iteration"] + time_columns].to_dict("records")}
     if resources is not None:

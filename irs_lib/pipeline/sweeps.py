@@ -196,18 +196,23 @@ def _record_failure(out: Path, attempt: int, reason: str, trace: str, peak_gb: f
 
 
 def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
-              max_memory_gb: float | None = None) -> PointResult:
+              max_memory_gb: float | None = None, fingerprints: tuple[str, str] | None = None) -> PointResult:
     """Design, evaluate and write one point (its row, attempt and peak memory: :class:`PointResult`).
 
     A failure of the point is recorded (failure.json, status ``failed``) and returned, never raised; so
-    is a point that needs more than ``max_memory_gb`` GiB (:func:`irs_lib.pipeline.resources.memory_limit`)
-    and one whose workers died in MAX_ATTEMPTS attempts. A full disk is not the point's failure: its
-    partial files are removed and DiskFullError stops the sweep."""
+    is a point that needs more than ``max_memory_gb`` GiB (:func:`irs_lib.pipeline.resources.memory_limit`),
+    one whose workers died in MAX_ATTEMPTS attempts, and one on a worker whose code or environment
+    fingerprint differs from ``fingerprints`` (the sweep's own: its key says they computed it). A full
+    disk is not the point's failure: its partial files are removed and DiskFullError stops the sweep."""
     threadpool_limits(1)
 
     out = Path(out_dir)
     try:
         attempt = _start_attempt(out)
+        if fingerprints is not None and (code_fingerprint(), environment_fingerprint()) != tuple(fingerprints):
+            return _record_failure(out, attempt, f"EnvironmentMismatch: the worker computing {out.name} runs "
+                                   "other code or another environment.lock than the sweep (their fingerprints "
+                                   "differ); start every worker from the same checkout and .venv", "", None)
         if attempt > MAX_ATTEMPTS:
             cap = "" if max_memory_gb is None else (f"; under --max-memory-gb {max_memory_gb:g} a library that "
                                                      "cannot allocate may abort its process")
@@ -274,7 +279,7 @@ def _lost_point(out: Path, reason: str) -> PointResult:
 
 
 def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb: float | None,
-             workers: int | None, scheduler: str | None, bar) -> dict[str, PointResult]:
+             workers: int | None, scheduler: str | None, bar, fingerprints: tuple[str, str]) -> dict[str, PointResult]:
     """Run every point of ``todo`` on the executor; returns their results by point id.
 
     A local worker process that dies (SIGKILL, the kernel's OOM killer, a native abort under a memory
@@ -288,8 +293,8 @@ def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb:
         ex, submit, result = make_executor(workers, scheduler)
         cancel, futs = True, {}
         try:
-            futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb)
-                    for p, key in pending}
+            futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb,
+                                       fingerprints) for p, key in pending}
             for pid, fut in futs.items():
                 try:
                     done[pid] = result(fut)
@@ -371,7 +376,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
                 else:
                     with tqdm(total=len(todo), desc=f"sweep {params.name}", leave=False,
                               disable=None if progress else True) as bar:
-                        results = _compute(todo, out, rrd, max_memory_gb, workers, scheduler, bar)
+                        results = _compute(todo, out, rrd, max_memory_gb, workers, scheduler, bar, (fp, env))
             except (DiskFullError, ClusterError) as exc:
                 complete = sum(_cached_row(out / p.point_id, point_key(p, fp, env))[0] is not None for p in points)
                 raise type(exc)(f"{exc}; {complete} of {len(points)} points are complete and kept in {out}, "

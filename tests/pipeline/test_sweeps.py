@@ -64,6 +64,7 @@ def _tiny(tmp_path, pm_values):
     return load_params(f, ["design.max_ao_iterations=2"])
 
 
+@pytest.mark.slow
 def test_reuse_recomputes_only_new_points(tmp_path):
     out = tmp_path / "pts"
     first = run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=2, rrd=False, progress=False)
@@ -136,6 +137,7 @@ def test_a_changed_environment_invalidates_every_point(tmp_path):
     assert keys_a == [point_key(p, fp, "lock-a") for p in sweep_points(params)]
 
 
+@pytest.mark.slow
 def test_reuse_checks_the_recorded_file_hashes(tmp_path):
     out = tmp_path / "pts"
     run_sweep(_tiny(tmp_path, "[30.0]"), out, workers=1, rrd=False, progress=False)
@@ -154,6 +156,7 @@ def test_reuse_checks_the_recorded_file_hashes(tmp_path):
     assert damaged_files(point) == []
 
 
+@pytest.mark.slow
 def test_min_distance_reevaluation_recomputes_only_where_the_region_changes(tmp_path, monkeypatch):
     """IRS-G lies 70 m from the hemisphere and w/o IRS has no ball: their rows are the points' own
     certified metrics; IRS-M's region shrinks with the exclusion radius, so its worst case falls."""
@@ -232,3 +235,14 @@ def test_memory_limit_turns_an_allocation_past_it_into_a_memory_error_and_is_lif
     assert r.returncode == 0, r.stderr[-2000:]
     got = json.loads(r.stdout)
     assert got["after"] == float(2**26) and "2.00 GiB" in got["capped"], got
+
+
+def test_a_worker_with_other_code_or_environment_fails_the_point_by_name(tmp_path):
+    """The key says which code and environment computed a point: a worker whose fingerprints differ from
+    the sweep's records a failure instead of a result filed under the wrong key."""
+    p = sweep_points(_tiny(tmp_path, "[30.0]"))[0]
+    fp = code_fingerprint()
+    r = sweeps.run_point(p.params, str(tmp_path / p.point_id), point_key(p, fp), False, None, (fp, "another lock"))
+    assert r.row["status"] == "failed" and r.row["failure"].startswith(f"EnvironmentMismatch: the worker computing "
+                                                                       f"{p.point_id} runs other code")
+    assert not (tmp_path / p.point_id / "key.json").exists()
