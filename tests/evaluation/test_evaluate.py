@@ -128,6 +128,7 @@ def test_certified_brackets_are_within_the_tolerance(irs, d):
     assert np.all(reg.admissible(ev.slot_worst_jammer_m)) and reg.admissible(ev.static_worst_jammer_m)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model, convention", MODELS)
 def test_independent_searches_never_beat_the_certified_bound(model, convention):
     """Denser sampled searches with other seeds (the kind that found worse positions than the old

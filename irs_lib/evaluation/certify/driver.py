@@ -86,6 +86,9 @@ class Search(Protocol):
     box's admissible point to the incumbent. is_open(key, score) -> (B,) bool: the box may still
     improve on its key's incumbent by more than the tolerance. settle(settled (K,), key, score): folds
     the scores of settled (or unresolved) boxes into their keys' settled value, in place.
+    priority(key, score) -> (B,): how promising an open box is (larger: split sooner); the boxes bounded
+    together are pushed in that order, so that within the depth-first order the most promising is split
+    first and the incumbents improve early.
     """
 
     region: JammerRegion
@@ -99,6 +102,8 @@ class Search(Protocol):
     def is_open(self, key: np.ndarray, score: np.ndarray) -> np.ndarray: ...
 
     def settle(self, settled: np.ndarray, key: np.ndarray, score: np.ndarray) -> None: ...
+
+    def priority(self, key: np.ndarray, score: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass
@@ -134,7 +139,9 @@ def branch_and_bound(search: Search, max_depth: int) -> SearchState:
             np.add.at(state.boxes, k, 1)
             live = search.is_open(k, score)
             search.settle(state.settled, k[~live], score[~live])
-            state.stack.push(b_lo[live], b_hi[live], k[live], score[live], dp[live])
+            order = np.argsort(search.priority(k[live], score[live]), kind="stable")   # the most promising on top
+            state.stack.push(b_lo[live][order], b_hi[live][order], k[live][order], score[live][order],
+                             dp[live][order])
 
     lo0, hi0 = initial_boxes(search.region)
     keys = np.arange(search.n_keys)
@@ -194,9 +201,11 @@ def branch_and_bound_shared(search: SharedSearch, max_depth: int) -> SearchState
             done = act & ~live
             box_i, key_i = np.nonzero(done)
             search.settle(state.settled, key_i, score[box_i, key_i])
-            keep = np.any(live, axis=1)
-            stored = np.where(live, score, np.nan)[keep]
-            state.stack.push(b_lo[keep], b_hi[keep], live[keep].sum(axis=1), stored, dp[keep])
+            keep = np.flatnonzero(np.any(live, axis=1))
+            prio = np.where(live[keep], search.priority(keys[None, :], score[keep]), -np.inf).max(axis=1)
+            keep = keep[np.argsort(prio, kind="stable")]                                  # the most promising on top
+            state.stack.push(b_lo[keep], b_hi[keep], live[keep].sum(axis=1), np.where(live, score, np.nan)[keep],
+                             dp[keep])
 
     lo0, hi0 = initial_boxes(search.region)
     bound_and_push(lo0, hi0, np.ones((len(lo0), n_keys), dtype=bool), np.zeros(len(lo0), dtype=np.int32))

@@ -77,6 +77,7 @@ class ExactGain:
     weight_max: np.ndarray               # (N,)
     axes: tuple                          # the coordinates a in which some o_l,a != 0 (x and z for the planar array)
     weight_moments: np.ndarray           # (N, L, K) complex: w_l m_k(o_l), m = (1, o_a, o_a o_b (a <= b))
+    moment_columns: tuple                # the first 1, 1 + A, 1 + A and K moments of every slot, (L, N c) each
 
     rows_per_pair = 8                    # length-L rows a (slot, box) pair may hold: sizes the chunks
     shares_boxes = True                  # the per-slot search bounds each box once for all its open slots
@@ -105,6 +106,7 @@ class ExactGain:
         offsets = pos - centre
         norm = np.sqrt(np.einsum("lk,lk->l", offsets, offsets))
         axes = tuple(a for a in range(3) if np.any(offsets[:, a] != 0.0))
+        moments = weights[:, :, None] * offset_moments(offsets, axes)[None]              # (N, L, K)
         return cls(
             region=region,
             sqrt_rho=sqrt_rho,
@@ -121,7 +123,9 @@ class ExactGain:
             weights=weights,
             weight_max=np.max(np.abs(weights), axis=1),
             axes=axes,
-            weight_moments=weights[:, :, None] * offset_moments(offsets, axes)[None],
+            weight_moments=moments,
+            moment_columns=tuple(np.ascontiguousarray(moments[:, :, :c].transpose(1, 0, 2).reshape(len(pos), -1))
+                                 for c in (1, 1 + len(axes), 1 + len(axes), moments.shape[2])),
         )
 
     def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
@@ -232,20 +236,20 @@ def box_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxRows:
 (_ADM, _I1, _I2, _I3, _I4, _MI1, _MI2, _O_I15, _O_I25, _O_I35, _O_MI15, _O2_I2, _O2_I3, _O3_I25) = range(14)
 
 
-def _moments(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray):
+def _moments(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray, tiled: bool = False):
     """The weighted element sums of the pairs (slot (P,), box (P,), sorted by slot): B0 = sum_l w_l e_l (P,),
     M1 = sum_l w_l m_k e_l / d_l and M2 = sum_l w_l m_k e_l / d_l^2 (P, 1 + A), and the alpha moments
     Ma = sum_l w_l m_k e_l c_alpha,l (P, K). One product per slot over its boxes' rows (gathered), or, when
-    most (box, slot) pairs are wanted, one product over every slot."""
+    most (box, slot) pairs are wanted, one product over every slot (tiled: the pairs are every (box, slot) in
+    box-major order)."""
     n_ax = len(model.axes)
     n, k = model.weight_moments.shape[0], model.weight_moments.shape[2]
     cols = (1, 1 + n_ax, 1 + n_ax, k)
     out = [np.empty((len(slot), c), dtype=complex) for c in cols]
-    if len(slot) >= 0.5 * rows.shape[1] * n:
-        wm = model.weight_moments.transpose(1, 0, 2)                                      # (L, N, K)
+    if tiled or len(slot) >= 0.5 * rows.shape[1] * n:
         for i, c in enumerate(cols):
-            full = (rows[i] @ wm[:, :, :c].reshape(wm.shape[0], n * c)).reshape(-1, n, c)  # (R, N, c)
-            out[i][:] = full[box, slot]
+            full = rows[i] @ model.moment_columns[i]                                      # (R, N c)
+            out[i] = full.reshape(-1, c) if tiled else full.reshape(-1, n, c)[box, slot]
         return out[0][:, 0], out[1], out[2], out[3]
     cut = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1], True])
     for a, b in zip(cut[:-1], cut[1:]):
@@ -276,13 +280,10 @@ def exact_box_bounds(model: ExactGain, slot: np.ndarray, lo_m: np.ndarray, hi_m:
     """
     n = len(model.weights)
     if slots_tiled:
-        box = np.repeat(np.arange(len(slot) // n), n)
-        lo_r, hi_r = lo_m[::n], hi_m[::n]
-    else:
-        _, first, box = np.unique(np.concatenate([lo_m, hi_m], axis=1), axis=0, return_index=True,
-                                  return_inverse=True)
-        box = box.ravel()
-        lo_r, hi_r = lo_m[first], hi_m[first]
+        return pair_bounds(model, slot, np.repeat(np.arange(len(slot) // n), n), lo_m[::n], hi_m[::n], tiled=True)
+    _, first, box = np.unique(np.concatenate([lo_m, hi_m], axis=1), axis=0, return_index=True, return_inverse=True)
+    box = box.ravel()
+    lo_r, hi_r = lo_m[first], hi_m[first]
     order = np.lexsort((box, slot))
     bb = pair_bounds(model, slot[order], box[order], lo_r, hi_r)
     back = np.empty_like(order)
@@ -290,10 +291,40 @@ def exact_box_bounds(model: ExactGain, slot: np.ndarray, lo_m: np.ndarray, hi_m:
     return BoxBounds(*(getattr(bb, f.name)[back] for f in fields(BoxBounds)))
 
 
-def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxBounds:
-    """The bounds of the pairs (slot[p], box[p]) (sorted by slot) over the boxes [lo, hi] (R, 3)."""
+PAIR_SLICE = 2**13               # pairs whose per-pair arrays are formed at once (they then stay in the cache)
+
+
+def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
+                tiled: bool = False) -> BoxBounds:
+    """The bounds of the pairs (slot[p], box[p]) over the boxes [lo, hi] (R, 3): sorted by slot, or (tiled)
+    every (box, slot) in box-major order. The boxes' rows and the pairs' moments are formed once, the
+    per-pair bounds in slices of PAIR_SLICE pairs."""
     br = box_rows(model, lo_m, hi_m)
-    b0, m1, m2, ma = _moments(model, br.rows, slot, box)
+    b0, m1, m2, ma = _moments(model, br.rows, slot, box, tiled)
+    parts = [_slice_bounds(model, br, slot[a:a + PAIR_SLICE], box[a:a + PAIR_SLICE], lo_m, hi_m,
+                           b0[a:a + PAIR_SLICE], m1[a:a + PAIR_SLICE], m2[a:a + PAIR_SLICE], ma[a:a + PAIR_SLICE])
+             for a in range(0, len(slot), PAIR_SLICE)]
+    if parts:
+        ub, ub_env, ub_taylor, g_centre, grad_g, hess_g = (np.concatenate(c) for c in zip(*parts))
+    else:
+        ub, ub_env, ub_taylor, g_centre, hess_g, grad_g = (np.zeros(0),) * 5 + (np.zeros((0, 3)),)
+
+    # incumbent: the centre where it lies in the region, else its projection onto it (geometry once per box)
+    point_r, ok_r = project_admissible(model.region, br.x0)
+    point, ok = point_r[box], ok_r[box]
+    g_point = np.where(ok, g_centre, -np.inf)
+    moved = ok_r & np.any(point_r != br.x0, axis=1)
+    sel = np.nonzero(moved[box])[0]
+    if len(sel):
+        rows_moved = np.flatnonzero(moved)
+        where = np.empty(len(moved), dtype=np.int64)
+        where[rows_moved] = np.arange(len(rows_moved))
+        g_point[sel] = _gain_at_rows(model, slot[sel], where[box[sel]], point_r[rows_moved])
+    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)
+
+
+def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, b0, m1, m2, ma):
+    """The bounds of one slice of pairs: (ub, ub_envelope, ub_taylor, g_centre, grad_g, hess_g)."""
     sr, kappa, sigma, axes = model.sqrt_rho, model.wavenumber_rad_per_m, model.sign, model.axes
     jsk = 1j * sigma * kappa
     x0, half, radius = br.x0[box], br.half[box], br.radius[box]
@@ -337,7 +368,8 @@ def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.nd
         jb1 = np.minimum(jb1, grad_b_norm + hess_b_norm * radius + 0.5 * jb3 * r2)
         jb1 = np.where(np.isfinite(jb1), jb1, np.inf)
         # |B(x) - B(x0)| on the box: third-order Taylor with the exact gradient and Hessian at x0
-        dev_b = grad_b_norm * radius + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + jb3 * r2 * radius / 6.0
+        lin_b = np.einsum("pk,pk->p", np.abs(grad_b), half)                              # max |grad B . Delta|
+        dev_b = lin_b + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + jb3 * r2 * radius / 6.0
         dev_b = np.where(np.isfinite(dev_b), dev_b, np.inf)
         jb0 = np.minimum(sums[_I1], b0_abs + dev_b)
     jet_b = Jet(jb0, jb1, jb2)
@@ -381,18 +413,7 @@ def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.nd
     ub_taylor = np.where(np.isfinite(ub_taylor), ub_taylor, np.inf)
     ub = np.minimum(ub_env, ub_taylor) + ROUNDING_ALLOWANCE * scale
 
-    # incumbent: the centre where it lies in the region, else its projection onto it (geometry once per box)
-    point_r, ok_r = project_admissible(model.region, br.x0)
-    point, ok = point_r[box], ok_r[box]
-    g_point = np.where(ok, g_centre, -np.inf)
-    moved = ok_r & np.any(point_r != br.x0, axis=1)
-    sel = np.nonzero(moved[box])[0]
-    if len(sel):
-        rows_moved = np.flatnonzero(moved)
-        where = np.empty(len(moved), dtype=np.int64)
-        where[rows_moved] = np.arange(len(rows_moved))
-        g_point[sel] = _gain_at_rows(model, slot[sel], where[box[sel]], point_r[rows_moved])
-    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)
+    return ub, ub_env, ub_taylor, g_centre, grad_g, hess_g
 
 
 def _hessian_b_norms(model: ExactGain, y, u_c, d_c, b0, s1, s2, m1, m2, ma, half):

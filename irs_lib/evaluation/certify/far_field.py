@@ -246,9 +246,16 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         af_abs = np.abs(t.af)
         grad_af_norm = np.sqrt(np.sum(np.abs(t.af_grad) ** 2, axis=-1))
 
-        # envelope bound: the array factor over the admissible points (value, gradient, curvature at u0)
+        # envelope bound: the array factor over the admissible points (value, gradient, curvature at u0);
+        # its first-order change is bounded both in phi (|g_0| du) and along the box's axes (eq. 2b)
+        proj_x = (np.array([1.0, 0.0, 0.0]) - t.u_mr[:, 0:1] * t.u_mr) / t.d_mr_m[:, None]
+        proj_z = (np.array([0.0, 0.0, 1.0]) - t.u_mr[:, 2:3] * t.u_mr) / t.d_mr_m[:, None]
+        grad_af = t.af_grad[:, 0:1] * proj_x + t.af_grad[:, 1:2] * proj_z             # (P, 3) complex
         du = unit_deviation(radius, d_mr_lo, t.d_mr_m)
-        af_dev = grad_af_norm * du + 0.5 * h_curv * du * du
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lin_af = np.einsum("pk,pk->p", np.abs(grad_af), half) + grad_af_norm * r2 / (SQRT3 * d_mr_box**2)
+        lin_af = np.where(d_mr_box > 0.0, np.minimum(lin_af, grad_af_norm * du), grad_af_norm * du)
+        af_dev = lin_af + 0.5 * h_curv * du * du
         af_max = np.minimum(af_abs + af_dev, model.weight_abs_sum[slot])
         # ... and the path length s = d_mu + d_mr + v.u_mr: linear part at x0 plus remainders
         v = model.centre_offset_m
@@ -277,9 +284,6 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         e0 = np.exp(1j * kappa * signed_path_m(model, t.d_mu_m, t.d_mr_m, t.u_mr @ v))     # E at x0
         e_a = e0 * t.af
         grad_b = -sr * t.u_mr / t.d_mr_m[:, None] ** 2
-        proj_x = (np.array([1.0, 0.0, 0.0]) - t.u_mr[:, 0:1] * t.u_mr) / t.d_mr_m[:, None]
-        proj_z = (np.array([0.0, 0.0, 1.0]) - t.u_mr[:, 2:3] * t.u_mr) / t.d_mr_m[:, None]
-        grad_af = t.af_grad[:, 0:1] * proj_x + t.af_grad[:, 1:2] * proj_z             # (P, 3) complex
         h0 = a0 + b0 * e_a
         grad_h = grad_a + e_a[:, None] * grad_b + (b0 * e0)[:, None] * (1j * kappa * t.af[:, None] * grad_s + grad_af)
         g_centre = np.abs(h0) ** 2

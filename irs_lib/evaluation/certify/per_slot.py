@@ -11,11 +11,9 @@ from irs_lib.evaluation.certify.driver import PRUNE_SAFETY, branch_and_bound, br
 from irs_lib.evaluation.certify.gain_bound import gains_at
 from irs_lib.evaluation.certify.problem import Problem, prepare, slot_seeds
 from irs_lib.evaluation.certify.rates import SlotRates
-from irs_lib.evaluation.certify.settings import CertifySettings
+from irs_lib.evaluation.certify.settings import SHARED_CHUNK_PAIRS, CertifySettings
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
-
-SHARED_PAIRS = 2**15             # (box, slot) pairs bounded at once when the slots share their boxes
 
 
 class SlotIncumbents:
@@ -72,7 +70,7 @@ class PerSlotSearch:
     def pair_cap(self) -> int:
         """(box, slot) pairs bounded at once by the shared search: the pairs' own arrays are a few hundred
         bytes each, the boxes' element rows are bounded by the model's chunk."""
-        return SHARED_PAIRS
+        return SHARED_CHUNK_PAIRS
 
     def bound_shared(self, lo_m, hi_m, active):
         """Scores (B, N) of the boxes for their active slots (NaN elsewhere), each box's geometry once."""
@@ -87,6 +85,12 @@ class PerSlotSearch:
 
     def settle(self, settled, key, score):
         np.maximum.at(settled, key, score)
+
+    def priority(self, key, score):
+        """The bound relative to the slot's threshold: the box that may exceed it most is split first."""
+        thr = self.incumbents.threshold[key]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(thr > 0.0, score / thr, score)
 
 
 def certify_per_slot(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None = None, *,

@@ -11,6 +11,7 @@ from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.errors import ConfigError
 
 CHUNK_ELEMENTS = 2**21           # complex entries of one chunk's gathered IRS weights (32 MiB)
+SHARED_CHUNK_PAIRS = 2**15       # (box, slot) pairs bounded at once by a model that computes each box's rows once
 DEFAULT_SEED_SAMPLES = 256       # default seed positions per sampler (volume, cap, base, exclusion sphere)
 DEFAULT_SEED = 20240611          # generator seed of the default seed positions (the worst cases have no seed parameter)
 

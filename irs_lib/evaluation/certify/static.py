@@ -11,7 +11,7 @@ from irs_lib.evaluation.certify.certificates import StaticCertificate
 from irs_lib.evaluation.certify.driver import PRUNE_SAFETY, branch_and_bound
 from irs_lib.evaluation.certify.gain_bound import gains_at
 from irs_lib.evaluation.certify.problem import Problem, prepare, static_seeds
-from irs_lib.evaluation.certify.settings import CertifySettings
+from irs_lib.evaluation.certify.settings import SHARED_CHUNK_PAIRS, CertifySettings
 from irs_lib.evaluation.certify.static_bound import static_box_bounds
 from irs_lib.model.system import System
 
@@ -38,16 +38,17 @@ class StaticSearch:
     settled_start = np.inf
     n_keys = 1
 
-    def __init__(self, problem: Problem, incumbent: StaticIncumbent):
+    def __init__(self, problem: Problem, incumbent: StaticIncumbent, gain_cap: np.ndarray | None = None):
         self.problem = problem
         self.incumbent = incumbent
+        self.gain_cap = gain_cap
         self.region = problem.region
         self.chunk_boxes = boxes_per_chunk(problem)
         self.budget = problem.settings.max_boxes_static
         self._tol = problem.settings.tolerance_bps_hz * (1.0 - PRUNE_SAFETY)
 
     def bound(self, key, lo_m, hi_m):
-        lb, _, _, value, pt = static_box_bounds(self.problem.model, self.problem.rates, lo_m, hi_m)
+        lb, _, _, value, pt = static_box_bounds(self.problem.model, self.problem.rates, lo_m, hi_m, self.gain_cap)
         self.incumbent.offer(value, pt)
         return lb
 
@@ -57,9 +58,16 @@ class StaticSearch:
     def settle(self, settled, key, score):
         np.minimum.at(settled, key, score)
 
+    def priority(self, key, score):
+        """The lowest bound on the average rate is split first."""
+        return -score
+
 
 def boxes_per_chunk(problem: Problem) -> int:
-    """Boxes bounded at once by the static search: each box is N (slot, box) pairs."""
+    """Boxes bounded at once by the static search: each box is N (slot, box) pairs; a model that computes each
+    box's element rows once (``shares_boxes``) holds SHARED_CHUNK_PAIRS pairs and at most ``chunk`` boxes."""
+    if getattr(problem.model, "shares_boxes", False):
+        return max(1, min(problem.chunk, SHARED_CHUNK_PAIRS // problem.n_slots))
     return max(1, problem.chunk // problem.n_slots)
 
 
@@ -82,8 +90,10 @@ def certify_static(system: System, uav_m, theta, p_w, g0, settings: CertifySetti
     return static_certificate(prepare(system, uav_m, theta, p_w, g0, settings), seed_points_m)
 
 
-def static_certificate(problem: Problem, seed_points_m=None) -> StaticCertificate:
-    """:func:`certify_static` on a prepared problem."""
+def static_certificate(problem: Problem, seed_points_m=None, gain_cap: np.ndarray | None = None) -> StaticCertificate:
+    """:func:`certify_static` on a prepared problem. gain_cap (N,): certified upper bounds on each slot's jamming
+    gain over the whole region (a per-slot certificate's ``gain_upper_bound``), which cap every box's UB_n in
+    the envelope bound on the average rate (docs/certified_worst_case.md, section 6)."""
     model, slots, n, chunk = problem.model, problem.slots, problem.n_slots, problem.chunk
     region, tol = problem.region, float(problem.settings.tolerance_bps_hz)
 
@@ -103,7 +113,7 @@ def static_certificate(problem: Problem, seed_points_m=None) -> StaticCertificat
         g = gains_at(model, np.tile(slots, len(pts)), np.repeat(pts, n, axis=0), chunk)
         best.offer(average_rates(problem, g), pts)
 
-    state = branch_and_bound(StaticSearch(problem, best), problem.settings.max_depth)
+    state = branch_and_bound(StaticSearch(problem, best, gain_cap), problem.settings.max_depth)
     if not np.isfinite(best.rate):
         raise ConfigError("jammer_irs_min_distance_m: no admissible jammer position found "
                           "(the region is empty or too thin)")

@@ -11,19 +11,22 @@ from irs_lib.evaluation.certify.gain_bound import BoxBounds, GainBound
 from irs_lib.evaluation.certify.rates import SlotRates
 
 
-def static_box_bounds(model: GainBound, rates: SlotRates, lo_m: np.ndarray, hi_m: np.ndarray):
+def static_box_bounds(model: GainBound, rates: SlotRates, lo_m: np.ndarray, hi_m: np.ndarray,
+                      gain_cap: np.ndarray | None = None):
     """Lower bounds on the average rate (1/N) sum_n r_n(x) over each box's admissible points, and an incumbent.
 
     lo_m, hi_m (B, 3). Returns (lb (B,), lb_envelope (B,), lb_taylor (B,), value (B,), point_m (B, 3)):
     lb = max(lb_envelope, lb_taylor) with lb_envelope = (1/N) sum_n r_n(UB_n(box)) and lb_taylor the
     second-order bound on the average itself (-inf where a Hessian bound is infinite); value is the
-    average rate at the admissible point point_m (inf where none was found).
+    average rate at the admissible point point_m (inf where none was found). gain_cap (N,): optional certified
+    upper bounds on each slot's gain over the whole region (the per-slot certificate's), which cap UB_n.
     """
     n = len(rates.signal_w)
     b = len(lo_m)
     slot = np.tile(np.arange(n), b)
     bb = model.box_bounds(slot, np.repeat(lo_m, n, axis=0), np.repeat(hi_m, n, axis=0), slots_tiled=True)
-    lb_env = rates.rate(slot, bb.ub).reshape(b, n).mean(axis=1)
+    ub = bb.ub if gain_cap is None else np.minimum(bb.ub, np.tile(gain_cap, b))
+    lb_env = rates.rate(slot, ub).reshape(b, n).mean(axis=1)
     lb_taylor = static_taylor_lower_bound(rates, slot, bb, 0.5 * (hi_m - lo_m))
     has_point = np.isfinite(bb.g_point[::n])
     value = rates.rate(slot, np.where(np.isfinite(bb.g_point), bb.g_point, 0.0)).reshape(b, n).mean(axis=1)

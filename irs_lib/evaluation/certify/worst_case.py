@@ -17,7 +17,8 @@ from irs_lib.model.system import System
 def certify_worst_case(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None = None, *,
                        seed_points_m=None) -> WorstCaseCertificate:
     """Both certificates: the per-slot search first, then the static one seeded with the per-slot worst
-    positions; the static position is finally offered to every slot, so that
+    positions and capped by the per-slot certified gains (no box's bound on g_n exceeds g_n's certified sup
+    over the region); the static position is finally offered to every slot, so that
     per_slot.rate_lower_bound <= per_slot.worst_rate (mean) <= static.worst_rate holds exactly.
 
     Arguments as :func:`irs_lib.evaluation.certify.per_slot.certify_per_slot`; seed_points_m: (K, 3)
@@ -27,7 +28,8 @@ def certify_worst_case(system: System, uav_m, theta, p_w, g0, settings: CertifyS
     region = problem.region
     base = (default_seeds(region, problem.settings) if seed_points_m is None or region.radius_m == 0.0
             else np.asarray(seed_points_m, dtype=float))
-    static = static_certificate(problem, np.concatenate([base.reshape(-1, 3), per_slot.worst_jammer_m]))
+    static = static_certificate(problem, np.concatenate([base.reshape(-1, 3), per_slot.worst_jammer_m]),
+                                per_slot.gain_upper_bound)
     # the static position is admissible: a candidate of every slot
     n, slots = problem.n_slots, problem.slots
     g_static = gains_at(problem.model, slots, np.repeat(static.jammer_m[None, :], n, axis=0), problem.chunk)

@@ -81,6 +81,7 @@ def _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng):
     return True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", CONVENTIONS)
 @pytest.mark.parametrize("irs", [IRS_G, IRS_M])
 def test_box_bounds_hold_on_random_boxes(irs, convention):
