@@ -13,6 +13,8 @@ Sections (each a table; ratios where a peer exists), also written to ``reports/b
    size in a fresh process (:mod:`benchmarks.scaling`), with the log-log slope of every part;
    ``--quick`` leaves out N = 1000 and L = 1024;
 7. ``dvc repro`` of the smoke profile in a copy of the repository, cold and warm.
+The soak (``python -m benchmarks.soak``, :mod:`benchmarks.soak`) is not run here; its section of
+``reports/benchmarks.md`` is kept when this rewrites the file.
 Timings are wall-clock seconds on this machine, one BLAS thread. ``--only SECTION ...`` runs some
 sections (e.g. ``python -m benchmarks.bench --only scaling --quick``).
 """
@@ -34,6 +36,7 @@ import pandas as pd
 
 from benchmarks.bench_certify import bench_certified_evaluation
 from benchmarks.bench_p2 import least_time
+from benchmarks.soak import replace_section, soak_section
 from irs_lib.model.rate import sinr_gap_db
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -261,7 +264,11 @@ def main(argv=None) -> int:
         block = f"## {title}\n\n{table}\n\n(section took {time.perf_counter() - t0:.0f} s)\n"
         print(block, flush=True)
         parts.append(block)
-    atomic.write_text(args.out, "\n".join(parts))
+    text = "\n".join(parts)
+    previous = Path(args.out).read_text() if Path(args.out).is_file() else ""
+    if soak_section(previous):      # the soak is not run here (python -m benchmarks.soak): its section is kept
+        text = replace_section(text, soak_section(previous))
+    atomic.write_text(args.out, text)
     print(f"-> {args.out}")
     return 0
 
