@@ -18,7 +18,7 @@ of bounded size (each pair holds a few length-L rows).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -127,6 +127,15 @@ class ExactGain:
             moment_columns=tuple(np.ascontiguousarray(moments[:, :, :c].transpose(1, 0, 2).reshape(len(pos), -1))
                                  for c in (1, 1 + len(axes), 1 + len(axes), moments.shape[2])),
         )
+
+    def for_slots(self, idx: np.ndarray) -> "ExactGain":
+        """The same design restricted to the slots idx (their order), for bounds on a subset of slots."""
+        moments = self.weight_moments[idx]
+        return replace(self, uav_m=self.uav_m[idx], uav_hemisphere_near_m=self.uav_hemisphere_near_m[idx],
+                       uav_hemisphere_far_m=self.uav_hemisphere_far_m[idx], weights=self.weights[idx],
+                       weight_max=self.weight_max[idx], weight_moments=moments,
+                       moment_columns=tuple(c.reshape(c.shape[0], len(self.weights), -1)[:, idx].reshape(c.shape[0], -1)
+                                            for c in self.moment_columns))
 
     def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
         """g_slot[p](x_m[p]), (P,) linear; slot (P,) int, x_m (P, 3) metres."""

@@ -15,7 +15,7 @@ Everything is vectorised over (slot, box) pairs; the callers evaluate it in chun
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -116,6 +116,13 @@ class FarFieldGain:
             af_gradient_bound=grad_bound,
         )
 
+    def for_slots(self, idx: np.ndarray) -> "FarFieldGain":
+        """The same design restricted to the slots idx (their order), for bounds on a subset of slots."""
+        return replace(self, uav_m=self.uav_m[idx], uav_hemisphere_near_m=self.uav_hemisphere_near_m[idx],
+                       uav_hemisphere_far_m=self.uav_hemisphere_far_m[idx], weights=self.weights[idx],
+                       weight_abs_sum=self.weight_abs_sum[idx], af_curvature=self.af_curvature[idx],
+                       af_gradient_bound=self.af_gradient_bound[idx])
+
     def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
         """g_slot[p](x_m[p]), (P,) linear; slot (P,) int, x_m (P, 3) metres."""
         return point_terms(self, slot, x_m, gradient=False).gain(self)
@@ -172,13 +179,25 @@ def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradie
         af = np.einsum("nibc,bi->bnc", t, ex).reshape(b * n, c)
         grad_x = np.einsum("nib,bi->bn", t[..., 0], ex * ixc).ravel() if gradient else None
     else:
-        w = np.take(model.weights, slot, axis=0).reshape(-1, lx, lz)         # (P, Lx, Lz); faster than weights[slot]
-        t = np.matmul(w, ez_all)                                              # (P, Lx, c)
+        t = _slot_products(model.weights.reshape(n, lx, lz), slot, ez_all)      # (P, Lx, c)
         af = np.einsum("pic,pi->pc", t, ex)
         grad_x = np.einsum("pi,pi->p", t[..., 0], ex * ixc) if gradient else None
     if not gradient:
         return af[:, 0], None
     return af[:, 0], 1j * k * np.stack([grad_x, af[:, 1]], axis=-1)
+
+
+def _slot_products(weights: np.ndarray, slot: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """weights[slot[p]] @ rows[p] for every pair, (P, Lx, c), without gathering the weights: the pairs are
+    taken slot by slot (one broadcast product per slot). weights (N, Lx, Lz), rows (P, Lz, c)."""
+    order = np.argsort(slot, kind="stable")
+    sorted_slot = slot[order]
+    cut = np.flatnonzero(np.r_[True, sorted_slot[1:] != sorted_slot[:-1], True])
+    out = np.empty((len(slot), weights.shape[1], rows.shape[2]), dtype=complex)
+    for a, b in zip(cut[:-1], cut[1:]):
+        sel = order[a:b]
+        out[sel] = np.matmul(weights[sorted_slot[a]], rows[sel])
+    return out
 
 
 def point_terms(model: FarFieldGain, slot: np.ndarray, x_m: np.ndarray, gradient: bool,

@@ -58,7 +58,8 @@ class GainBound(Protocol):
     region: the admissible region; n_elements: L (sizes the chunks). gain(slot (P,), x_m (P, 3)) -> (P,)
     linear gains g_slot[p](x_m[p]); box_bounds(slot (P,), lo_m (P, 3), hi_m (P, 3), slots_tiled) ->
     :class:`BoxBounds`. slots_tiled: the pairs are box-major blocks holding every slot once
-    (slot = tile(arange(N), B)), which a model may exploit.
+    (slot = tile(arange(N), B)), which a model may exploit. for_slots(idx) -> the same design restricted to
+    the slots idx (the static search bounds a subset of slots first).
     """
 
     region: JammerRegion
@@ -70,6 +71,8 @@ class GainBound(Protocol):
 
     def box_bounds(self, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
                    slots_tiled: bool = False) -> BoxBounds: ...
+
+    def for_slots(self, idx: np.ndarray) -> "GainBound": ...
 
 
 def gains_at(model: GainBound, slot: np.ndarray, x_m: np.ndarray, chunk: int) -> np.ndarray:

@@ -4,15 +4,18 @@ average rate (:mod:`irs_lib.evaluation.certify.static_bound`)."""
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.evaluation.certify.certificates import StaticCertificate
 from irs_lib.evaluation.certify.driver import PRUNE_SAFETY, branch_and_bound
-from irs_lib.evaluation.certify.gain_bound import gains_at
+from irs_lib.evaluation.certify.gain_bound import BoxBounds, gains_at
 from irs_lib.evaluation.certify.problem import Problem, prepare, static_seeds
+from irs_lib.evaluation.certify.rates import SlotRates
 from irs_lib.evaluation.certify.settings import SHARED_CHUNK_PAIRS, CertifySettings
-from irs_lib.evaluation.certify.static_bound import static_box_bounds
+from irs_lib.evaluation.certify.static_bound import bounds_of_pairs, merge_slots, static_box_bounds
 from irs_lib.model.system import System
 
 
@@ -46,11 +49,14 @@ class StaticSearch:
         self.chunk_boxes = boxes_per_chunk(problem)
         self.budget = problem.settings.max_boxes_static
         self._tol = problem.settings.tolerance_bps_hz * (1.0 - PRUNE_SAFETY)
+        self.stages = None if gain_cap is None or problem.n_slots < 2 else SlotStages(problem, incumbent, gain_cap)
 
     def bound(self, key, lo_m, hi_m):
-        lb, _, _, value, pt = static_box_bounds(self.problem.model, self.problem.rates, lo_m, hi_m, self.gain_cap)
-        self.incumbent.offer(value, pt)
-        return lb
+        if self.stages is None:
+            lb, _, _, value, pt = static_box_bounds(self.problem.model, self.problem.rates, lo_m, hi_m, self.gain_cap)
+            self.incumbent.offer(value, pt)
+            return lb
+        return self.stages.bound(lo_m, hi_m, self.incumbent.rate - self._tol)
 
     def is_open(self, key, score):
         return score < self.incumbent.rate - self._tol
@@ -61,6 +67,58 @@ class StaticSearch:
     def priority(self, key, score):
         """The lowest bound on the average rate is split first."""
         return -score
+
+
+class SlotStages:
+    """The static bound in two stages (docs/certified_worst_case.md, section 6): first the bounds of the slots
+    that can lower the average most (``first``), with every other slot at its certified worst rate
+    r_n(G_n) (G_n its certified supremum of the gain, gain_cap): a valid lower bound on the average, which
+    settles most boxes; only the boxes it does not settle get the other slots' bounds and the full bound.
+    The slots are ranked once, by r_n(x*) - r_n(G_n) at the best seed x* (largest first)."""
+
+    def __init__(self, problem: Problem, incumbent: StaticIncumbent, gain_cap: np.ndarray):
+        self.problem, self.incumbent, self.cap = problem, incumbent, np.asarray(gain_cap, dtype=float)
+        rates, slots = problem.rates, problem.slots
+        floor = rates.rate(slots, self.cap)                                           # r_n(G_n), (N,)
+        if np.all(np.isfinite(incumbent.point_m)):
+            g = gains_at(problem.model, slots, np.repeat(incumbent.point_m[None], len(slots), axis=0), problem.chunk)
+            spread = rates.rate(slots, np.where(np.isfinite(g), g, 0.0)) - floor
+        else:
+            spread = -floor
+        order = np.argsort(-spread, kind="stable")
+        half = (len(slots) + 1) // 2
+        self.first, self.rest = np.sort(order[:half]), np.sort(order[half:])
+        self.floor_rest = float(np.sum(floor[self.rest]))
+        self.models = [problem.model.for_slots(i) for i in (self.first, self.rest)]
+        self.rates = [SlotRates(rates.signal_w[i], rates.jammer_power_w, rates.noise_w)
+                      for i in (self.first, self.rest)]
+
+    def _pairs(self, stage: int, lo_m, hi_m):
+        m = len(self.rates[stage].signal_w)
+        slot = np.tile(np.arange(m), len(lo_m))
+        return self.models[stage].box_bounds(slot, np.repeat(lo_m, m, axis=0), np.repeat(hi_m, m, axis=0),
+                                             slots_tiled=True)
+
+    def bound(self, lo_m, hi_m, settle_at: float) -> np.ndarray:
+        """Lower bounds on the average rate over the boxes (B,); a box whose first-stage bound reaches settle_at
+        keeps it (it is settled), the others get the full bound (and offer their admissible points)."""
+        n, b = self.problem.n_slots, len(lo_m)
+        first = self._pairs(0, lo_m, hi_m)
+        m = len(self.first)
+        ub = np.minimum(first.ub, np.tile(self.cap[self.first], b))
+        part = (self.rates[0].rate(np.tile(np.arange(m), b), ub).reshape(b, m).sum(axis=1) + self.floor_rest) / n
+        todo = np.flatnonzero(part < settle_at)
+        if len(todo) == 0:
+            return part
+        rest = self._pairs(1, lo_m[todo], hi_m[todo])
+        rows = (todo[:, None] * m + np.arange(m)[None]).ravel()
+        picked = BoxBounds(*(getattr(first, f.name)[rows] for f in fields(BoxBounds)))
+        full = merge_slots(picked, rest, self.first, self.rest)
+        lb, _, _, value, pt = bounds_of_pairs(full, self.problem.rates, lo_m[todo], hi_m[todo], self.cap)
+        self.incumbent.offer(value, pt)
+        out = part.copy()
+        out[todo] = np.maximum(lb, part[todo])
+        return out
 
 
 def boxes_per_chunk(problem: Problem) -> int:
