@@ -7,7 +7,9 @@ Sections (each a table; ratios where a peer exists), also written to ``reports/b
 2. P2 batched at paper settings (N = 100 slots, L = 100, T = 10^3 samples): Algorithm 1 with ``bcd``;
 3. P1: water-filling against cvxpy at N = 100 and 2000;
 4. P3: one SCA step at N = 50, 100, 200, 1000 (first solve, including the build, and re-solves);
-5. Algorithm 2 at paper settings (IRS-G, D_m = 20) with ``bcd`` and with ``sdr_fast``;
+5. Algorithm 2 at paper settings (IRS-G, D_m = 20) with ``bcd`` and with ``sdr_fast``; the certified
+   evaluation of its designs, and the same designs certified under the far-field and the exact channel
+   side by side (``certify_models``, :func:`benchmarks.bench_certify.bench_channel_models`);
 6. scaling of Algorithm 2 (``bcd``): time and peak memory of P1, P2, P3, the evaluation and the SDR
    check over N in {100, 200, 400, 1000} at L = 100 and L in {16, 100, 256, 1024} at N = 100, each
    size in a fresh process (:mod:`benchmarks.scaling`), with the log-log slope of every part;
@@ -34,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmarks.bench_certify import bench_certified_evaluation
+from benchmarks.bench_certify import bench_certified_evaluation, bench_channel_models
 from benchmarks.bench_p2 import least_time
 from benchmarks.soak import replace_section, soak_section
 from irs_lib.model.rate import sinr_gap_db
@@ -236,6 +238,9 @@ SECTIONS = {
     "ao": ("Algorithm 2 at paper settings (IRS-G, D_m = 20 m)", bench_ao),
     "certify": ("Certified evaluation at paper settings (N = 100, L = 100, D_m = 20 m, tolerance 1e-3, one core)",
                 bench_certified_evaluation),
+    "certify_models": ("Certification under the far-field and the exact channel, the same designs side by side "
+                       "(paper settings, each model on its own region, tolerance 1e-3, one core)",
+                       bench_channel_models),
     "scaling": ("Scaling of Algorithm 2 in N and L: time and peak memory by part (fresh process per size)",
                 bench_scaling),
     "dvc": ("dvc repro of the smoke profile", bench_dvc_smoke),

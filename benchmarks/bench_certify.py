@@ -7,6 +7,11 @@ cases are certified to 1e-3 bit/s/Hz, on one core. Standalone, on saved designs:
 ``python -m irs_lib solve params/paper.yaml --out DIR --no-rrd``, with
 ``--set "scenario.irs.position_m=[251,50,5]"`` for IRS-M).
 
+``make bench`` also runs :func:`bench_channel_models` (section ``certify_models``): the same designs (and
+IRS-M with the max-min phases, ``design.p2_method = maxmin``) certified under the far-field and under the
+exact channel, each on its own region, side by side with the ratio of their times and box counts.
+Standalone: ``python -m benchmarks.bench_certify --models DIR [DIR ...]``.
+
 ``python -m benchmarks.bench_certify --curvature [--boxes 200]`` measures how close the curvature
 bound M_g of the Taylor bound comes to the true sup |g''| over a box (:func:`curvature_ratios`;
 docs/certified_worst_case.md, section 5).
@@ -27,6 +32,7 @@ from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.certify import CertifySettings, certify_worst_case
 from irs_lib.evaluation.certify.far_field import FarFieldGain
 from irs_lib.io.solution import load_solution
+from irs_lib.model.channel_model import with_channel_model
 from irs_lib.model.gains import channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
 from tests.evaluation.certify.cases import random_box
@@ -61,6 +67,42 @@ def bench_certified_evaluation(tol: float = 1e-3) -> pd.DataFrame:
         params = load_params(ROOT / "params" / "paper.yaml", [f"scenario.irs.position_m={irs}"])
         run = run_scheme(params)
         rows.append(certify_timing(label, run.result.solution, resolve(params), tol))
+    return pd.DataFrame(rows)
+
+
+MODEL_DESIGNS = {"IRS-G (201,100,5)": ([201.0, 100.0, 5.0], "bcd"), "IRS-M (251,50,5)": ([251.0, 50.0, 5.0], "bcd"),
+                 "IRS-M (251,50,5) max-min": ([251.0, 50.0, 5.0], "maxmin")}
+
+
+def model_timing(label: str, sol, system, tol: float = 1e-3) -> dict:
+    """One design certified (certify_worst_case, per slot and static) under the far-field and under the exact
+    channel, each on its own admissible region: CPU seconds, boxes, the per-slot and static worst rates and
+    the exact/far-field ratios of time and boxes."""
+    row = {"design": label}
+    for name in ("far_field", "exact"):
+        s = with_channel_model(system, name)
+        g0 = signal_gain(s, sol.uav_m, sol.theta)
+        c0 = time.process_time()
+        cert = certify_worst_case(s, sol.uav_m, sol.theta, sol.p_w, g0, CertifySettings(tolerance_bps_hz=tol))
+        row[f"{name} CPU (s)"] = time.process_time() - c0
+        row[f"{name} boxes"] = int(cert.per_slot.boxes_explored.sum() + cert.static.boxes_explored)
+        row[f"{name} per-slot worst"] = cert.per_slot.mean_worst_rate_bps_hz
+        row[f"{name} static worst"] = cert.static.worst_rate_bps_hz
+        row[f"{name} converged"] = bool(cert.per_slot.converged and cert.static.converged)
+    row["time ratio exact/far"] = row["exact CPU (s)"] / row["far_field CPU (s)"]
+    row["box ratio exact/far"] = row["exact boxes"] / row["far_field boxes"]
+    return row
+
+
+def bench_channel_models(tol: float = 1e-3) -> pd.DataFrame:
+    """Design IRS-G, IRS-M and IRS-M with max-min phases at the paper's settings (far field, the paper's
+    convention) and certify each design under both channel models (:func:`model_timing`), one core."""
+    rows = []
+    for label, (irs, method) in MODEL_DESIGNS.items():
+        params = load_params(ROOT / "params" / "paper.yaml", [f"scenario.irs.position_m={irs}",
+                                                              f"design.p2_method={method}"])
+        run = run_scheme(params)
+        rows.append(model_timing(label, run.result.solution, resolve(params), tol))
     return pd.DataFrame(rows)
 
 
@@ -128,9 +170,14 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--curvature", action="store_true", help="measure sup|g''| / M_g instead (no designs needed)")
     ap.add_argument("--boxes", type=int, default=200, help="random boxes per configuration of --curvature")
+    ap.add_argument("--models", nargs="+", metavar="DIR", help="saved designs to certify under both channel models")
     args = ap.parse_args()
     if args.curvature:
         print(bench_curvature(args.boxes).to_string(index=False))
+        return
+    if args.models:
+        rows = [model_timing(folder, *load_solution(folder)[::2], args.tol) for folder in args.models]
+        print(pd.DataFrame(rows).to_string(index=False))
         return
     if not (args.irsg and args.irsm):
         ap.error("--irsg and --irsm are required (or --curvature)")
