@@ -108,7 +108,7 @@ def test_an_experiment_reruns_only_what_the_change_touches(experiment):
     experiment that changes only params/fig4.yaml runs nothing for sweep@fig3."""
     log = experiment["log"]
     assert stages_run(log) == {"sweep@fig3"}, log
-    assert re.search(r"fig3: 12 points \(6 computed, 6 reused; 0 damaged; 0 failed\)", log), log
+    assert re.search(r"fig3: 12 points \(6 computed, 6 reused; 0 damaged; 0 failed; 0 retried\)", log), log
     assert stages_run(experiment["unrelated_log"]) == set(), experiment["unrelated_log"]
 
 
