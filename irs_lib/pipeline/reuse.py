@@ -14,7 +14,7 @@ from concurrent.futures import ProcessPoolExecutor
 from importlib import metadata
 from pathlib import Path
 
-from irs_lib.core.errors import ClusterError
+from irs_lib.core.errors import ClusterError, IrsLibError
 
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
 KEY_FILE = "key.json"
@@ -93,6 +93,7 @@ class _DaskExecutor:
     def result(self, fut):
         from distributed import KilledWorker
         from distributed.client import FutureCancelledError
+        from distributed.comm.core import CommClosedError
 
         try:
             return fut.result()
@@ -101,6 +102,10 @@ class _DaskExecutor:
                 raise ClusterError(f"lost the Dask scheduler at {self.address} "
                                    f"({getattr(exc, 'reason', None) or 'the client was closed'})") from None
             raise
+        except IrsLibError:                 # the point's own error (a full disk), raised again on this side
+            raise
+        except (CommClosedError, OSError) as exc:   # lost while fetching a finished point's row, or reconnecting
+            raise ClusterError(f"lost the Dask scheduler at {self.address} ({type(exc).__name__})") from None
         except KilledWorker as exc:
             raise PointLost(f"KilledWorker: the workers computing it died ({exc})") from None
 
