@@ -75,7 +75,8 @@ def far_field_validity(system: System, uav_m: np.ndarray) -> dict | None:
     links = {}
     for name, node in nodes.items():
         d = float(distance_m(node, system.irs_m))
-        links[name] = {"distance_m": d, "distance_over_fraunhofer": d / d_f, "inside_fraunhofer": bool(d < d_f),
+        ratio = d / d_f if d_f > 0.0 else np.inf        # one element: no aperture, no near field
+        links[name] = {"distance_m": d, "distance_over_fraunhofer": ratio, "inside_fraunhofer": bool(d < d_f),
                        "max_phase_error_rad": float(first_order_phase_error_rad(system, node))}
     links["uav_irs_closest"]["slot"] = slot
     return {"aperture_diagonal_m": aperture_diagonal_m(system), "fraunhofer_distance_m": d_f, "links": links}

@@ -73,3 +73,13 @@ def test_solve_warns_in_one_line_for_a_far_field_design_in_the_near_field(paper)
     far = replace(s, gn_m=np.array([150.0, 100.0, 0.0]))                  # 51 m from IRS-G
     assert not far_field_validity(far, uav)["links"]["gn_irs"]["inside_fraunhofer"]
     assert validity_warning(far, far_field_validity(far, uav)) is None
+
+
+def test_a_single_element_has_no_fraunhofer_distance_and_every_link_is_outside_it():
+    from tests.conftest import system_for
+    _, system = system_for("smoke.yaml", "scenario.irs.lx=1", "scenario.irs.lz=1")
+    uav = np.array([[100.0, 100.0, 100.0], [200.0, 100.0, 100.0]])
+    v = far_field_validity(system, uav)
+    assert v["fraunhofer_distance_m"] == 0.0
+    assert all(link["distance_over_fraunhofer"] == np.inf and not link["inside_fraunhofer"]
+               for link in v["links"].values())
