@@ -264,6 +264,35 @@ def _stream(params: Params) -> rr.RecordingStream:
     return rec
 
 
+def send_blueprint(rec: rr.RecordingStream, blueprint: rrb.Blueprint) -> None:
+    """Send ``blueprint`` to ``rec`` (active and default for its application), as ``rec.send_blueprint``
+    does, but with the temporary blueprint stream that carries it disconnected afterwards.
+
+    rerun 0.41's ``send_blueprint`` builds a blueprint stream with an in-memory sink per call and never
+    disconnects it: its two threads outlive every reference (the orphan sweep does not see it), two more per
+    recording. The same four steps here, then ``disconnect()``, which ends them; the recorded bytes are the
+    same (``tests/io/test_recording.py`` compares the two)."""
+    stream = rr.RecordingStream._from_native(rr.bindings.new_blueprint(
+        application_id=rec.get_application_id(), make_default=False, make_thread_default=False,
+        default_enabled=True))
+    try:
+        stream.set_time("blueprint", sequence=0)
+        blueprint._log_to_stream(stream)
+        rr.bindings.send_blueprint(stream.memory_recording().storage, True, True, recording=rec.to_native())
+    finally:
+        stream.disconnect()
+
+
+def release_streams() -> None:
+    """Stop the threads of every recording stream that nothing references any more.
+
+    A rerun 0.41 stream keeps two threads (its batcher and its forwarder) after ``disconnect()`` and after
+    its last reference is gone, until the SDK's orphan sweep joins them; a process that writes one
+    recording per run (a sweep's worker, the soak) would otherwise gain two threads, and their buffers,
+    per run. Call it after dropping a stream."""
+    rr.bindings.flush_and_cleanup_orphaned_recordings()
+
+
 def _recording_name(params: Params) -> str:
     return f"{params.name} {params.design.scheme}"
 
@@ -279,7 +308,7 @@ def record_run(path: str | Path, run) -> Path:
     try:
         rec.save(tmp)
         rec.send_recording_name(_recording_name(run.params))
-        rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
+        send_blueprint(rec, build_blueprint(*eye_for(geometry_points(geometry))))
         _log_scene(rec, system, geometry)
         _log_iterations(rec, result, geometry)
         _log_flight(rec, system, result.solution, ev)
@@ -290,6 +319,9 @@ def record_run(path: str | Path, run) -> Path:
         rec.disconnect()
         Path(tmp).unlink(missing_ok=True)
         raise
+    finally:
+        del rec
+        release_streams()
     return path
 
 
@@ -472,7 +504,7 @@ class LiveRecording:
             self.rec.set_sinks(rr.GrpcSink(self.url), *([] if self._tmp is None else [rr.FileSink(self._tmp)]))
             self.rec.send_recording_name(_recording_name(params))
             points, hemisphere = scene_points(system)
-            self.rec.send_blueprint(build_blueprint(*eye_for(_start_frame(points, hemisphere))))
+            send_blueprint(self.rec, build_blueprint(*eye_for(_start_frame(points, hemisphere))))
             _log_scene_points(self.rec, system, points, hemisphere)
             _log_series_styles(self.rec)
             self._flush()
@@ -491,12 +523,12 @@ class LiveRecording:
         docstring), then the file renamed into place; returns its path (None without a file)."""
         try:
             geometry = scene_geometry(run.system, run.result)
-            self.rec.send_blueprint(build_blueprint(*eye_for(geometry_points(geometry))))
+            send_blueprint(self.rec, build_blueprint(*eye_for(geometry_points(geometry))))
             _log_ground(self.rec, geometry["grid"])
             _log_iteration_paths(self.rec, geometry)
             _log_flight(self.rec, run.system, run.result.solution, run.evaluation)
             self._flush()
-            self.rec.disconnect()
+            self._drop_stream()
             if self._tmp is not None:
                 os.replace(self._tmp, self.path)
                 self._tmp = None
@@ -507,10 +539,17 @@ class LiveRecording:
 
     def close(self) -> None:
         """Stop streaming and remove the temporary file, if the recording was not finished."""
-        self.rec.disconnect()
+        self._drop_stream()
         if self._tmp is not None:
             Path(self._tmp).unlink(missing_ok=True)
             self._tmp = None
+
+    def _drop_stream(self) -> None:
+        """Disconnect the stream, drop it and stop its threads (:func:`release_streams`); idempotent."""
+        if self.rec is not None:
+            self.rec.disconnect()
+            self.rec = None
+            release_streams()
 
     def _flush(self) -> None:
         """Wait until the viewer has what was logged (at most FLUSH_TIMEOUT_S); once it has stopped taking the

@@ -257,3 +257,32 @@ def test_rrd_verify_passes(recorded):
     rerun_cli = Path(sys.executable).parent / "rerun"
     r = subprocess.run([str(rerun_cli), "rrd", "verify", str(path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def _threads() -> int:
+    return int(re.search(r"^Threads:\s+(\d+)", Path("/proc/self/status").read_text(), re.MULTILINE).group(1))
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").is_file(), reason="counts threads through /proc")
+def test_recordings_leave_no_thread_behind(recorded, tmp_path):
+    """A process writing one recording per run (a sweep's worker) ends each with the threads it had: rerun's
+    own send_blueprint left two per call, and every stream two more until the orphan sweep."""
+    _, run = recorded
+    recording.record_run(tmp_path / "warm.rrd", run)         # rerun's runtime threads start with the first
+    before = _threads()
+    for i in range(3):
+        recording.record_run(tmp_path / f"{i}.rrd", run)
+    assert _threads() == before
+
+
+def test_the_blueprint_sender_records_what_rerun_s_own_does(recorded, tmp_path, monkeypatch):
+    """send_blueprint (which disconnects its blueprint stream) and RecordingStream.send_blueprint give
+    recordings equal in content (rerun's own comparison, order of chunks aside)."""
+    _, run = recorded
+    ours = recording.record_run(tmp_path / "ours.rrd", run)
+    monkeypatch.setattr(recording, "send_blueprint", lambda rec, blueprint: rec.send_blueprint(blueprint))
+    theirs = recording.record_run(tmp_path / "theirs.rrd", run)
+    rerun_cli = Path(sys.executable).parent / "rerun"
+    r = subprocess.run([str(rerun_cli), "rrd", "compare", "--unordered", str(ours), str(theirs)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
