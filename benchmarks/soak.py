@@ -60,6 +60,9 @@ IRS_G, IRS_M = [201.0, 100.0, 5.0], [251.0, 50.0, 5.0]
 # iteration, P3's surrogate where P3 did not run, and P2's figures where no phase design was made
 METRICS_NULL_BY_DEFINITION = ("sdr_gap_db_max",)
 METRICS_NULL_WITHOUT_IRS = ("far_field_validity",)
+# one element has no aperture, so no Fraunhofer distance to measure a link's distance against
+METRICS_NULL_WITHOUT_APERTURE = tuple(f"far_field_validity.links.{link}.distance_over_fraunhofer"
+                                      for link in ("gn_irs", "jammer_center_irs", "uav_irs_closest"))
 HISTORY_NAN_BY_DEFINITION = ("objective_change_bps_hz", "p3_surrogate_bps_hz", "p2_objective_bps_hz",
                              "p2_worst_sample_bps_hz", "trust_region_m")      # the last: null without a trust region
 FLAT_WINDOW, FLAT_TOLERANCE = 50, 0.10
@@ -145,9 +148,10 @@ def draw(base: dict, rng: np.random.Generator, name: str) -> tuple[dict, dict[st
     return d, edges
 
 
-def nan_findings(folder: Path, has_irs: bool) -> list[str]:
+def nan_findings(folder: Path, has_irs: bool, n_elements: int = 0) -> list[str]:
     """Where a result file of a run holds a NaN (or a null standing for one): empty when clean."""
-    allowed = METRICS_NULL_BY_DEFINITION + (() if has_irs else METRICS_NULL_WITHOUT_IRS)
+    allowed = (METRICS_NULL_BY_DEFINITION + (() if has_irs else METRICS_NULL_WITHOUT_IRS)
+               + (METRICS_NULL_WITHOUT_APERTURE if n_elements == 1 else ()))
     out = []
     with np.load(folder / SOLUTION_FILE) as z:
         out += [f"{SOLUTION_FILE}:{k}" for k in z.files if not np.all(np.isfinite(z[k]))]
@@ -205,7 +209,7 @@ def soak(count: int, max_minutes: float, seed: int, rrd: bool = True) -> dict:
                 run = run_scheme(params, progress=False)
                 write_run(folder, run, time.perf_counter() - t0, rrd=rrd, resources=peak.record)
                 has_irs = params.scenario.irs is not None
-                row.update(status=run.result.status, nan=nan_findings(folder, has_irs), crash="")
+                row.update(status=run.result.status, nan=nan_findings(folder, has_irs, row["L"]), crash="")
             except Exception as exc:  # noqa: BLE001 - a crash is what the soak looks for: recorded, not raised
                 row.update(status="crash", nan=[], crash=f"{type(exc).__name__}: {exc}",
                            traceback=traceback.format_exc(), params=d)

@@ -71,7 +71,8 @@ class FarField(ChannelModel):
         amp = np.sqrt(system.rho) / d_mu
         if system.n_elements:
             d_ru = np.linalg.norm(uav - system.irs_m, axis=-1)
-            amp = amp + system.n_elements * system.rho / (region.closest_irs_distance_m() * d_ru)
+            with np.errstate(divide="ignore"):     # a region reaching the IRS (no exclusion): +inf, a valid bound
+                amp = amp + system.n_elements * system.rho / (region.closest_irs_distance_m() * d_ru)
         return amp**2
 
 

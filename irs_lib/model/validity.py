@@ -64,7 +64,9 @@ def far_field_validity(system: System, uav_m: np.ndarray) -> dict | None:
 
     uav_m: (N, 3) the UAV positions q[1..N], metres. Returns aperture_diagonal_m, fraunhofer_distance_m,
     and per link (``gn_irs``, ``jammer_center_irs``, ``uav_irs_closest`` with its 0-based ``slot``):
-    distance_m, distance_over_fraunhofer, inside_fraunhofer (distance < d_F), max_phase_error_rad.
+    distance_m, distance_over_fraunhofer, inside_fraunhofer (distance < d_F), max_phase_error_rad. One
+    element has no aperture (d_F = 0): its ratio is None (null in JSON, which has no infinity) and no link
+    is inside.
     """
     if system.irs_m is None or system.n_elements == 0:
         return None
@@ -75,7 +77,7 @@ def far_field_validity(system: System, uav_m: np.ndarray) -> dict | None:
     links = {}
     for name, node in nodes.items():
         d = float(distance_m(node, system.irs_m))
-        ratio = d / d_f if d_f > 0.0 else np.inf        # one element: no aperture, no near field
+        ratio = d / d_f if d_f > 0.0 else None         # one element: no aperture, no near field
         links[name] = {"distance_m": d, "distance_over_fraunhofer": ratio, "inside_fraunhofer": bool(d < d_f),
                        "max_phase_error_rad": float(first_order_phase_error_rad(system, node))}
     links["uav_irs_closest"]["slot"] = slot

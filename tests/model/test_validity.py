@@ -81,5 +81,5 @@ def test_a_single_element_has_no_fraunhofer_distance_and_every_link_is_outside_i
     uav = np.array([[100.0, 100.0, 100.0], [200.0, 100.0, 100.0]])
     v = far_field_validity(system, uav)
     assert v["fraunhofer_distance_m"] == 0.0
-    assert all(link["distance_over_fraunhofer"] == np.inf and not link["inside_fraunhofer"]
+    assert all(link["distance_over_fraunhofer"] is None and not link["inside_fraunhofer"]
                for link in v["links"].values())

@@ -295,8 +295,11 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         cos_max = np.where(smooth, max_cos(t.phase_rad + kappa * dev_lo, t.phase_rad + kappa * dev_hi), 1.0)
         cross = np.minimum(af_abs * cos_max + af_dev, af_max)
         ab = np.where(cross >= 0.0, a_max * b_max, a_min * b_min)
-        ub_env = a_max * a_max + (b_max * af_max) ** 2 + 2.0 * ab * cross
-        scale = (a_max + b_max * af_max) ** 2
+        # a box that reaches the IRS (no exclusion ball) has b_max near 1/1e-300: the bound is +inf there, which
+        # is valid (such a box is split until the budget ends, never pruned) and NaN-free (nothing subtracts it)
+        with np.errstate(over="ignore"):
+            ub_env = a_max * a_max + (b_max * af_max) ** 2 + 2.0 * ab * cross
+            scale = (a_max + b_max * af_max) ** 2
 
         # exact gradient at x0 of g = |a + b E A|, E = e^{j kappa s}, A = AF_c(u(x))
         b0 = sr / t.d_mr_m
