@@ -21,6 +21,11 @@ through cvxpy, :mod:`irs_lib.solvers.phases.sdr`), "sdr_fast" (P2.5 by
 :mod:`irs_lib.solvers.phases.maxmin`, started from Algorithm 1 with "bcd"). Every setting of a
 design is one :class:`irs_lib.solvers.phases.settings.P2Settings`.
 
+b-bit phases (``P2Settings.phase_bits``): after Algorithm 1, P2.3 is solved over the alphabet
+{2 pi k / 2^b} at Algorithm 1's last weights by the discrete coordinate ascent from the rounded
+continuous phases (:mod:`irs_lib.solvers.phases.discrete`); the design's phases are then exactly on
+the alphabet, and the SDR bounds (computed with the same weights) bound it as well.
+
 Every solver sees noise-normalised data (a / sqrt(noise), b / sqrt(noise), noise = 1: SINR units);
 the SDR solvers rescale further themselves. Rates are log2(1 + SINR) in bit/s/Hz.
 
@@ -30,7 +35,7 @@ Derivations: docs/p2_phases.md.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,6 +45,7 @@ from irs_lib.model.gains import unit_modulus_vector
 from irs_lib.model.jamming_samples import FactoredJamming
 from irs_lib.model.rate import rate_from_sinr_bps_hz
 from irs_lib.solvers.phases.bcd import solve_p23_bcd, solve_p23_bcd_chunked
+from irs_lib.solvers.phases.discrete import quantise_phases_rad, solve_p23_discrete
 from irs_lib.solvers.phases.ipm import solve_p25_ipm
 from irs_lib.solvers.phases.maxmin import (
     MaxminBoundOptions,
@@ -75,6 +81,10 @@ class PhaseDesign:
     time_s: wall time of the whole design (s).
     alpha: (N, T) the weights behind objective_bps_hz (sum 1 per slot; uniform when no jamming).
     method: the P2.3 method used.
+    phase_bits: None (continuous phases) or b: theta then lies exactly on {2 pi k / 2^b}, and
+        "+discrete_sweep_cap" is added to the status of a slot whose discrete ascent hit its sweep cap.
+    continuous_objective_bps_hz: with phase_bits, (N,) R_irs of the continuous design before the
+        discrete step (the same alpha); None for continuous phases.
     """
 
     theta: np.ndarray
@@ -87,6 +97,8 @@ class PhaseDesign:
     time_s: float
     alpha: np.ndarray
     method: str
+    phase_bits: int | None = None
+    continuous_objective_bps_hz: np.ndarray | None = None
 
 
 def sample_powers(b, s: np.ndarray) -> np.ndarray:
@@ -225,10 +237,32 @@ def design_phases(a, b, noise_w, settings: P2Settings, rng: np.random.Generator 
     elif idx_sdr is not None and m > 1 and method not in ("sdr", "sdr_fast"):
         bounds[idx_sdr] = _normalised_sdr_bounds(a_n, b_n, alpha, idx_sdr, settings.bound_method, settings.sdr_solver)
 
+    theta, continuous_objective = None, None
+    if settings.phase_bits is not None:            # P2.3 over the alphabet at the same weights alpha
+        continuous_objective = _rates(a_n, b_n, s, alpha)[0]
+        s, theta, capped = _p23_discrete(a_n, b_n, alpha, s, settings.phase_bits, settings.bcd_max_sweeps)
+        statuses = [st + "+discrete_sweep_cap" if cap else st for st, cap in zip(statuses, capped)]
     objective, worst = _rates(a_n, b_n, s, alpha)
-    return PhaseDesign(theta=phases_of(s), s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,
-                       alpha_iterations=iterations, sdr_bound_bps_hz=bounds, status=statuses,
-                       time_s=time.perf_counter() - start_time, alpha=alpha, method=method)
+    return PhaseDesign(theta=phases_of(s) if theta is None else theta, s=s, objective_bps_hz=objective,
+                       worst_sample_bps_hz=worst, alpha_iterations=iterations, sdr_bound_bps_hz=bounds,
+                       status=statuses, time_s=time.perf_counter() - start_time, alpha=alpha, method=method,
+                       phase_bits=settings.phase_bits, continuous_objective_bps_hz=continuous_objective)
+
+
+def rounded_phase_design(a, b, noise_w, design: PhaseDesign, bits: int) -> PhaseDesign:
+    """A continuous design's phases rounded to the b-bit alphabet, nothing re-optimised (the baseline
+    ``quantised`` scheme): theta on {2 pi k / 2^b}, objective_bps_hz and worst_sample_bps_hz at the
+    rounded phases with the design's own weights alpha, continuous_objective_bps_hz its objective
+    before rounding, the SDR bounds kept (same weights: they bound the rounded phases too) and
+    "+rounded" added to every status. a, b, noise_w as in :func:`design_phases` (the design's data)."""
+    a, b, noise_w = _check(a, b, noise_w)
+    a_n, b_n = _normalise(a, b, noise_w)
+    theta = quantise_phases_rad(design.theta, bits)
+    s = unit_modulus_vector(theta)
+    objective, worst = _rates(a_n, b_n, s, design.alpha)
+    return replace(design, theta=theta, s=s, objective_bps_hz=objective, worst_sample_bps_hz=worst,
+                   status=[st + "+rounded" for st in design.status], phase_bits=bits,
+                   continuous_objective_bps_hz=design.objective_bps_hz)
 
 
 def _normalised_sdr_bounds(a_n, b_n, alpha, idx, bound_method, sdr_solver) -> np.ndarray:
@@ -338,3 +372,19 @@ def _p23_bcd(a, b, alpha, s_warm, tol, max_sweeps) -> np.ndarray:
     return solve_p23_bcd_chunked(a, lambda sl: weighted_jamming_matrix(b[sl], alpha[sl]), 1.0, s_warm,
                                  _explicit_chunks(b), tol=tol, max_sweeps=max_sweeps).s
 
+
+def _p23_discrete(a, b, alpha, s_continuous, bits: int, max_sweeps: int):
+    """P2.3 over the b-bit alphabet for the slots of a (n, M), b (n, T, M) with weights alpha (n, T),
+    from the rounded continuous solution s_continuous (n, M): (s (n, M), theta (n, L) on the alphabet,
+    capped (n,) bool: the slot hit the sweep cap). B as in :func:`_p23_bcd`; a slot's result does not
+    depend on the other slots (its ascent stops at a fixed point), so chunks need no extra sweeps."""
+    n_slots, m = a.shape
+    if m == 1:
+        return s_continuous, np.zeros((n_slots, 0)), np.zeros(n_slots, dtype=bool)
+    if isinstance(b, FactoredJamming) and not b.explicit_fits:
+        results = [solve_p23_discrete(a, b.weighted(alpha), 1.0, s_continuous, bits, max_sweeps)]
+    else:
+        results = [solve_p23_discrete(a[sl], weighted_jamming_matrix(b[sl], alpha[sl]), 1.0, s_continuous[sl], bits,
+                                      max_sweeps) for sl in _explicit_chunks(b)]
+    s, theta, converged = (np.concatenate([getattr(r, f) for r in results]) for f in ("s", "theta_rad", "converged"))
+    return s, theta, ~converged

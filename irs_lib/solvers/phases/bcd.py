@@ -177,30 +177,13 @@ def _sweep(a, jamming, noise, state: _SweepState, tol: float, max_sweeps: int, s
     s, sweeps, converged = state.s, state.sweeps, state.converged
     n_slots, m = a.shape
     noise = np.broadcast_to(np.asarray(noise, dtype=float), (n_slots,))
-    a_t = np.ascontiguousarray(a.T)                        # a_t[l] = a[:, l]
-    a_abs2_t = np.abs(a_t) ** 2
-    b_diag_t = np.ascontiguousarray(jamming.diagonal().T)
     value = _ratio_rank_one(s, a, jamming, noise)
     if m == 1:
         converged[:] = True
         return BcdResult(s, value, sweeps, converged)
     for _ in range(max_sweeps):
         start = value
-        u = np.sum(a * s, axis=1)                           # a @ s
-        den = jamming.start(s) + noise                      # s^H B s + noise
-        for element in range(m - 1):                        # l of the docstring
-            s_l = s[:, element]
-            a_l = a_t[element]
-            u_rest = u - a_l * s_l
-            z1 = np.conj(u_rest) * a_l                      # half of z1 of the docstring
-            z2 = jamming.coordinate(element) - b_diag_t[element] * np.conj(s_l)   # conj(g'), half of z2
-            c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[element]
-            c2 = den - 2.0 * np.real(z2 * s_l)
-            e = _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)), s_l)
-            u = u_rest + a_l * e
-            den = c2 + 2.0 * np.real(z2 * e)
-            jamming.move(element, e - s_l)
-            s[:, element] = e
+        coordinate_sweep(a, jamming, noise, s, _best_unit_phase)
         s[:, :-1] /= np.abs(s[:, :-1])                     # remove rounding drift of the moduli
         value = _ratio_rank_one(s, a, jamming, noise)
         sweeps += ~converged
@@ -209,6 +192,43 @@ def _sweep(a, jamming, noise, state: _SweepState, tol: float, max_sweeps: int, s
         if stop_when_converged and np.all(converged):
             break
     return BcdResult(s, value, sweeps, converged)
+
+
+def coordinate_sweep(a, jamming, noise, s, choose) -> None:
+    """One sweep l = 1..L of element-wise updates of s (N, M) in place (the last entry is never touched).
+
+    a: (N, M) signal vectors; jamming: B as the operator interface of :class:`ExplicitJamming` (its
+    ``start`` is called here); noise: (N,) > 0. For element l the ratio with the others fixed is
+    f(theta) = (c1 + 2 Re(z1 e^{j theta})) / (c2 + 2 Re(z2 e^{j theta})) with c1 = |u'|^2 + |a_l|^2,
+    z1 = conj(u') a_l, c2 = s^H B s + noise - 2 Re(z2 s_l), z2 = conj(g'), u' = a @ s - a_l s_l,
+    g' = (B s)_l - B_ll s_l (docs/p2_phases.md; z1, z2 are half those of the docs). ``choose(element,
+    c1, z1, c2, z2, s_l)`` returns the element's new value e (N,) of unit modulus; the signal amplitude,
+    the denominator and the operator follow it (O(N M) per element for an explicit B).
+    """
+    a_t = np.ascontiguousarray(a.T)                        # a_t[l] = a[:, l]
+    a_abs2_t = np.abs(a_t) ** 2
+    b_diag_t = np.ascontiguousarray(jamming.diagonal().T)
+    u = np.sum(a * s, axis=1)                               # a @ s
+    den = jamming.start(s) + noise                          # s^H B s + noise
+    for element in range(a.shape[1] - 1):                   # l of the docstring
+        s_l = s[:, element]
+        a_l = a_t[element]
+        u_rest = u - a_l * s_l
+        z1 = np.conj(u_rest) * a_l                          # half of z1 of the docs
+        z2 = jamming.coordinate(element) - b_diag_t[element] * np.conj(s_l)   # conj(g'), half of z2
+        c1 = u_rest.real ** 2 + u_rest.imag ** 2 + a_abs2_t[element]
+        c2 = den - 2.0 * np.real(z2 * s_l)
+        e = choose(element, c1, z1, c2, z2, s_l)
+        u = u_rest + a_l * e
+        den = c2 + 2.0 * np.real(z2 * e)
+        jamming.move(element, e - s_l)
+        s[:, element] = e
+
+
+def _best_unit_phase(element, c1, z1, c2, z2, s_l):
+    """The exact maximiser over the unit circle of an element's ratio (`best_phase_of_ratio`), for
+    :func:`coordinate_sweep`; s_l where the ratio is constant."""
+    return _argmax_unit_phase(c2 * z1 - c1 * z2, 2.0 * np.imag(z1 * np.conj(z2)), s_l)
 
 
 def _ratio_rank_one(s, a, jamming, noise):

@@ -6,6 +6,12 @@
 - ``align``: phases co-phasing the GN's reflected paths with its direct path (closed form);
 - ``random``: uniform random phases (a benchmark);
 - ``maxmin``: beyond the paper, the worst sampled jammer position maximised directly.
+
+``DISCRETE_P2_METHODS``: the methods that accept b-bit phases (``design.phase_bits``): those that solve
+P2.3 at the weights of eq. (12), whose discrete counterpart is :mod:`irs_lib.solvers.phases.discrete`;
+``MIN_PHASE_BITS``..``MAX_PHASE_BITS`` the bits allowed.
 """
 
 P2_METHODS = ("bcd", "sdr", "sdr_fast", "align", "random", "maxmin")
+DISCRETE_P2_METHODS = ("bcd", "sdr", "sdr_fast")
+MIN_PHASE_BITS, MAX_PHASE_BITS = 1, 8

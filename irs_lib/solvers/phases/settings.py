@@ -13,7 +13,8 @@ import cvxpy as cp
 import numpy as np
 
 from irs_lib.core.errors import ConfigError
-from irs_lib.solvers.phases.methods import P2_METHODS
+from irs_lib.solvers.phases.discrete import check_phase_bits
+from irs_lib.solvers.phases.methods import DISCRETE_P2_METHODS, P2_METHODS
 
 #: The P2.5 solvers that can compute the SDR bounds of ``P2Settings.sdr_slots``.
 BOUND_METHODS = ("sdr", "sdr_fast")
@@ -45,6 +46,9 @@ class P2Settings:
     bcd_max_sweeps: cap on its sweeps, >= 1.
     maxmin_extra_starts: "maxmin" only: P2.3 solutions against the samples that jam hardest at
         Algorithm 1's phases, as further starts of the refinement, >= 0 (each multiplies its cost).
+    phase_bits: None (continuous phases) or b in 1..8: every phase on the alphabet {2 pi k / 2^b},
+        P2.3 solved over it after the continuous method (:mod:`irs_lib.solvers.phases.discrete`);
+        only with the methods of :data:`irs_lib.solvers.phases.methods.DISCRETE_P2_METHODS`.
     """
 
     method: str = "bcd"
@@ -57,6 +61,7 @@ class P2Settings:
     bcd_tol: float = 1e-9
     bcd_max_sweeps: int = 500
     maxmin_extra_starts: int = 0
+    phase_bits: int | None = None
 
     def __post_init__(self):
         if self.method not in P2_METHODS:
@@ -70,6 +75,10 @@ class P2Settings:
         for name, low in (("max_alpha_iterations", 1), ("n_randomisations", 0), ("bcd_max_sweeps", 1),
                           ("maxmin_extra_starts", 0)):
             object.__setattr__(self, name, _integer(name, getattr(self, name), low))
+        if self.phase_bits is not None:
+            object.__setattr__(self, "phase_bits", check_phase_bits(self.phase_bits, "P2Settings.phase_bits"))
+            if self.method not in DISCRETE_P2_METHODS:
+                raise ConfigError(f"P2Settings.phase_bits needs a method of {DISCRETE_P2_METHODS}, got {self.method!r}")
         installed = tuple(cp.installed_solvers())
         if self.sdr_solver not in installed:
             raise ConfigError(f"P2Settings.sdr_solver must be an installed cvxpy solver {installed}, "
