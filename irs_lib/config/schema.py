@@ -24,7 +24,7 @@ from irs_lib.model.channel_model import CHANNEL_MODEL_NAMES, default_exclusion
 from irs_lib.model.exact import element_offsets_m
 from irs_lib.model.gains import CASCADE_CONVENTIONS
 from irs_lib.model.jammer import JAMMER_EXCLUSIONS, admissible_fraction
-from irs_lib.solvers.phases.methods import P2_METHODS
+from irs_lib.solvers.phases.methods import DISCRETE_P2_METHODS, MAX_PHASE_BITS, MIN_PHASE_BITS, P2_METHODS
 
 MIN_ADMISSIBLE_SHARE = 0.01   # the samplers need a region that is not (nearly) empty
 
@@ -33,7 +33,7 @@ PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
-SCHEMES = ("proposed", "no_irs", "non_robust", "straight_line", "random_phases")
+SCHEMES = ("proposed", "no_irs", "non_robust", "straight_line", "random_phases", "quantised")
 _EXTRA_SCHEMES: list[str] = []       # names added by irs_lib.design.schemes.register_scheme
 
 
@@ -166,11 +166,36 @@ class DesignParams(_Strict):
         description="none: Algorithm 2 from its initial trajectory | far_field: first the same scheme on the "
                     "far-field model, then Algorithm 2 on scenario.channel_model = exact from that design "
                     "(needs the exact model)")
+    phase_bits: int | None = Field(
+        default=None,
+        description=f"b-bit IRS phases: null (continuous, the paper's) or b in {MIN_PHASE_BITS}..{MAX_PHASE_BITS}, "
+                    "each phase in {2 pi k / 2^b}; P2.3 then solved over that alphabet (p2_method "
+                    + " | ".join(DISCRETE_P2_METHODS) + "); the scheme quantised rounds the continuous design to it")
 
     @field_validator("scheme")
     @classmethod
     def _known_scheme(cls, value: str) -> str:
         return _check_scheme(value, "design.scheme")
+
+    @field_validator("phase_bits", mode="before")
+    @classmethod
+    def _bits_in_range(cls, value):
+        integral = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        if value is not None and (isinstance(value, bool) or not integral
+                                  or not MIN_PHASE_BITS <= value <= MAX_PHASE_BITS):
+            raise ValueError(f"design.phase_bits must be null (continuous phases) or an integer "
+                             f"{MIN_PHASE_BITS}..{MAX_PHASE_BITS}")
+        return value if value is None else int(value)
+
+    @model_validator(mode="after")
+    def _bits_and_method(self):
+        if self.phase_bits is not None and self.p2_method not in DISCRETE_P2_METHODS:
+            raise ValueError(f"design.phase_bits = {self.phase_bits} needs design.p2_method in "
+                             f"{' | '.join(DISCRETE_P2_METHODS)} (got {self.p2_method!r}: no discrete counterpart)")
+        if self.scheme == "quantised" and self.phase_bits is None:
+            raise ValueError("design.scheme = quantised needs design.phase_bits (1..8): it rounds the continuous "
+                             "design's phases to that alphabet")
+        return self
 
 
 class EvaluationParams(_Strict):

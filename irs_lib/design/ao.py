@@ -15,7 +15,11 @@ A sub-problem that fails (an exception, a non-optimal status, non-finite output)
 the last accepted iterate is kept, the event is recorded in the history and in ``events``, and the
 result's status becomes ``degraded``. A failure of P1/P2 at the start falls back to p = p_avg and
 aligned phases; only the evaluation of the start itself has nothing to fall back to and raises.
-Details: docs/algorithm2.md.
+With b-bit phases (``design.phase_bits``) P2 returns phases on the alphabet {2 pi k / 2^b} (fixed phases
+and the fallback's aligned phases are rounded to it), so every accepted iterate's phases lie on it and the
+acceptance rule is unchanged. A Designer with ``round_final_bits`` (the ``quantised`` scheme) designs with
+continuous phases and rounds the accepted design's phases once, after the loop, without re-optimising.
+Details: docs/algorithm2.md, docs/p2_phases.md ("Discrete phases").
 """
 
 from __future__ import annotations
@@ -46,8 +50,10 @@ from irs_lib.solvers.phases.algorithm1 import (
     PhaseDesign,
     design_phases,
     maxmin_sdr_bounds_bps_hz,
+    rounded_phase_design,
     sdr_bounds_bps_hz,
 )
+from irs_lib.solvers.phases.discrete import quantise_phases_rad
 from irs_lib.solvers.power import water_filling
 from irs_lib.solvers.trajectory.frozen import frozen_coefficients
 from irs_lib.solvers.trajectory.sca import solve_p3
@@ -70,9 +76,11 @@ class DesignResult:
     trajectories: the accepted (N+1, 3) trajectory after each iteration (index = iteration);
     candidate_trajectories: the trajectory each P3 step proposed (None where it failed);
     events: failures recorded; status: "ok" or "degraded"; sdr_gap_db: the final phases' largest gap to the
-    SDR bound on the checked slots (dB of SINR; NaN where none was computed); time_sdr_check_s: the
-    wall time of that check (O(L^3) per interior-point iteration and checked slot; measured times in
-    docs/algorithm2.md, "Measured costs").
+    SDR bound on the checked slots (dB of SINR; NaN where none was computed; with b-bit phases the gap of
+    the continuous design that preceded the discrete step); discrete_gap_db: with b-bit phases (or rounded
+    ones), the final discrete phases' largest gap to that bound (the continuous relaxation; NaN for
+    continuous phases or no checked slot); time_sdr_check_s: the wall time of that check (O(L^3) per
+    interior-point iteration and checked slot; measured times in docs/algorithm2.md, "Measured costs").
     """
 
     solution: Solution
@@ -83,6 +91,7 @@ class DesignResult:
     events: list[str] = field(default_factory=list)
     sdr_gap_db: float = float("nan")
     time_sdr_check_s: float = 0.0
+    discrete_gap_db: float = float("nan")
 
     @property
     def status(self) -> str:
@@ -119,13 +128,15 @@ class Designer:
     """Holds the fixed data of one design run: system, parameters, jammer samples, P2 settings, P3 cache."""
 
     def __init__(self, params: Params, system: System, *, p2_method: str | None = None,
-                 fixed_theta: np.ndarray | None = None, fixed_trajectory: np.ndarray | None = None, faults=None):
+                 fixed_theta: np.ndarray | None = None, fixed_trajectory: np.ndarray | None = None, faults=None,
+                 round_final_bits: int | None = None):
         self.params = params
         self.system = system
         design_params = params.design
         self.p2_settings = p2_settings(design_params, method=p2_method)
         self.samples_m = design_samples(system, design_params.jammer_samples, design_params.seed)   # (T, 3)
-        self.fixed_theta = fixed_theta
+        self.fixed_theta = None if fixed_theta is None else self.on_alphabet(fixed_theta)
+        self.round_final_bits = round_final_bits         # the quantised scheme: round the final phases to b bits
         self.fixed_trajectory = fixed_trajectory
         self.faults = faults                             # test hook: callable(step) -> None or raises
         self.rng = np.random.default_rng([design_params.seed, 2])
@@ -133,6 +144,11 @@ class Designer:
         self._outer_cache: list = []                     # the samples' outer-product table of P2, shared by every call
 
     # -- sub-problems ---------------------------------------------------------------------------
+    def on_alphabet(self, theta: np.ndarray) -> np.ndarray:
+        """theta (N, L) radians rounded to the b-bit alphabet of ``design.phase_bits``; unchanged when null."""
+        bits = self.p2_settings.phase_bits
+        return theta if bits is None else quantise_phases_rad(theta, bits)
+
     def _fault(self, step: str):
         if self.faults is not None:
             self.faults(step)
@@ -170,14 +186,20 @@ class Designer:
                                   outer_cache=self._outer_cache)
         return a, b
 
-    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, phase_design: PhaseDesign | None) -> float:
+    def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, phase_design: PhaseDesign | None,
+                   *, with_discrete: bool = False):
         """Largest gap (dB of SINR) between a phase design and the SDR bound (P2.5, by sdr_fast) on
         ``design.sdr_check_slots`` evenly spread slots; NaN when none are checked or without IRS.
-        For the P2 method "maxmin": the gap of the worst-sample SINR to the max-min SDR bound."""
+        For the P2 method "maxmin": the gap of the worst-sample SINR to the max-min SDR bound.
+        A discrete design (``phase_design.phase_bits`` set) is measured by its continuous objective here.
+
+        with_discrete: return (that gap, the discrete phases' gap to the same bound), the second NaN for
+        continuous phases: the bound of the continuous relaxation bounds the discrete design too (its
+        alphabet lies on the unit circle), so both come from one set of SDR solves."""
 
         k = min(self.params.design.sdr_check_slots, self.system.n_slots)
         if phase_design is None or k == 0:
-            return float("nan")
+            return (float("nan"), float("nan")) if with_discrete else float("nan")
         slots = np.linspace(0, self.system.n_slots - 1, k).round().astype(int)
         a, b = self._p2_data(uav_m, p2_power_w)
         noise = np.full(self.system.n_slots, self.system.noise_w)
@@ -187,7 +209,25 @@ class Designer:
         else:
             bound = sdr_bounds_bps_hz(a, b, noise, phase_design.alpha, slots)
             got = np.asarray(phase_design.objective_bps_hz)[slots]
-        return float(np.max(sinr_gap_db(bound, got)))
+        discrete_gap = float("nan")
+        if phase_design.phase_bits is not None:
+            discrete_gap = float(np.max(sinr_gap_db(bound, got)))
+            got = np.asarray(phase_design.continuous_objective_bps_hz)[slots]
+        gap = float(np.max(sinr_gap_db(bound, got)))
+        return (gap, discrete_gap) if with_discrete else gap
+
+    def rounded(self, sol: Solution, p2_power_w: np.ndarray, phase_design: PhaseDesign | None):
+        """The quantised scheme's last step: sol's phases rounded to ``round_final_bits`` bits (power and
+        trajectory kept, nothing re-optimised), with its design-side evaluation and its phase design (the same
+        weights, for the SDR check; None where sol has none). Returns (solution, evaluation, phase design)."""
+        bits = self.round_final_bits
+        theta = quantise_phases_rad(sol.theta, bits)
+        new = Solution(q_m=sol.q_m, p_w=sol.p_w, theta=theta)
+        if phase_design is not None:
+            a, b = self._p2_data(sol.q_m[1:], p2_power_w)
+            phase_design = rounded_phase_design(a, b, np.full(self.system.n_slots, self.system.noise_w),
+                                                phase_design, bits)
+        return new, self.evaluate(new), phase_design
 
     def trajectory(self, q_m: np.ndarray, p_w: np.ndarray, theta: np.ndarray, trust_region_m: float | None):
         """P3: SCA on the frozen-phase model around q_m; returns the P3 result."""
@@ -263,7 +303,7 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
         events.append(f"iteration 0: {type(exc).__name__}: {exc}; start kept with p = p_avg and aligned phases")
 
         base = baseline_solution(system)
-        theta = base.theta if designer.fixed_theta is None else designer.fixed_theta
+        theta = designer.on_alphabet(base.theta) if designer.fixed_theta is None else designer.fixed_theta
         first_step, p2_power = ConsistentStep(Solution(q0, p_start, theta), None, 0.0, 0.0), p_start
     sol, phase_design = first_step.solution, first_step.phase_design
     t0 = time.perf_counter()
@@ -345,15 +385,17 @@ def run_design(params: Params, system: System, *, designer: Designer | None = No
             break
         if trust is None and not accepted:
             break
+    if designer.round_final_bits is not None and system.n_elements > 0:    # quantised: round, no re-optimisation
+        sol, evaluation, phase_design = designer.rounded(sol, p2_power, phase_design)
     t0 = time.perf_counter()
     try:
-        final_gap = designer.sdr_gap_db(sol.q_m[1:], p2_power, phase_design)
+        final_gap, discrete_gap = designer.sdr_gap_db(sol.q_m[1:], p2_power, phase_design, with_discrete=True)
     except Exception as exc:  # noqa: BLE001 - a failed certificate does not invalidate the design
         events.append(f"SDR check: {type(exc).__name__}: {exc}")
-        final_gap = float("nan")
+        final_gap = discrete_gap = float("nan")
     return DesignResult(solution=sol, evaluation=evaluation, history=history, trajectories=trajectories,
                         candidate_trajectories=candidates, events=events, sdr_gap_db=final_gap,
-                        time_sdr_check_s=time.perf_counter() - t0)
+                        time_sdr_check_s=time.perf_counter() - t0, discrete_gap_db=discrete_gap)
 
 
 @dataclass(frozen=True)

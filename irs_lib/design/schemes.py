@@ -5,7 +5,10 @@
 - ``non_robust``: designed as if the jammer's position were known (D_m = 0), evaluated at the true
   D_m: what robustness buys;
 - ``straight_line``: power and phases only, on the straight line q0 -> qN;
-- ``random_phases``: trajectory and power with fixed random IRS phases (seeded).
+- ``random_phases``: trajectory and power with fixed random IRS phases (seeded);
+- ``quantised``: the continuous ``proposed`` design with its final phases rounded to the b-bit alphabet
+  of ``design.phase_bits`` (required), nothing re-optimised: the baseline of the discrete design (``proposed``
+  with ``design.phase_bits``, which solves P2 over the alphabet in every iteration).
 Every scheme's reported rates come from the evaluator on the true system. A new scheme is one
 :func:`register_scheme` call (docs/extending.md).
 
@@ -70,10 +73,24 @@ class SchemeRun:
     def metrics(self) -> dict:
         """metrics.json: the evaluator's rates on the true system plus the run's outcome (no timings), the
         far-field validity indicators of the design's links (:func:`irs_lib.model.validity.far_field_validity`)
-        and, for a warm-started run, its far-field design's reported rates (:class:`WarmStart`)."""
+        and, for a warm-started run, its far-field design's reported rates (:class:`WarmStart`). With
+        ``design.phase_bits``: ``phase_bits`` and ``discrete_gap_to_continuous_db``, the final discrete phases'
+        largest gap (dB of SINR) to the continuous relaxation's SDR bound on the checked slots (null when none
+        is checked; ``sdr_gap_db_max`` is then the continuous design's); continuous runs have neither key.
+        For ``quantised`` the design objective is the rounded design's (``continuous_design_objective_bps_hz``
+        the one before rounding)."""
         history = self.result.history
         gap = self.result.sdr_gap_db
         warm = {} if self.warm_start is None else {"warm_start": self.warm_start.metrics()}
+        design_objective = float(history[-1]["best_objective_bps_hz"])
+        discrete = {}
+        if self.params.design.phase_bits is not None:
+            discrete_gap = self.result.discrete_gap_db
+            discrete = {"phase_bits": self.params.design.phase_bits,
+                        "discrete_gap_to_continuous_db": discrete_gap if discrete_gap == discrete_gap else None}
+        if self.params.design.scheme == "quantised" and self.system.n_elements > 0:
+            discrete["continuous_design_objective_bps_hz"] = design_objective
+            design_objective = float(getattr(self.result.evaluation, OBJECTIVE))
         return {
             "scheme": self.params.design.scheme,
             "p2_method": self.params.design.p2_method,
@@ -83,11 +100,11 @@ class SchemeRun:
             "ao_accepted_iterations": int(sum(row["accepted"] for row in history[1:])),
             # the design-side value Algorithm 2 selected on (sampled search, its own seed, on the design's own
             # system) beside the certified one; their difference shows how optimistic the in-sample figure was
-            "design_objective_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"]),
-            "design_minus_certified_bps_hz": float(self.result.history[-1]["best_objective_bps_hz"])
-            - self.evaluation.rate_per_slot_worst_bps_hz,
+            "design_objective_bps_hz": design_objective,
+            "design_minus_certified_bps_hz": design_objective - self.evaluation.rate_per_slot_worst_bps_hz,
             "design_jammer_radius_m": self.design_system.jammer_radius_m,
             "sdr_gap_db_max": gap if gap == gap else None,
+            **discrete,
             **self.evaluation.metrics(),
             "far_field_validity": far_field_validity(self.system, self.result.solution.uav_m),
             **warm,
@@ -111,6 +128,11 @@ def _straight_line(params: Params, system: System, faults) -> tuple[Designer, Sy
     return Designer(params, system, faults=faults, fixed_trajectory=straight_line(system)), system
 
 
+def _quantised(params: Params, system: System, faults) -> tuple[Designer, System]:
+    continuous = params.model_copy(update={"design": params.design.model_copy(update={"phase_bits": None})})
+    return Designer(continuous, system, faults=faults, round_final_bits=params.design.phase_bits), system
+
+
 def _random_phases(params: Params, system: System, faults) -> tuple[Designer, System]:
     rng = np.random.default_rng([params.design.seed, 3])
     theta = rng.uniform(0.0, 2.0 * np.pi, size=(system.n_slots, system.n_elements))
@@ -123,6 +145,7 @@ SCHEME_BUILDERS: dict[str, DesignerBuilder] = {
     "non_robust": _non_robust,
     "straight_line": _straight_line,
     "random_phases": _random_phases,
+    "quantised": _quantised,
 }
 if tuple(SCHEME_BUILDERS) != SCHEMES:   # the schema's list and this registry are one list
     raise ImportError(f"scheme registry {tuple(SCHEME_BUILDERS)} differs from irs_lib.config.schema.SCHEMES {SCHEMES}")
