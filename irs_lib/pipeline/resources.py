@@ -5,7 +5,10 @@ writing ``5`` to ``/proc/self/clear_refs`` resets ``VmHWM`` to the current resid
 ``VmHWM`` from ``/proc/self/status`` when it ends, so a worker that runs many points reports each
 point's own peak, not its lifetime's. The peak includes what the process held before the run (the
 interpreter and the libraries, about 0.23 GB here). Where the reset is not available the lifetime peak
-(``getrusage``) is reported and ``peak_rss_scope`` says so.
+(``getrusage``) is reported and ``peak_rss_scope`` says so. Before the reset, :func:`release_heap` gives
+the memory that earlier runs freed back to the system (glibc keeps freed heap pages otherwise), so that
+one point's peak is not another's leftovers and a long-lived worker's resident size stays flat
+(``python -m benchmarks.soak``).
 
 Limit: :func:`memory_limit` caps the address space the run may add beyond what the process holds when it
 starts (``RLIMIT_AS``, soft limit: the process's ``VmSize`` plus the limit), so that an allocation past
@@ -19,7 +22,10 @@ at a time per process (Dask workers with ``--nthreads 1``).
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import errno
+import gc
 import multiprocessing as mp
 import re
 import resource
@@ -53,6 +59,28 @@ def _status_bytes(field: str) -> int | None:
     return int(m.group(1)) * 1024 if m else None
 
 
+def _glibc_malloc_trim():
+    """glibc's ``malloc_trim``, or None where the C library is not glibc (musl, macOS)."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        return libc.malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+_MALLOC_TRIM = _glibc_malloc_trim()
+
+
+def release_heap() -> None:
+    """Collect Python's garbage and return the C heap's free pages to the system (glibc ``malloc_trim(0)``;
+    elsewhere only the collection). The branch-and-bound searches allocate and free hundreds of MB of box
+    arrays per run; glibc keeps most of it resident, so without this a worker's resident size ratchets up
+    with the largest run it has seen."""
+    gc.collect()
+    if _MALLOC_TRIM is not None:
+        _MALLOC_TRIM(0)
+
+
 class PeakMemory:
     """The peak resident memory of the process from :meth:`start` to :meth:`gb` (see the module)."""
 
@@ -60,6 +88,8 @@ class PeakMemory:
         self.scope = "process lifetime"
 
     def start(self) -> PeakMemory:
+        """Release the heap (:func:`release_heap`), then reset the high-water mark."""
+        release_heap()
         try:
             _CLEAR_REFS.write_text("5")
             self.scope = "run" if _status_bytes("VmHWM") is not None else "process lifetime"

@@ -633,7 +633,7 @@ def _solve(problem, solver: str, options: dict) -> str:
     return str(problem.status)
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=1)     # its compiled data grow as m^4, like P2.5's (sdr.py): one size kept
 def _charnes_cooper_problem(m: int, k: int):
     """The Charnes-Cooper SDP of (P2-mm-SDR) for M = m, K = k, built once (DPP Parameters)."""
     A = cp.Parameter((m, m), hermitian=True)

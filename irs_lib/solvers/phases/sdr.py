@@ -50,7 +50,7 @@ def _hermitian(X: np.ndarray) -> np.ndarray:
     return 0.5 * (X + np.conj(np.swapaxes(X, -1, -2)))
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=1)     # its compiled data grow as m^4 (19 MB at m = 17): one size kept
 def _p25_problem(m: int):
     """(P2.5) for M = L + 1, built once: Hermitian Parameters A, B, a scalar Parameter noise."""
     A = cp.Parameter((m, m), hermitian=True)
