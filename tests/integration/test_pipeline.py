@@ -41,9 +41,23 @@ CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", 
                     "ablation_non_robust_pm"]
 
 
+# Fig. 4's L axis (and the max-min ablation's, which extends it) up to 4 x 4 in this copy: its 8 x 8 and
+# 10 x 10 points were two thirds of the smoke repro's certification time, and L = 100 is tested apart
+# (tests/solvers, tests/evaluation); the pipeline's mechanics are the same for any axis
+L_AXIS = "  irs_elements: [[2, 2], [4, 4], [6, 6], [8, 8], [10, 10]]\n"
+L_AXIS_TRIMMED = "  irs_elements: [[2, 2], [4, 4]]\n"
+
+
+def _trim_fig4(repo) -> None:
+    f = repo / "params" / "fig4.yaml"
+    text = f.read_text()
+    assert text.count(L_AXIS) == 1, "params/fig4.yaml's L axis moved: update L_AXIS"
+    f.write_text(text.replace(L_AXIS, L_AXIS_TRIMMED))
+
+
 @pytest.fixture(scope="module")
 def repo(tmp_path_factory):
-    dst = smoke_repository(tmp_path_factory.mktemp("pipeline") / "repo")
+    dst = smoke_repository(tmp_path_factory.mktemp("pipeline") / "repo", _trim_fig4)
     log = _run(["dvc", "repro"], dst)
     return dst, log
 

@@ -222,6 +222,7 @@ def test_sdr_fast_dispatch():
     assert np.all(sinr(fast.objective_bps_hz) <= sinr(fast.sdr_bound_bps_hz) * (1 + IPM_REL))
 
 
+@pytest.mark.slow
 def test_bcd_reaches_the_sdr_bound_at_l100():
     pytest.importorskip("irs_lib.solvers.phases.ipm")
     for irs in (IRS_G_M, IRS_M_M):
