@@ -56,9 +56,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SECTION = "## Soak"
 IRS_G, IRS_M = [201.0, 100.0, 5.0], [251.0, 50.0, 5.0]
 # NaN (null in JSON) by definition, where the quantity does not exist for the run (irs_lib/design/ao.py):
-# the SDR gap with no slot checked or no phase design; in history.csv the change of the start or a rejected
+# the SDR gap (and a discrete design's gap to the continuous relaxation) with no slot checked or no phase
+# design; in history.csv the change of the start or a rejected
 # iteration, P3's surrogate where P3 did not run, and P2's figures where no phase design was made
-METRICS_NULL_BY_DEFINITION = ("sdr_gap_db_max",)
+METRICS_NULL_BY_DEFINITION = ("sdr_gap_db_max", "discrete_gap_to_continuous_db")
 METRICS_NULL_WITHOUT_IRS = ("far_field_validity",)
 # one element has no aperture, so no Fraunhofer distance to measure a link's distance against
 METRICS_NULL_WITHOUT_APERTURE = tuple(f"far_field_validity.links.{link}.distance_over_fraunhofer"
@@ -81,6 +82,7 @@ SPACE = [
     ("design.scheme", "choice", SCHEMES, None, "every scheme (no_irs: no IRS)"),
     ("design.p2_method", "choice", P2_METHODS, None, "every method"),
     ("design.initial_trajectory", "choice", ("straight_line", "via_gn"), None, "every value"),
+    ("design.phase_bits", "int_or_none", 1, 8, "schema: null (continuous) or 1..8"),
     ("design.jammer_samples", "int", 1, 40, "schema: 1..10^5; smoke scale 1..40"),
     ("design.mu1", "float", 1e-6, 1.0, "schema: (0, 1]"),
     ("design.mu2", "float", 1e-6, 1.0, "schema: (0, 1]"),
@@ -128,7 +130,7 @@ def draw(base: dict, rng: np.random.Generator, name: str) -> tuple[dict, dict[st
         if kind == "choice":
             _set(d, path, low[int(rng.integers(len(low)))])
             continue
-        if kind == "float_or_none" and rng.random() < 0.25:
+        if kind.endswith("_or_none") and rng.random() < 0.25:
             _set(d, path, None)
             edges[path] = "null"
             continue
@@ -138,7 +140,7 @@ def draw(base: dict, rng: np.random.Generator, name: str) -> tuple[dict, dict[st
             value, edges[path] = lo, "low"
         elif u < 2 / 8:
             value, edges[path] = high, "high"
-        elif kind == "int":
+        elif kind.startswith("int"):
             value = int(rng.integers(lo, high, endpoint=True))
         else:
             value = float(rng.uniform(lo, high))
