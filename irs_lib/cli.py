@@ -3,7 +3,8 @@
 Commands
 - ``baseline PARAMS --out DIR``: write the reference solution and its metrics;
 - ``solve PARAMS --out DIR``: run the design (Algorithm 2 or a benchmark scheme), write a run directory;
-  ``--spawn`` (start a rerun viewer) or ``--connect [URL]`` (a running one) streams its recording live;
+  ``--spawn [--bind ADDR]`` (start a rerun viewer, on 127.0.0.1 unless ``--bind`` says otherwise) or
+  ``--connect [URL]`` (a running one) streams its recording live;
 - ``evaluate DIR [--tolerance T]``: recompute the metrics of a solution directory (worst cases certified
   to T bit/s/Hz) and print them as JSON;
 - ``worst DIR --slot n``: the certified worst jammer position of one slot, with its bracket;
@@ -42,7 +43,7 @@ from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.check import constraint_violations
 from irs_lib.evaluation.evaluate import evaluate, slot_worst_case
 from irs_lib.io import atomic
-from irs_lib.io.recording import DEFAULT_VIEWER_URL, LiveRecording, viewer_address
+from irs_lib.io.recording import DEFAULT_VIEWER_URL, VIEWER_BIND, LiveRecording, viewer_address
 from irs_lib.io.run import RECORDING_FILE, write_run
 from irs_lib.io.solution import load_solution, save_solution
 from irs_lib.model.validity import far_field_validity, validity_warning
@@ -130,7 +131,8 @@ def cmd_solve(args) -> int:
     live = None
     if args.spawn or args.connect:       # stream to a viewer as Algorithm 2 runs; run.rrd from the same stream
         live = LiveRecording(params, resolve(params), args.connect or DEFAULT_VIEWER_URL,
-                             None if args.no_rrd else Path(args.out) / RECORDING_FILE, spawn=args.spawn)
+                             None if args.no_rrd else Path(args.out) / RECORDING_FILE, spawn=args.spawn,
+                             bind=args.bind)
         print(f"streaming to the rerun viewer at {live.url}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     resources = PeakMemory().start().record       # timing.json: the run's peak memory
@@ -204,7 +206,6 @@ def cmd_report(args) -> int:
 
 WEB_VIEWER_PORT = 9090      # rerun's defaults
 GRPC_PORT = 9876
-VIEWER_BIND = "127.0.0.1"   # rerun's own default is 0.0.0.0, every interface: here loopback unless asked
 
 
 def viewer_argv(run_dir, web: bool = False, web_port: int = WEB_VIEWER_PORT, grpc_port: int = GRPC_PORT,
@@ -290,6 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     viewer.add_argument("--connect", nargs="?", const=DEFAULT_VIEWER_URL, default=None, type=_viewer_url,
                         metavar="URL", help="stream the recording as the run goes to a running rerun viewer or "
                         f"gRPC server (default {DEFAULT_VIEWER_URL})")
+    p.add_argument("--bind", default=VIEWER_BIND, metavar="ADDR",
+                   help=f"address the viewer that --spawn starts listens on (default {VIEWER_BIND}, this machine only)")
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("sweep", help="compute (or reuse) every point of a figure's sweep and write its summary CSV")

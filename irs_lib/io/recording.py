@@ -49,8 +49,10 @@ from __future__ import annotations
 
 import os
 import socket
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -69,6 +71,8 @@ AO_TIMELINE = "ao_iteration"
 FLIGHT_TIMELINE = "flight_time"
 GRID_STEP_M = 50.0
 DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"      # rerun's default (rr.connect_grpc, rerun --connect)
+VIEWER_BIND = "127.0.0.1"   # rerun's own default is 0.0.0.0, every interface: here loopback unless asked
+SPAWN_WAIT_S = 10.0         # how long --spawn waits for the viewer it started to listen
 FLUSH_TIMEOUT_S = 5.0
 """How long a live stream waits for the viewer to take one iteration's data before it goes on without it."""
 FOV_Y_DEG = 55.0
@@ -448,19 +452,32 @@ def viewer_listening(url: str, timeout_s: float = 2.0) -> bool:
         return False
 
 
-def spawn_viewer(rec: rr.RecordingStream, port: int) -> str:
-    """Start this environment's rerun viewer (the ``rerun`` executable beside this Python) listening on
-    ``port`` of this machine, unless one listens there already, and return its address. The viewer outlives
-    the run. Raises IrsLibError when it does not start (e.g. no display)."""
+def spawn_argv(port: int, bind: str = VIEWER_BIND) -> list[str]:
+    """The command line of the native viewer that ``--spawn`` starts: this environment's ``rerun`` with its
+    gRPC server on ``port`` of ``bind`` only (rerun's own default, and that of ``rr.spawn``, is 0.0.0.0)."""
+    return [str(Path(sys.executable).parent / "rerun"), "--port", str(port), "--bind", bind]
+
+
+def spawn_viewer(port: int, bind: str = VIEWER_BIND, wait_s: float = SPAWN_WAIT_S) -> str:
+    """Start this environment's rerun viewer (:func:`spawn_argv`) listening on ``port`` of ``bind`` (loopback
+    unless asked), unless one listens there already, and return its address. The viewer outlives the run
+    (its own session). Raises IrsLibError when it does not start within ``wait_s`` (e.g. no display)."""
     url = f"rerun+http://127.0.0.1:{port}/proxy"
     if viewer_listening(url):
         return url
-    rr.spawn(port=port, connect=False, executable_path=str(Path(sys.executable).parent / "rerun"), recording=rec)
-    if not viewer_listening(url):
-        display = "" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else \
-            " (DISPLAY and WAYLAND_DISPLAY are unset: the native viewer needs a display)"
-        raise IrsLibError(f"--spawn: the rerun viewer did not start on port {port}{display}; start one where "
-                          "there is a display and use --connect, or open run.rrd later with `python -m irs_lib view`")
+    viewer = subprocess.Popen(spawn_argv(port, bind), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + wait_s
+    while not viewer_listening(url, timeout_s=0.2):
+        if viewer.poll() is not None or time.monotonic() > deadline:
+            display = "" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else \
+                " (DISPLAY and WAYLAND_DISPLAY are unset: the native viewer needs a display)"
+            if viewer.poll() is None:
+                viewer.terminate()
+            raise IrsLibError(f"--spawn: the rerun viewer did not start on port {port}{display}; start one where "
+                              "there is a display and use --connect, or open run.rrd later with `python -m irs_lib "
+                              "view`")
+        time.sleep(0.1)
     return url
 
 
@@ -479,7 +496,8 @@ class LiveRecording:
 
     One recording stream with two sinks: the viewer at ``url`` (gRPC) and, unless ``path`` is None, the
     file (written to a temporary name, renamed into place by :meth:`finish`). ``spawn``: start a viewer on
-    the port of ``url`` first (:func:`spawn_viewer`). What goes out when: see the module docstring. Use::
+    the port of ``url`` first, listening on ``bind`` (:func:`spawn_viewer`). What goes out when: see the
+    module docstring. Use::
 
         live = LiveRecording(params, system, url, out / "run.rrd")
         run = run_scheme(params, on_iteration=live.on_iteration)
@@ -490,10 +508,10 @@ class LiveRecording:
     """
 
     def __init__(self, params: Params, system: System, url: str = DEFAULT_VIEWER_URL, path: str | Path | None = None,
-                 *, spawn: bool = False):
+                 *, spawn: bool = False, bind: str = VIEWER_BIND):
         _, port = viewer_address(url)
+        self.url = spawn_viewer(port, bind) if spawn else url
         self.rec = _stream(params)
-        self.url = spawn_viewer(self.rec, port) if spawn else url
         if not viewer_listening(self.url):
             raise IrsLibError(f"viewer {self.url}: nothing is listening there; start a viewer first (`rerun`, or "
                               "`rerun --serve-web` without a display) or use --spawn")

@@ -301,7 +301,16 @@ def test_a_viewer_that_cannot_start_is_named(monkeypatch):
     """--spawn without a display: the native viewer cannot open a window, and the error says why."""
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    rec = rr.RecordingStream("irs_lib_test_spawn")
     with pytest.raises(IrsLibError, match=r"--spawn: the rerun viewer did not start on port \d+ \(DISPLAY and "
                                           r"WAYLAND_DISPLAY are unset"):
-        spawn_viewer(rec, free_port())
+        spawn_viewer(free_port(), wait_s=3.0)
+
+
+def test_the_spawned_viewer_listens_on_loopback_unless_asked():
+    """--spawn starts rerun with --bind: 127.0.0.1 by default (rerun's and rr.spawn's own default is 0.0.0.0)."""
+    from irs_lib.io.recording import VIEWER_BIND, spawn_argv
+    argv = spawn_argv(9877)
+    assert VIEWER_BIND == "127.0.0.1" and argv[argv.index("--bind") + 1] == "127.0.0.1"
+    assert argv[argv.index("--port") + 1] == "9877" and Path(argv[0]) == Path(sys.executable).parent / "rerun"
+    argv = spawn_argv(9877, "0.0.0.0")
+    assert argv[argv.index("--bind") + 1] == "0.0.0.0"
