@@ -271,12 +271,15 @@ class SweepParams(_Strict):
         default=None, description="(Lx, Lz) per point")
     min_irs_distance_m: list[NonNegativeFloat] | None = Field(
         default=None, description="re-evaluation axis: admissible jammer-IRS distances, metres")
+    phase_bits: list[Annotated[int, Field(strict=True, ge=MIN_PHASE_BITS, le=MAX_PHASE_BITS)] | None] | None = Field(
+        default=None, description=f"design.phase_bits per point: b in {MIN_PHASE_BITS}..{MAX_PHASE_BITS}, or null "
+                                  "for continuous phases (quantised takes only the b values, no_irs none)")
 
     @model_validator(mode="after")
     def _axes(self):
         _unique_non_empty("sweep.schemes", self.schemes)
         _unique_non_empty("sweep.jammer_radius_m", self.jammer_radius_m)
-        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m"):
+        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m", "phase_bits"):
             if getattr(self, name) is not None:
                 _unique_non_empty(f"sweep.{name}", getattr(self, name))
         for label in self.schemes:
@@ -287,6 +290,9 @@ class SweepParams(_Strict):
             if scheme != "no_irs" and dep and dep not in self.deployments:
                 raise ValueError(f"sweep.schemes: {label!r}: deployment {dep!r} is not in sweep.deployments "
                                  f"({', '.join(self.deployments) or 'none'})")
+            if scheme == "quantised" and self.phase_bits is not None and all(b is None for b in self.phase_bits):
+                raise ValueError(f"sweep.schemes: {label!r}: quantised needs a b value in sweep.phase_bits "
+                                 "(it rounds the continuous design to b bits; null alone gives it no point)")
         return self
 
 

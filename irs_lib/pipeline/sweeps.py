@@ -73,17 +73,20 @@ class SweepRun:
 
 @dataclass(frozen=True)
 class Point:
-    """One run of a sweep: its id, labels and the full parameter mapping (sweep removed)."""
+    """One run of a sweep: its id, labels and the full parameter mapping (sweep removed); phase_bits_axis:
+    its sweep varies design.phase_bits (the row then has a ``phase_bits`` column, empty for continuous phases)."""
 
     point_id: str
     label: str
     scheme: str
     deployment: str | None
     params: dict
+    phase_bits_axis: bool = False
 
     def row(self) -> dict:
         sc = self.params["scenario"]
         irs = sc.get("irs")
+        bits = {"phase_bits": self.params["design"]["phase_bits"]} if self.phase_bits_axis else {}
         return {
             "point": self.point_id,
             "label": self.label,
@@ -94,6 +97,7 @@ class Point:
             "irs_lx": irs["lx"] if irs else 0,
             "irs_lz": irs["lz"] if irs else 0,
             "n_elements": irs["lx"] * irs["lz"] if irs else 0,
+            **bits,
         }
 
 
@@ -101,8 +105,17 @@ def _num(x: float) -> str:
     return f"{x:g}".replace("-", "m").replace(".", "p")
 
 
+def bits_id(bits: int | None) -> str:
+    """The point-id part of design.phase_bits on a sweep's phase_bits axis: ``b3``, ``bc`` for continuous."""
+    return "bc" if bits is None else f"b{int(bits)}"
+
+
 def sweep_points(params: Params) -> list[Point]:
-    """The points of a parameter file's sweep (validated), in a fixed order, without duplicates."""
+    """The points of a parameter file's sweep (validated), in a fixed order, without duplicates.
+
+    With ``sweep.phase_bits`` each point's id ends in ``_b<bits>`` (``_bc``: continuous phases); a
+    ``quantised`` scheme takes only the b values (it needs bits), ``no_irs`` has no phases: one point per
+    D_m and p_m, continuous, without the suffix. Without that axis the ids are those of the other axes."""
     if params.sweep is None:
         raise ConfigError(f"{params.name}: the parameter file has no sweep section")
     sw = params.sweep
@@ -110,9 +123,13 @@ def sweep_points(params: Params) -> list[Point]:
     base.pop("sweep")
     pms = sw.jammer_power_dbm or [params.radio.jammer_power_dbm]
     elements = sw.irs_elements or [None]
+    bits_axis = sw.phase_bits is not None
+    all_bits = sw.phase_bits if bits_axis else [None]
     out: dict[str, Point] = {}
-    for label, radius, pm, el in product(sw.schemes, sw.jammer_radius_m, pms, elements):
+    for label, radius, pm, el, bits in product(sw.schemes, sw.jammer_radius_m, pms, elements, all_bits):
         scheme, _, dep = label.partition("@")
+        if bits_axis and scheme == "quantised" and bits is None:
+            continue            # rounding to continuous phases is the proposed design itself
         d = json.loads(json.dumps(base))
         d["design"]["scheme"] = scheme
         d["scenario"]["jammer_radius_m"] = radius
@@ -130,9 +147,12 @@ def sweep_points(params: Params) -> list[Point]:
             d["scenario"]["irs"] = irs
             el_id = f"L{irs['lx']}x{irs['lz']}"
         pid = f"{label.replace('@', '-')}_D{_num(radius)}_pm{_num(pm)}_{el_id}"
+        if bits_axis:
+            d["design"]["phase_bits"] = None if scheme == "no_irs" else bits
+            pid += "" if scheme == "no_irs" else f"_{bits_id(bits)}"
         d["name"] = pid
         params_from_dict(d)  # validate every point before any work
-        out.setdefault(pid, Point(pid, label, scheme, dep or None, d))
+        out.setdefault(pid, Point(pid, label, scheme, dep or None, d, bits_axis))
     return list(out.values())
 
 
