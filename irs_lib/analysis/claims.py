@@ -4,7 +4,9 @@ Each claim is defined once (:data:`CLAIMS`), as the comparisons it needs at one 
 (one p_m, one L): a list of :class:`Condition` (``lhs relation rhs``) built from a
 :class:`SweepTable`. :func:`fig2_claims`, :func:`fig3_claims` and :func:`fig4_claims` decide a claim
 over the paper's points; :mod:`irs_lib.analysis.claims_map` decides the same conditions at every
-point of a sweep. Nothing here is typed by hand: change a result file and the verdict follows. The
+point of a sweep. :func:`phase_bits_claims` decides two claims that are not the paper's (it designs
+continuous phases only) on the b-bit phases' sweep (``params/phase_bits.yaml``), with the same
+conditions and verdicts. Nothing here is typed by hand: change a result file and the verdict follows. The
 rate used throughout is the evaluator's per-slot worst-case rate (with D_m = 0 it equals the rate at
 the known position).
 
@@ -32,6 +34,9 @@ import pandas as pd
 
 from irs_lib.analysis.vocabulary import (
     AXIS_SYMBOL,
+    BITS_AXIS,
+    CLOSE_BITS,
+    CLOSE_BITS_GAP_BPS_HZ,
     D_KNOWN,
     D_ROBUST,
     FAILS,
@@ -46,6 +51,8 @@ from irs_lib.analysis.vocabulary import (
     NO_DATA,
     PARTLY,
     PM_AXIS,
+    QG,
+    QM,
     RATE_UNIT,
     SATURATION_SHARE,
     STRAIGHT_RATIO,
@@ -617,8 +624,77 @@ def fig4_claims(df: pd.DataFrame) -> list[Claim]:
     return _figure_claims("4", SweepTable(df, L_AXIS))
 
 
+# -- b-bit phases (not the paper's: params/phase_bits.yaml) ----------------------------------------
+BITS_FIGURE = "b-bit phases"
+BITS_PAIRS = ((G, QG), (M, QM))      # (the design for the alphabet, the continuous design rounded to it)
+
+
+def at_bits(df: pd.DataFrame, bits: float | None) -> SweepTable:
+    """The points of a b-bit phases' summary with ``bits`` phase bits (None: continuous phases, an empty
+    ``phase_bits`` cell, and the points without IRS), as a table looked up by label and D_m."""
+    col = df[BITS_AXIS].astype(float) if BITS_AXIS in df else pd.Series(math.nan, index=df.index)
+    sel = col.isna() if bits is None else np.isclose(col, bits)
+    return SweepTable(df[sel], BITS_AXIS)
+
+
+def phase_bits_values(df: pd.DataFrame) -> list[float]:
+    """The finite phase-bit values of a summary's points (failed ones included), sorted."""
+    return sorted({float(v) for v in df[BITS_AXIS].dropna()}) if BITS_AXIS in df else []
+
+
+def _claim(claim_id: str, text: str, points: list[tuple[float, list[Condition]]]) -> Claim:
+    pts = [(x, c) for x, c in points if c]
+    conds = [c for _, cs in pts for c in cs]
+    return Claim(claim_id, BITS_FIGURE, text, evidence(pts, BITS_AXIS), verdict(conds), BITS_AXIS, None,
+                 tuple((x, tuple(c)) for x, c in pts))
+
+
+def _cba(df: pd.DataFrame) -> list[tuple[float, list[Condition]]]:
+    out = []
+    for b in phase_bits_values(df):
+        t, conds = at_bits(df, b), []
+        for designed, rounded in BITS_PAIRS:
+            for r in t.radii():
+                qd, qr = t.rate(designed, r), t.rate(rounded, r)
+                if qd is not None and qr is not None:
+                    conds.append(Condition(f"{NAMES[designed]} designed for the alphabet >= rounded, D_m = {r:g}",
+                                           qd, ">=", qr, RATE_UNIT))
+        out.append((b, conds))
+    return out
+
+
+def _cbb(df: pd.DataFrame) -> list[tuple[float, list[Condition]]]:
+    t, cont, conds = at_bits(df, CLOSE_BITS), at_bits(df, None), []
+    for designed, _ in BITS_PAIRS:
+        for r in t.radii():
+            qb, qc = t.rate(designed, r), cont.rate(designed, r)
+            if qb is not None and qc is not None:
+                less = Quantity(qc.value - CLOSE_BITS_GAP_BPS_HZ, qc.lower - CLOSE_BITS_GAP_BPS_HZ, points=qc.points)
+                conds.append(Condition(f"{NAMES[designed]} with {CLOSE_BITS} bits >= continuous - "
+                                       f"{CLOSE_BITS_GAP_BPS_HZ:g}, D_m = {r:g}", qb, ">=", less, RATE_UNIT))
+    return [(float(CLOSE_BITS), conds)]
+
+
+def phase_bits_claims(df: pd.DataFrame) -> list[Claim]:
+    """Claims Ba-Bb of the b-bit phases (not the paper's) from that sweep's summary (column ``phase_bits``,
+    empty for continuous phases), at every deployment and D_m of its points.
+
+    Ba: at every b the design for the alphabet (proposed with design.phase_bits) is at least as good as the
+    continuous design rounded to it (quantised); nothing guarantees it (after Algorithm 2 the two designs
+    have different trajectories and powers, docs/p2_phases.md), the results decide it. Bb: with CLOSE_BITS
+    bits the design is at most CLOSE_BITS_GAP_BPS_HZ below the continuous one.
+    """
+    return [
+        _claim("Ba", "Not in the paper: designing the phases for the b-bit alphabet does at least as well as rounding "
+                     "the continuous design, at every b, deployment and D_m.", _cba(df)),
+        _claim("Bb", f"Not in the paper: {CLOSE_BITS}-bit phases come within {CLOSE_BITS_GAP_BPS_HZ:g} {RATE_UNIT} of "
+                     "continuous phases, for both deployments and D_m.", _cbb(df)),
+    ]
+
+
 def all_claims(results_dir: str | Path) -> list[Claim]:
-    """Every claim from the summaries under results_dir (fig2.csv with its points, fig3.csv, fig4.csv)."""
+    """Every claim from the summaries under results_dir (fig2.csv with its points, fig3.csv, fig4.csv; the
+    b-bit phases' claims from phase_bits.csv)."""
     r = Path(results_dir)
     out: list[Claim] = []
     if (r / "fig2.csv").is_file():
@@ -627,4 +703,6 @@ def all_claims(results_dir: str | Path) -> list[Claim]:
         out += fig3_claims(read_summary(r / "fig3.csv"))
     if (r / "fig4.csv").is_file():
         out += fig4_claims(read_summary(r / "fig4.csv"))
+    if (r / "phase_bits.csv").is_file():
+        out += phase_bits_claims(read_summary(r / "phase_bits.csv"))
     return out

@@ -10,11 +10,12 @@ from irs_lib.analysis.claims import (
     exact,
     fig3_claims,
     fig4_claims,
+    phase_bits_claims,
     trajectory_stats,
     verdict,
 )
 from irs_lib.analysis.vocabulary import FAILS, HOLDS, HOLDS_BRACKET, HOLDS_CERTIFIED, METRIC, G, M, W
-from tests.helpers.claims_tables import fig4_summary
+from tests.helpers.claims_tables import PHASE_BITS_SERIES, fig4_summary, phase_bits_summary
 
 
 def _fig3(g0, m0, w0, g20, m20, w20, pms=(-40.0, 0.0, 40.0)):
@@ -89,3 +90,30 @@ def test_certified_verdict_follows_the_lower_bound_column():
     sel = (df.label == G) & (df.jammer_radius_m == 20) & (df.jammer_power_dbm == 0)
     df.loc[sel, "rate_per_slot_worst_lower_bound_bps_hz"] = 0.6
     assert _verdicts(fig3_claims(df))["3e"] == "holds within the bracket"
+
+
+def test_phase_bits_claims_follow_the_numbers():
+    """Ba (the design for the alphabet >= the rounded continuous design, at every b, deployment and D_m) and
+    Bb (3 bits within 0.1 bit/s/Hz of continuous) on a synthetic table: both certified; one rounded point
+    above its design, one 3-bit point 0.2 below continuous, a failed point, and a table without the sweep."""
+    claims = phase_bits_claims(phase_bits_summary())
+    assert _verdicts(claims) == {"Ba": HOLDS_CERTIFIED, "Bb": HOLDS_CERTIFIED}
+    ba, bb = claims
+    assert [x for x, _ in ba.points] == [1.0, 2.0, 3.0] and all(len(c) == 4 for _, c in ba.points)
+    assert [x for x, _ in bb.points] == [3.0] and len(bb.points[0][1]) == 4
+    # the tightest Ba condition: IRS-M at D_m = 20 and b = 3 (1.15 against 1.145), the points it reads
+    tight = ba.deciding
+    assert tight.x == 3.0 and np.isclose(tight.condition.margin, 0.005)
+    assert tight.condition.points == ("proposed-irs_m_D20_b3", "quantised-irs_m_D20_b3")
+    series = {k: list(v) for k, v in PHASE_BITS_SERIES.items()}
+    series[("quantised@irs_m", 20.0)][2] = 1.15                      # equal rates: within the bracket only
+    assert _verdicts(phase_bits_claims(phase_bits_summary(series)))["Ba"] == HOLDS_BRACKET
+    series = {k: list(v) for k, v in PHASE_BITS_SERIES.items()}
+    series[("quantised@irs_m", 0.0)][0] = 2.6                        # rounding beats the design at b = 1
+    series[("proposed@irs_g", 20.0)][2] = 2.1                        # 3 bits 0.2 below continuous
+    v = _verdicts(phase_bits_claims(phase_bits_summary(series)))
+    assert v == {"Ba": "partly", "Bb": "partly"}
+    df = phase_bits_summary()
+    df.loc[df["label"].str.startswith("proposed") & (df["phase_bits"] == 3), "status"] = "failed"
+    assert _verdicts(phase_bits_claims(df))["Bb"] == "no data"
+    assert _verdicts(phase_bits_claims(fig4_summary())) == {"Ba": "no data", "Bb": "no data"}

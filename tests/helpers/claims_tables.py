@@ -56,3 +56,31 @@ def summary_row(label, dep, radius, pm, rate, lb=None) -> dict:
             "jammer_radius_m": radius, "jammer_power_dbm": pm, "irs_lx": 10 if dep else 0, "irs_lz": 10 if dep else 0,
             "n_elements": 100 if dep else 0, "status": "converged", METRIC: rate,
             lower_bound_column(METRIC): rate - 0.001 if lb is None else lb}
+
+
+# b-bit phases: per (label, D_m) the per-slot worst rate at b = 1, 2, 3 and continuous (None); the design for
+# the alphabet above the rounded continuous design (by 0.005 at least), 3 bits within 0.05 of continuous:
+# Ba and Bb hold, certified with the default bound gap
+PHASE_BITS = (1, 2, 3, None)
+PHASE_BITS_SERIES = {("proposed@irs_g", 0.0): [3.0, 3.3, 3.38, 3.4], ("quantised@irs_g", 0.0): [2.9, 3.25, 3.37],
+                     ("proposed@irs_m", 0.0): [2.5, 2.7, 2.76, 2.8], ("quantised@irs_m", 0.0): [2.45, 2.65, 2.75],
+                     ("proposed@irs_g", 20.0): [2.0, 2.2, 2.27, 2.3], ("quantised@irs_g", 20.0): [1.9, 2.15, 2.26],
+                     ("proposed@irs_m", 20.0): [1.0, 1.1, 1.15, 1.17], ("quantised@irs_m", 20.0): [0.9, 1.05, 1.145],
+                     ("no_irs", 0.0): [2.0], ("no_irs", 20.0): [1.2]}
+
+
+def phase_bits_summary(series=None, bound_gap: float = 0.001) -> pd.DataFrame:
+    """A b-bit phases' summary from PHASE_BITS_SERIES (or ``series``, the same shape): point names like the
+    sweep's, column phase_bits (empty for continuous phases and without IRS), the rate and its lower bound
+    (rate - bound_gap)."""
+    rows = []
+    for (label, radius), values in (PHASE_BITS_SERIES if series is None else series).items():
+        scheme, _, dep = label.partition("@")
+        for bits, v in zip(PHASE_BITS if dep else (None,), values):
+            suffix = "" if not dep else ("_bc" if bits is None else f"_b{bits}")
+            rows.append({"point": f"{scheme}-{dep}_D{radius:g}{suffix}" if dep else f"{scheme}_D{radius:g}",
+                         "label": label, "scheme": scheme, "deployment": dep, "jammer_radius_m": radius,
+                         "jammer_power_dbm": 15.0, "n_elements": 100 if dep else 0, "status": "ok",
+                         "phase_bits": float("nan") if bits is None else float(bits), METRIC: v,
+                         lower_bound_column(METRIC): v - bound_gap})
+    return pd.DataFrame(rows)
