@@ -1,5 +1,6 @@
 """What every figure shares: the schemes' styles, the rate labels, the panel labelling, the scene
-(GN, jammer, IRS) of a trajectory plot, the rate-versus-axis panels of Figs. 3 and 4, and saving.
+(GN, jammer, IRS) of a trajectory plot, the rate-versus-axis panels of Figs. 3 and 4 (and of the b-bit
+phases), and saving.
 
 The figure modules (:mod:`irs_lib.figures.fig2` ... :mod:`irs_lib.figures.ablations`) only draw;
 every number they show comes from the sweep summaries (``results/*.csv``) and the points' solution
@@ -27,6 +28,10 @@ SCHEME_STYLE = {
     "non_robust@irs_m": {"name": "IRS-M non-robust", "color": "#d62728", "marker": "s", "linestyle": "--"},
     "straight_line@irs_g": {"name": "IRS-G straight line", "color": "#9467bd", "marker": "v"},
     "random_phases@irs_g": {"name": "IRS-G random phases", "color": "#8c564b", "marker": "x"},
+    "quantised@irs_g": {"name": "IRS-G continuous design, rounded", "color": "#1f77b4", "marker": "o",
+                        "linestyle": "--", "markerfacecolor": "none"},
+    "quantised@irs_m": {"name": "IRS-M continuous design, rounded", "color": "#d62728", "marker": "s",
+                        "linestyle": "--", "markerfacecolor": "none"},
 }
 
 RATE_LABELS = {
