@@ -8,14 +8,14 @@ import json
 import pandas as pd
 import pytest
 
-from irs_lib.analysis.claims import fig3_claims, fig4_claims
+from irs_lib.analysis.claims import fig3_claims, fig4_claims, phase_bits_claims
 from irs_lib.analysis.vocabulary import METRIC, G, M, W, is_holding
 from irs_lib.config.loading import load_params
 from irs_lib.core.errors import ConfigError
 from irs_lib.io.results import lower_bound_column
 from irs_lib.pipeline.sweep_metrics import CLAIMS_KEY, POINT_METRICS, sweep_metrics, write_sweep_metrics
 from tests.conftest import PARAMS
-from tests.helpers.claims_tables import FIG3_PMS, fig3_base, fig3_summary, fig4_summary
+from tests.helpers.claims_tables import FIG3_PMS, fig3_base, fig3_summary, fig4_summary, phase_bits_summary
 
 OTHER_RATES = [m for m in POINT_METRICS if m not in (METRIC, lower_bound_column(METRIC))]
 
@@ -65,6 +65,19 @@ def test_fig4_points_are_named_by_l(tmp_path):
     assert set(m[G]["D0"]) == {"L4", "L16", "L36", "L64", "L100"} and set(m[W]["D20"]) == {"L0"}
     assert m[M]["D20"]["L100"][METRIC] == 0.4
     assert m[CLAIMS_KEY] == {c.claim_id: c.verdict for c in fig4_claims(summary)}
+
+
+def test_phase_bits_points_are_named_by_their_bits(tmp_path):
+    """The b-bit phases' sweep: a level b1 .. b3, bc (continuous) under each IRS scheme's D_m, none without
+    IRS (no phases), and its claims Ba-Bb."""
+    params = load_params(PARAMS / "phase_bits.yaml")
+    summary = _with_rates(phase_bits_summary())
+    m = sweep_metrics(params, summary, tmp_path)
+    assert set(m) == {G, M, "quantised@irs_g", "quantised@irs_m", W, CLAIMS_KEY}
+    assert set(m[G]["D20"]) == {"b1", "b2", "b3", "bc"} and set(m["quantised@irs_m"]["D0"]) == {"b1", "b2", "b3"}
+    assert m[G]["D0"]["bc"][METRIC] == 3.4 and m[W]["D20"][METRIC] == 1.2
+    assert m[CLAIMS_KEY] == {c.claim_id: c.verdict for c in phase_bits_claims(summary)} == {
+        "Ba": "holds, certified", "Bb": "holds, certified"}
 
 
 def test_a_sweep_without_claims_of_its_own_and_a_failed_point(fig3, tmp_path):

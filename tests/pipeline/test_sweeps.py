@@ -43,6 +43,39 @@ def test_points_carry_their_axis_values():
     assert "sweep" not in pts[0].params
 
 
+def test_the_phase_bits_axis_names_its_points_and_leaves_the_other_sweeps_alone():
+    """b-bit phases' sweep: one point per b (``_b1``, ``_bc`` for continuous) for the design, the b values
+    only for the quantised scheme, one continuous point per D_m without IRS; L comes from the profile."""
+    params = load_params(PARAMS / "phase_bits.yaml")
+    pts = sweep_points(params)
+    ids = [p.point_id for p in pts]
+    assert len(ids) == len(set(ids)) == 2 * 2 * 4 + 2 * 2 * 3 + 2
+    assert [p.point_id for p in pts[:4]] == [f"proposed-irs_g_D0_pm15_L10x10_{b}" for b in ("b1", "b2", "b3", "bc")]
+    assert "quantised-irs_m_D20_pm15_L10x10_b3" in ids and not any(i.startswith("quantised") and i.endswith("_bc")
+                                                                    for i in ids)
+    assert [i for i in ids if i.startswith("no_irs")] == ["no_irs_D0_pm15_L0", "no_irs_D20_pm15_L0"]
+    for p in pts:
+        bits = p.params["design"]["phase_bits"]
+        assert p.row()["phase_bits"] == bits
+        assert bits == (None if p.point_id.endswith("_bc") or p.scheme == "no_irs" else int(p.point_id[-1]))
+    assert {p.row()["n_elements"] for p in pts if p.scheme != "no_irs"} == {100}     # the paper profile's 10 x 10
+    # a sweep without the axis: no phase_bits column, the ids of the other axes only
+    fig4 = sweep_points(load_params(PARAMS / "fig4.yaml"))
+    assert "phase_bits" not in fig4[0].row() and fig4[0].point_id == "proposed-irs_g_D0_pm15_L2x2"
+
+
+@pytest.mark.parametrize("override, word", [
+    ("sweep.phase_bits=[]", "empty"),
+    ("sweep.phase_bits=[1, 1]", "duplicate"),
+    ("sweep.phase_bits=[0]", "greater than or equal to 1"),
+    ("sweep.phase_bits=[9]", "less than or equal to 8"),
+    ("sweep.phase_bits=[null]", "quantised needs a b value"),
+])
+def test_bad_phase_bits_axes_are_rejected(override, word):
+    with pytest.raises(ConfigError, match=word):
+        load_params(PARAMS / "phase_bits.yaml", [override])
+
+
 @pytest.mark.parametrize("override, word", [
     ("sweep.jammer_power_dbm=[]", "empty"),
     ("sweep.jammer_radius_m=[0, 20, 0]", "duplicate"),
