@@ -42,6 +42,10 @@ stages:
       ablation_cascade:
         parent: fig2
         extra: --no-rrd
+      # b-bit IRS phases (not in the paper): the design for the alphabet against the continuous design rounded
+      phase_bits:
+        parent: paper
+        extra: --no-rrd
     do:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
@@ -102,6 +106,9 @@ stages:
       robustness:
         sweep: robustness
         args: -p min_distance_csv results/robustness/min_distance.csv
+      phase_bits:
+        sweep: phase_bits
+        args: ""
     do:
       cmd: >-
         mkdir -p reports/notebooks reports/figures &&
@@ -232,6 +239,8 @@ stages:
       - results/fig4.csv
       - results/robustness.csv
       - results/robustness
+      - results/phase_bits.csv
+      - results/phase_bits
       # the figures it embeds (SVG)
       - reports/figures/fig2_trajectories.svg
       - reports/figures/fig3_rate_vs_pm.svg
@@ -240,6 +249,7 @@ stages:
       - reports/figures/robustness.svg
       - reports/figures/claims_map.svg
       - reports/figures/ablations.svg
+      - reports/figures/phase_bits.svg
       - results/fig3
       - results/fig2
       - results/fig4

@@ -49,7 +49,7 @@ from irs_lib.analysis.mechanisms import (
     jamming_noise_crossover_dbm,
     mechanisms,
 )
-from irs_lib.analysis.vocabulary import AXIS_SYMBOL, D_KNOWN, D_ROBUST, VERDICT_COLOR
+from irs_lib.analysis.vocabulary import AXIS_SYMBOL, BITS_AXIS, D_KNOWN, D_ROBUST, VERDICT_COLOR
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
@@ -65,14 +65,17 @@ FIGURES = [
                    "(Fig. 4)"),
     ("ablations", "Ablations of the paper's choices: max-min phases, robustness along p_m, the cascade convention, the "
                   "spherical-wave channel"),
+    ("phase_bits", "b-bit IRS phases (not in the paper): rate versus the phase resolution b, the design for the "
+                   "alphabet against the continuous design rounded to it"),
 ]
-SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS]
+SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS] + ["phase_bits"]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc",
             "rerun-sdk", "dask", "distributed"]
 # the sweep (results/<sweep>.csv, results/<sweep>/<point>) and the figure (FIGURES) of each claim, by its first digit
-CLAIM_SOURCES = {"2": ("fig2", "fig2_trajectories"), "3": ("fig3", "fig3_rate_vs_pm"), "4": ("fig4", "fig4_rate_vs_L")}
+CLAIM_SOURCES = {"2": ("fig2", "fig2_trajectories"), "3": ("fig3", "fig3_rate_vs_pm"), "4": ("fig4", "fig4_rate_vs_L"),
+                 "B": ("phase_bits", "phase_bits")}
 DASH = "\u2014"           # what an empty cell shows (a missing value, no event, a point without the column)
 STYLE = (
     "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.4;"
@@ -316,8 +319,11 @@ def _outcome(c: Condition) -> str:
 
 
 def _where(claim: Claim, x: float) -> str:
-    """The axis value and the D_m of a point of a claim (``p_m = 40 dBm, D_m = 20 m``)."""
+    """The axis value and the D_m of a point of a claim (``p_m = 40 dBm, D_m = 20 m``; for the b-bit phases'
+    claims only ``b = 3 bits``: their conditions name their D_m)."""
     sym, unit = AXIS_SYMBOL.get(claim.axis, ("", ""))
+    if claim.axis == BITS_AXIS:
+        return f"{sym} = {x:g} {unit}"
     at = f"{sym} = {x:g}{' ' + unit if unit else ''}, " if sym else ""
     radius = (f"D_m = {claim.radius_m:g} m" if claim.radius_m is not None
               else f"D_m = {D_KNOWN:g} against {D_ROBUST:g} m")
@@ -569,12 +575,14 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
     base = Path(out_path).resolve().parent if out_path is not None else Path.cwd()
     claims = all_claims(results_dir)
     counts = pd.Series([c.verdict for c in claims]).value_counts().to_dict() if claims else {}
+    extension = (" Claims Ba-Bb are not the paper's (it designs continuous phases only): they are decided the same way "
+                 "on the b-bit phases' sweep." if any(c.claim_id.startswith("B") for c in claims) else "")
     body = [
         _heading(2, "section-claims", "The paper's claims"),
         f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}. Each row shows the "
         "comparison that decides the claim (the smallest margin, larger side minus smaller side as the claim needs "
         "them, negative where it fails) and where it occurs; the other comparisons' smallest margins below it; "
-        "every point folds out.</p>",
+        f"every point folds out.{extension}</p>",
         claims_table(claims, ClaimLinks(results_dir, notebooks, base)),
         claims_map_section(results_dir),
         _heading(2, "section-figures", "Figures"),

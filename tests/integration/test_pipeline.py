@@ -35,10 +35,10 @@ from tests.helpers.dvc import stages_run as _stages_run
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map",
-        "ablations"]
+        "ablations", "phase_bits"]
 ABLATION_SWEEPS = ["ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm", "ablation_cascade"]
 CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L",
-                    "ablation_non_robust_pm"]
+                    "ablation_non_robust_pm", "phase_bits"]
 
 
 # Fig. 4's L axis (and the max-min ablation's, which extends it) up to 4 x 4 in this copy: its 8 x 8 and
@@ -48,26 +48,34 @@ L_AXIS = "  irs_elements: [[2, 2], [4, 4], [6, 6], [8, 8], [10, 10]]\n"
 L_AXIS_TRIMMED = "  irs_elements: [[2, 2], [4, 4]]\n"
 
 
-def _trim_fig4(repo) -> None:
-    f = repo / "params" / "fig4.yaml"
-    text = f.read_text()
-    assert text.count(L_AXIS) == 1, "params/fig4.yaml's L axis moved: update L_AXIS"
-    f.write_text(text.replace(L_AXIS, L_AXIS_TRIMMED))
+# the b-bit phases' sweep takes its array from the profile (2 x 2 here); its b axis is trimmed to 3 bits and
+# continuous in this copy (14 points instead of 30, the D_m = 20 ones most of the cost), which still decides
+# both its claims (Ba at b = 3, Bb); the mechanics are the same for any b
+BITS_AXIS = "  phase_bits: [1, 2, 3, null]\n"
+BITS_AXIS_TRIMMED = "  phase_bits: [3, null]\n"
+
+
+def _trim(repo) -> None:
+    for name, axis, trimmed in (("fig4", L_AXIS, L_AXIS_TRIMMED), ("phase_bits", BITS_AXIS, BITS_AXIS_TRIMMED)):
+        f = repo / "params" / f"{name}.yaml"
+        text = f.read_text()
+        assert text.count(axis) == 1, f"params/{name}.yaml's axis moved: update {axis.strip()!r} here"
+        f.write_text(text.replace(axis, trimmed))
 
 
 @pytest.fixture(scope="module")
 def repo(tmp_path_factory):
-    dst = smoke_repository(tmp_path_factory.mktemp("pipeline") / "repo", _trim_fig4)
+    dst = smoke_repository(tmp_path_factory.mktemp("pipeline") / "repo", _trim)
     log = _run(["dvc", "repro"], dst)
     return dst, log
 
 
 def test_every_output_exists(repo):
     dst, log = repo
-    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "report", "claims_map", "channel_models",
-            "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
+    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "sweep@phase_bits", "report", "claims_map",
+            "channel_models", "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
         f"notebook@{f}" for f in FIGS if f not in ("claims_map", "ablations")} <= _stages_run(log)
-    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models"] + ABLATION_SWEEPS:
+    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models", "phase_bits"] + ABLATION_SWEEPS:
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
         for ext in ("png", "pdf", "svg"):
@@ -248,7 +256,7 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
     # every anchor of the contents and every claim's anchor: its element exists and is in view after the jump
     # from the top of the page (the contents list every claim, figure and section)
     claims = {f"claim-{c}" for c in ("2a", "2b", "2c", "2d", "2e", "2f", "3a", "3b", "3c", "3d", "3e", "4a", "4b",
-                                      "4c", "4d")}
+                                      "4c", "4d", "Ba", "Bb")}
     toc = {a["id"] for a in probe["anchors"] if a["kind"] == "toc"}
     assert claims | {f"figure-{f}" for f in FIGS} | {"section-claims", "section-figures", "section-runs"} <= toc
     assert {a["id"] for a in probe["anchors"] if a["kind"] == "claim"} == claims
