@@ -12,7 +12,8 @@ from irs_lib.model.system import System
 
 def resolve(params: Params) -> System:
     """Derived quantities, computed once: N, watts, noise power, spacing in metres; the channel model and
-    its admissible region (``evaluation.jammer_exclusion``, null: the model's own)."""
+    its admissible region (``evaluation.jammer_exclusion``, null: the model's own); jammers 1..K-1 of
+    ``scenario.jammers`` in ``System.other_jammers`` (jammer 0 is the single-jammer keys' jammer)."""
     sc, ra, mob, ev = params.scenario, params.radio, params.mobility, params.evaluation
     irs = sc.irs
     return System(
@@ -39,4 +40,6 @@ def resolve(params: Params) -> System:
         cascade_convention=str(sc.cascade_convention),
         channel_model=str(sc.channel_model),
         jammer_exclusion=str(ev.jammer_exclusion or default_exclusion(sc.channel_model)),
+        other_jammers=tuple(tuple(float(v) for v in centre) + (float(radius), float(dbm_to_w(power_dbm)))
+                            for centre, radius, power_dbm in params.jammer_list()[1:]),
     )

@@ -76,6 +76,17 @@ class IrsParams(_Strict):
         return self
 
 
+MAX_JAMMERS = 8
+
+
+class JammerParams(_Strict):
+    """One jammer of ``scenario.jammers``: its uncertainty hemisphere and its power."""
+
+    center_m: Vec3 = Field(description="centre of this jammer's uncertainty hemisphere (x, y, z), metres")
+    radius_m: NonNegativeFloat = Field(le=1e4, description="hemisphere radius D_k, metres (0: location known)")
+    power_dbm: FiniteFloat = Field(ge=-150, le=80, description="this jammer's power p_k, dBm")
+
+
 class ScenarioParams(_Strict):
     """Geometry of section II and IV."""
 
@@ -86,6 +97,11 @@ class ScenarioParams(_Strict):
     jammer_center_m: Vec3 = Field(description="centre of the jammer's uncertainty hemisphere, metres")
     jammer_radius_m: NonNegativeFloat = Field(description="hemisphere radius D_m, metres (0: location known)")
     irs: IrsParams | None = Field(default=None, description="the IRS, or null for schemes without one")
+    jammers: list[JammerParams] | None = Field(
+        default=None, min_length=1, max_length=MAX_JAMMERS,
+        description=f"K = 1..{MAX_JAMMERS} jammers, each {{center_m, radius_m, power_dbm}}, all transmitting at once "
+                    "(the interference is their sum); null: the one jammer of jammer_center_m, jammer_radius_m and "
+                    "radio.jammer_power_dbm. jammers[0] is that jammer: given both, they must agree")
     cascade_convention: Literal[CASCADE_CONVENTIONS] = Field(
         default="paper", description="reflected coefficient of element l: paper = conj(h_xr,l) h_ru,l (the printed "
                                      "h_xr^H Gamma h_ru), physical = h_xr,l h_ru,l (the two path phases add)")
@@ -244,6 +260,29 @@ class EvaluationParams(_Strict):
         return data
 
 
+IRS_M_OFFSET_M = (1.0, 0.0, 5.0)     # the paper's IRS-M (251, 50, 5) minus its jammer centre (250, 50, 0)
+
+
+def near_jammer_index(spec: str, where: str) -> int | None:
+    """The jammer of a 'near_jammer[:k]' deployment: k, or None for the strongest; ValueError naming ``where``."""
+    head, _, index = spec.partition(":")
+    if head != "near_jammer" or (index and not index.isdigit()):
+        raise ValueError(f"{where} = {spec!r}: a deployment is a position [x, y, z] (metres) or 'near_jammer' / "
+                         "'near_jammer:k' (k a 0-based jammer index)")
+    return int(index) if index else None
+
+
+def near_jammer_position(jammers: list, spec: str, where: str) -> list[float]:
+    """The IRS position of a 'near_jammer[:k]' deployment for the jammers [(centre, radius m, power dBm), ...]:
+    jammer k's (default: the strongest's) centre plus IRS_M_OFFSET_M."""
+    k = near_jammer_index(spec, where)
+    if k is None:
+        k = max(range(len(jammers)), key=lambda i: (jammers[i][2], -i))
+    if not 0 <= k < len(jammers):
+        raise ValueError(f"{where} = {spec!r}: jammer index {k} is out of range (there are {len(jammers)} jammers)")
+    return [float(c + o) for c, o in zip(jammers[k][0], IRS_M_OFFSET_M)]
+
+
 def _unique_non_empty(name: str, values: list) -> list:
     if len(values) == 0:
         raise ValueError(f"sweep axis {name} is empty; give at least one value")
@@ -263,7 +302,11 @@ class SweepParams(_Strict):
     ``deployments`` (e.g. ``proposed@irs_g``); ``no_irs`` takes none. Axes left null keep the base value.
     """
 
-    deployments: dict[str, Vec3] = Field(default_factory=dict, description="named IRS positions, metres")
+    deployments: dict[str, Vec3 | str] = Field(
+        default_factory=dict,
+        description="named IRS positions, metres, or 'near_jammer' / 'near_jammer:k': the IRS-M of a chosen jammer, "
+                    "its nominal centre plus the paper's IRS-M offset (1, 0, 5) m (k a 0-based index into the jammers; "
+                    "near_jammer alone: the strongest, the highest power, the lowest index among equals)")
     schemes: list[str] = Field(description="scheme or scheme@deployment")
     jammer_radius_m: list[NonNegativeFloat] = Field(description="D_m values, metres")
     jammer_power_dbm: list[FiniteFloat] | None = Field(default=None, description="p_m values, dBm")
@@ -274,6 +317,9 @@ class SweepParams(_Strict):
 
     @model_validator(mode="after")
     def _axes(self):
+        for name, value in self.deployments.items():
+            if isinstance(value, str):
+                near_jammer_index(value, f"sweep.deployments.{name}")
         _unique_non_empty("sweep.schemes", self.schemes)
         _unique_non_empty("sweep.jammer_radius_m", self.jammer_radius_m)
         for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m"):
@@ -329,14 +375,24 @@ class Params(_Strict):
                 f"scenario.q_end_m is unreachable: |q_end - q_start| = {dist:.2f} m > N * v_max_mps * dt_s = "
                 f"{n} * {mob.v_max_mps} * {mob.dt_s} = {reach:.2f} m; raise mobility.flight_time_s or v_max_mps"
             )
-        top = sc.jammer_center_m[2] + sc.jammer_radius_m
-        if top >= h:
-            raise ValueError(
-                f"scenario.jammer_radius_m = {sc.jammer_radius_m}: "
-                f"the hemisphere reaches z = {top} >= uav_height_m = {h}; "
-                "the S-procedure bound needs the UAV above the uncertainty ball "
-                "(jammer_center z + radius < uav_height_m)"
-            )
+        self._check_jammer_list()
+        if self.sweep is not None:
+            for name, value in self.sweep.deployments.items():
+                if isinstance(value, str):
+                    near_jammer_position(self.jammer_list(), value, f"sweep.deployments.{name}")
+        for k, (centre, radius, _) in enumerate(self.jammer_list()):
+            top = centre[2] + radius
+            if top >= h:
+                name = "scenario.jammer_radius_m" if k == 0 else f"scenario.jammers[{k}].radius_m"
+                raise ValueError(
+                    f"{name} = {radius}: "
+                    f"the hemisphere reaches z = {top} >= uav_height_m = {h}; "
+                    "the S-procedure bound needs the UAV above the uncertainty ball "
+                    "(jammer_center z + radius < uav_height_m)"
+                )
+        if des.p2_method == "maxmin" and len(self.jammer_list()) > 1:
+            raise ValueError("design.p2_method = maxmin with several scenario.jammers: the max-min refinement "
+                             "maximises the worst single sample, not the summed interference; use bcd, sdr or sdr_fast")
         if sc.channel_model == "exact" and ev.jammer_exclusion == "reference_element":
             raise ValueError(
                 "evaluation.jammer_exclusion = reference_element with scenario.channel_model = exact: the ball about "
@@ -360,24 +416,48 @@ class Params(_Strict):
             centres = [tuple(sc.irs.position_m)]                 # the exclusion balls' centres, metres
             if exclusion == "every_element":
                 centres = [tuple(a + b for a, b in zip(sc.irs.position_m, o)) for o in self._element_offsets_m()]
-            gap = min(math.dist(c, sc.jammer_center_m) for c in centres)
-            if gap < ev.jammer_irs_min_distance_m:
-                raise ValueError(
-                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
-                    f"{gap:.3f} m from the IRS ({exclusion.replace('_', ' ')}) to the jammer's nominal centre: "
-                    "the centre must be admissible"
-                )
-            share = admissible_fraction(sc.jammer_center_m, sc.jammer_radius_m, sc.irs.position_m,
-                                        ev.jammer_irs_min_distance_m,
-                                        exclusion_offsets_m=self._element_offsets_m() if exclusion == "every_element"
-                                        else None)
-            if share < MIN_ADMISSIBLE_SHARE:
-                raise ValueError(
-                    f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves "
-                    f"{100 * share:.2f} % of the jammer's hemisphere admissible "
-                    f"(need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
-                )
+            for k, (centre, radius, _) in enumerate(self.jammer_list()):
+                which = "the jammer's" if k == 0 else f"scenario.jammers[{k}]'s"
+                gap = min(math.dist(c, centre) for c in centres)
+                if gap < ev.jammer_irs_min_distance_m:
+                    raise ValueError(
+                        f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} exceeds the distance "
+                        f"{gap:.3f} m from the IRS ({exclusion.replace('_', ' ')}) to {which} nominal centre: "
+                        "the centre must be admissible"
+                    )
+                share = admissible_fraction(centre, radius, sc.irs.position_m, ev.jammer_irs_min_distance_m,
+                                            exclusion_offsets_m=self._element_offsets_m()
+                                            if exclusion == "every_element" else None)
+                if share < MIN_ADMISSIBLE_SHARE:
+                    raise ValueError(
+                        f"evaluation.jammer_irs_min_distance_m = {ev.jammer_irs_min_distance_m} leaves "
+                        f"{100 * share:.2f} % of {which} hemisphere admissible "
+                        f"(need >= {100 * MIN_ADMISSIBLE_SHARE:g} %); lower it or move scenario.irs"
+                    )
         return self
+
+    def jammer_list(self) -> list[tuple[tuple, float, float]]:
+        """The K jammers as (centre (x, y, z) m, radius m, power dBm): ``scenario.jammers``, or the one jammer of
+        the single-jammer keys."""
+        sc = self.scenario
+        if sc.jammers is None:
+            return [(tuple(sc.jammer_center_m), float(sc.jammer_radius_m), float(self.radio.jammer_power_dbm))]
+        return [(tuple(j.center_m), float(j.radius_m), float(j.power_dbm)) for j in sc.jammers]
+
+    def _check_jammer_list(self) -> None:
+        """scenario.jammers[0] is the jammer of the single-jammer keys: refuse a disagreement in one line."""
+        sc = self.scenario
+        if sc.jammers is None:
+            return
+        first = sc.jammers[0]
+        single = (tuple(sc.jammer_center_m), float(sc.jammer_radius_m), float(self.radio.jammer_power_dbm))
+        given = (tuple(first.center_m), float(first.radius_m), float(first.power_dbm))
+        if given != single:
+            raise ValueError(
+                f"scenario.jammers[0] = (center_m {list(given[0])}, radius_m {given[1]}, power_dbm {given[2]}) "
+                f"conflicts with scenario.jammer_center_m / jammer_radius_m / radio.jammer_power_dbm = "
+                f"({list(single[0])}, {single[1]}, {single[2]}): jammers[0] is that jammer, make them agree "
+                "(or drop scenario.jammers)")
 
     def _element_offsets_m(self):
         """p_l - q_r of the IRS elements, (L, 3) metres (irs_lib.model.exact.element_offsets_m)."""

@@ -42,7 +42,8 @@ from irs_lib.model.gains import (
     link_vectors,
     signal_gain,
 )
-from irs_lib.model.jammer import design_samples
+from irs_lib.model.jammer import design_sample_groups, design_samples
+from irs_lib.model.jamming_samples import union_of_jammers
 from irs_lib.model.rate import sinr_gap_db, sinr_per_w
 from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
@@ -135,6 +136,9 @@ class Designer:
         design_params = params.design
         self.p2_settings = p2_settings(design_params, method=p2_method)
         self.samples_m = design_samples(system, design_params.jammer_samples, design_params.seed)   # (T, 3)
+        # several jammers: each jammer's own samples (jammer 0's are samples_m), P1/P2/P3 sum over jammers
+        self.sample_groups = (design_sample_groups(system, design_params.jammer_samples, design_params.seed)
+                              if system.n_jammers > 1 else [self.samples_m])
         self.fixed_theta = None if fixed_theta is None else self.on_alphabet(fixed_theta)
         self.round_final_bits = round_final_bits         # the quantised scheme: round the final phases to b bits
         self.fixed_trajectory = fixed_trajectory
@@ -154,8 +158,14 @@ class Designer:
             self.faults(step)
 
     def worst_sample_jamming_gain(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """max_t g_m[n](sample t): the jamming P1 designs against ("closest jammer"), (N,)."""
-        return channel_gain(self.system, uav_m, theta, self.samples_m).max(axis=1)
+        """max_t g_m[n](sample t): the jamming P1 designs against ("closest jammer"), (N,). Several jammers: the
+        effective gain at jammer 0's power, sum_k (p_k / p_0) max_{t in k} g[n](t), so that p_0 times it is the
+        summed worst sampled interference."""
+        if self.system.n_jammers == 1:
+            return channel_gain(self.system, uav_m, theta, self.samples_m).max(axis=1)
+        rel = self.system.jammer_powers_w / self.system.jammer_power_w
+        return np.sum([r * channel_gain(self.system, uav_m, theta, g).max(axis=1)
+                       for r, g in zip(rel, self.sample_groups)], axis=0)
 
     def power(self, uav_m: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """P1: capped water-filling on the worst sampled jamming of each slot."""
@@ -182,9 +192,14 @@ class Designer:
         """a (N, L+1) and the factored b (N, T, L+1) of P2 for trajectory uav_m and power p_w."""
         system = self.system
         a = np.sqrt(p_w)[:, None] * link_vectors(system, uav_m, system.gn_m)
-        b = factored_link_vectors(system, uav_m, self.samples_m, np.sqrt(system.jammer_power_w),
-                                  outer_cache=self._outer_cache)
-        return a, b
+        if system.n_jammers == 1:
+            b = factored_link_vectors(system, uav_m, self.samples_m, np.sqrt(system.jammer_power_w),
+                                      outer_cache=self._outer_cache)
+            return a, b
+        # several jammers: the union of their samples, each scaled by its own power (groups: eq. 12 per jammer)
+        parts = [factored_link_vectors(system, uav_m, g, np.sqrt(system.jammer_power_w)) for g in self.sample_groups]
+        rel = np.sqrt(system.jammer_powers_w / system.jammer_power_w)
+        return a, union_of_jammers(parts, rel, outer_cache=self._outer_cache)
 
     def sdr_gap_db(self, uav_m: np.ndarray, p2_power_w: np.ndarray, phase_design: PhaseDesign | None,
                    *, with_discrete: bool = False):
@@ -233,7 +248,8 @@ class Designer:
         """P3: SCA on the frozen-phase model around q_m; returns the P3 result."""
         self._fault("P3")
 
-        model = frozen_coefficients(self.system, q_m, theta, self.samples_m)
+        samples = self.samples_m if self.system.n_jammers == 1 else self.sample_groups
+        model = frozen_coefficients(self.system, q_m, theta, samples)
         p3_result = solve_p3(self.system, q_m, p_w, model, trust_region_m=trust_region_m,
                              max_sca_iterations=self.params.design.max_sca_iterations)
         _finite("P3", p3_result.q)

@@ -38,6 +38,7 @@ from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.core.units import linear_to_db
 from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case, check_certifiable
+from irs_lib.evaluation.certify.several import certify_several
 from irs_lib.model.channel_model import channel_model_of
 from irs_lib.model.gains import SharedTransmitters, channel_gain, signal_gain
 from irs_lib.model.jammer import JammerRegion
@@ -74,6 +75,11 @@ class Evaluation:
     certify_tolerance_bps_hz: float = float("nan")
     certify_converged: bool = False
     certify_boxes: int = 0
+    # several jammers only (None for one): the static worst positions (K, 3) and each slot's (K, N, 3); the
+    # gain arrays above are then effective gains at jammer 0's power, sum_k (p_k / p_0) g_k, and the position
+    # fields above jammer 0's
+    static_worst_jammers_m: np.ndarray | None = None
+    slot_worst_jammers_m: np.ndarray | None = None
 
     @property
     def per_slot_bracket_width_bps_hz(self) -> float:
@@ -103,6 +109,9 @@ class Evaluation:
             "certify_boxes": self.certify_boxes,
             "evaluator_candidates": self.n_candidates,
             "evaluator_mc_samples": self.n_mc,
+            **({} if self.static_worst_jammers_m is None else {
+                "n_jammers": int(len(self.static_worst_jammers_m)),
+                "static_worst_jammers_m": [[float(x) for x in row] for row in self.static_worst_jammers_m]}),
         }
 
 
@@ -167,6 +176,8 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     size gives the same numbers (tests/evaluation/test_evaluate.py).
     """
     solution.validate(system)
+    if system.n_jammers > 1:
+        return _sampled_several(solution, system, settings, seed, chunk_slots)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     n = system.n_slots
     region = JammerRegion.from_system(system)
@@ -292,11 +303,123 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     )
 
 
-def _mc_positions(region: JammerRegion, settings: EvaluationParams) -> np.ndarray:
-    """The Monte Carlo jammer positions of the reported evaluation, (M, 3): uniform in the admissible volume."""
+def _jammer_seed(seed: int, k: int) -> int:
+    """The seed of jammer k's sampled search: the given one for jammer 0, a derived one for the others."""
+    return seed if k == 0 else int((seed + 1_000_003 * k) % 2**32)
+
+
+def _effective(system: System, gains: list) -> np.ndarray:
+    """sum_k (p_k / p_0) g_k: the effective gain at jammer 0's power of per-jammer gains (same shapes)."""
+    rel = system.jammer_powers_w / system.jammer_power_w
+    return sum(r * np.asarray(g) for r, g in zip(rel, gains))
+
+
+def _mc_several(solution: Solution, system: System, views: list, positions: list) -> np.ndarray:
+    """The average rate of each Monte Carlo draw, (M,): draw m puts jammer k at positions[k][m] (index-wise)."""
+    uav, theta, p = solution.uav_m, solution.theta, solution.p_w
+    g0 = signal_gain(system, uav, theta)
+    m = max(len(x) for x in positions)
+    gains = [channel_gain(v, uav, theta, x)[:, np.arange(m) % len(x)] for v, x in zip(views, positions)]
+    return np.mean(slot_rates_bps_hz(p[:, None], g0[:, None], _effective(system, gains), system.jammer_power_w,
+                                     system.noise_w), axis=0)
+
+
+def _sampled_several(solution: Solution, system: System, settings: EvaluationParams, seed: int,
+                     chunk_slots: int | None) -> Evaluation:
+    """:func:`sampled_evaluation` with several jammers: each jammer's own sampled search (its view of the system,
+    its own seed), combined. Per slot the worst interference is the sum of each jammer's worst; the static
+    position is each jammer's own static worst (an attained product point: an upper bound on the product's
+    static worst rate); the Monte Carlo positions are drawn per jammer, independently."""
+    views = system.jammer_views()
+    parts = [sampled_evaluation(solution, v, settings, _jammer_seed(seed, k), chunk_slots=chunk_slots)
+             for k, v in enumerate(views)]
+    uav, theta, p = solution.uav_m, solution.theta, solution.p_w
+    g0 = parts[0].slot_signal_gain
+
+    def rates(g):
+        return slot_rates_bps_hz(p, g0, g, system.jammer_power_w, system.noise_w)
+
+    gm_nominal = _effective(system, [e.slot_nominal_jamming_gain for e in parts])
+    gm_worst = _effective(system, [e.slot_worst_jamming_gain for e in parts])
+    gm_ub = _effective(system, [e.slot_jamming_gain_upper_bound for e in parts])
+    static = np.stack([e.static_worst_jammer_m for e in parts])
+    gm_static = _effective(system, [channel_gain(v, uav, theta, x[None, :])[:, 0] for v, x in zip(views, static)])
+    gm_worst = np.maximum(gm_worst, gm_static)
+    mc = [JammerRegion.from_system(v) for v in views]
+    mc = [r.center_m[None, :] if r.radius_m == 0.0 else
+          r.sample_volume(settings.mc_samples, np.random.default_rng([_jammer_seed(seed, k), 1]), include_center=False)
+          for k, r in enumerate(mc)]
+    avg_mc = _mc_several(solution, system, views, mc)
+    return Evaluation(
+        rate_nominal_bps_hz=float(np.mean(rates(gm_nominal))),
+        rate_per_slot_worst_bps_hz=float(np.mean(rates(gm_worst))),
+        rate_per_slot_worst_lower_bound_bps_hz=float(np.mean(rates(gm_ub))),
+        rate_static_worst_bps_hz=float(np.mean(rates(gm_static))),
+        rate_mc_mean_bps_hz=float(np.mean(avg_mc)),
+        rate_mc_p05_bps_hz=float(np.percentile(avg_mc, 5)),
+        static_worst_jammer_m=static[0],
+        slot_signal_gain=g0,
+        slot_nominal_jamming_gain=gm_nominal,
+        slot_worst_jamming_gain=gm_worst,
+        slot_jamming_gain_upper_bound=gm_ub,
+        slot_worst_jammer_m=parts[0].slot_worst_jammer_m,
+        slot_nominal_rate_bps_hz=rates(gm_nominal),
+        slot_worst_rate_bps_hz=rates(gm_worst),
+        n_candidates=int(sum(e.n_candidates for e in parts)),
+        n_mc=int(max(len(x) for x in mc)),
+        static_worst_jammers_m=static,
+        slot_worst_jammers_m=np.stack([e.slot_worst_jammer_m for e in parts]),
+    )
+
+
+def _evaluate_several(solution: Solution, system: System, settings: EvaluationParams,
+                      certify_settings: CertifySettings) -> Evaluation:
+    """:func:`evaluate` with several jammers (:mod:`irs_lib.evaluation.certify.several`)."""
+    uav, theta, p = solution.uav_m, solution.theta, solution.p_w
+    views = system.jammer_views()
+    g0 = signal_gain(system, uav, theta)
+    cert = certify_several(system, uav, theta, p, g0, certify_settings)
+    ps, st = cert.per_slot, cert.static
+    gm_nominal = _effective(system, [channel_gain(v, uav, theta, v.jammer_center_m[None, :])[:, 0] for v in views])
+    rate_nominal_slots = slot_rates_bps_hz(p, g0, gm_nominal, system.jammer_power_w, system.noise_w)
+    mc = [_mc_positions(JammerRegion.from_system(v), settings, k) for k, v in enumerate(views)]
+    avg_mc = _mc_several(solution, system, views, mc)
+    stderr = float(np.std(avg_mc, ddof=1) / np.sqrt(len(avg_mc))) if len(avg_mc) > 1 else 0.0
+    return Evaluation(
+        rate_nominal_bps_hz=float(np.mean(rate_nominal_slots)),
+        rate_per_slot_worst_bps_hz=float(ps.mean_worst_rate_bps_hz),
+        rate_per_slot_worst_lower_bound_bps_hz=float(ps.mean_rate_lower_bound_bps_hz),
+        rate_static_worst_bps_hz=float(st.worst_rate_bps_hz),
+        rate_mc_mean_bps_hz=float(np.mean(avg_mc)),
+        rate_mc_p05_bps_hz=float(np.percentile(avg_mc, 5)),
+        static_worst_jammer_m=st.jammer_m,
+        slot_signal_gain=g0,
+        slot_nominal_jamming_gain=gm_nominal,
+        slot_worst_jamming_gain=ps.worst_gain,
+        slot_jamming_gain_upper_bound=ps.gain_upper_bound,
+        slot_worst_jammer_m=ps.worst_jammer_m,
+        slot_nominal_rate_bps_hz=rate_nominal_slots,
+        slot_worst_rate_bps_hz=ps.worst_rate_bps_hz,
+        n_candidates=0,
+        n_mc=int(max(len(x) for x in mc)),
+        rate_static_worst_lower_bound_bps_hz=float(st.rate_lower_bound_bps_hz),
+        rate_mc_mean_stderr_bps_hz=stderr,
+        method="certified",
+        certify_tolerance_bps_hz=certify_settings.tolerance_bps_hz,
+        certify_converged=bool(ps.converged and st.converged),
+        certify_boxes=int(np.sum(ps.boxes_explored) + st.boxes_explored),
+        static_worst_jammers_m=cert.static_jammers_m,
+        slot_worst_jammers_m=cert.slot_worst_jammers_m,
+    )
+
+
+def _mc_positions(region: JammerRegion, settings: EvaluationParams, jammer: int = 0) -> np.ndarray:
+    """The Monte Carlo jammer positions of the reported evaluation, (M, 3): uniform in the admissible volume
+    (jammer k > 0 of several: its own generator, independent of the others')."""
     if region.radius_m == 0.0:
         return region.center_m[None, :]
-    return region.sample_volume(settings.mc_samples, np.random.default_rng([settings.seed, 1]), include_center=False)
+    rng = np.random.default_rng([settings.seed, 1] if jammer == 0 else [settings.seed, 1, jammer])
+    return region.sample_volume(settings.mc_samples, rng, include_center=False)
 
 
 def evaluate(solution: Solution, system: System, settings: EvaluationParams,
@@ -312,6 +435,8 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams,
     check_certifiable(system)
     uav, theta, p = solution.uav_m, solution.theta, solution.p_w
     certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)
+    if system.n_jammers > 1:
+        return _evaluate_several(solution, system, settings, certify_settings)
     tol = certify_settings.tolerance_bps_hz
     region = JammerRegion.from_system(system)
     g0 = signal_gain(system, uav, theta)
@@ -357,6 +482,9 @@ def slot_worst_case(solution: Solution, system: System, settings: EvaluationPara
     branch and bound has no bound for them)."""
     solution.validate(system)
     check_certifiable(system)
+    if system.n_jammers > 1:
+        raise ConfigError("slot_worst_case: one jammer only; with several scenario.jammers use evaluate(), whose "
+                          "slot_worst_rate_bps_hz and slot_worst_jammers_m give every slot's certified worst case")
     if not 0 <= slot < system.n_slots:
         raise ConfigError(f"--slot {slot}: must lie in [0, {system.n_slots - 1}] (0-based slot index)")
     certify_settings = CertifySettings.from_params(settings, tolerance_bps_hz)

@@ -236,3 +236,18 @@ def design_samples(system: System, n_samples: int, seed: int) -> np.ndarray:
     if region.radius_m == 0.0:
         return region.center_m[None, :].copy()
     return region.sample_volume(n_samples, np.random.default_rng(seed), include_center=True)
+
+
+def design_sample_groups(system: System, n_samples: int, seed: int) -> list[np.ndarray]:
+    """The design samples of every jammer, one (T_k, 3) array each (its own region, the same exclusion):
+    jammer 0's are :func:`design_samples` with ``seed`` (the one-jammer case unchanged), jammer k's come from
+    ``numpy.random.default_rng([seed, k])``."""
+    views = system.jammer_views()
+    groups = [design_samples(views[0], n_samples, seed)]
+    for k, view in enumerate(views[1:], start=1):
+        region = JammerRegion.from_system(view)
+        if region.radius_m == 0.0:
+            groups.append(region.center_m[None, :].copy())
+        else:
+            groups.append(region.sample_volume(n_samples, np.random.default_rng([seed, k]), include_center=True))
+    return groups

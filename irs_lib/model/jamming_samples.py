@@ -38,7 +38,11 @@ class FactoredJamming:
     f_mr: (T, L) cascade factors of the samples (conj(h_mr) in the paper's convention, h_mr in the
     physical one; stored as h_mr = conj(f_mr)); h_ru: (N, L) IRS-UAV channels of the slots;
     h_mu: (N, T) direct jammer-UAV channels; scale: (N,) real (e.g. sqrt(p_m / noise)).
+    groups: None (the samples of one jammer) or the sample counts of K jammers, in order (the samples of
+    several jammers, :func:`union_of_jammers`): eq. (12)'s weights are then normalised per jammer.
     """
+
+    groups: tuple | None = None
 
     def __init__(self, f_mr: np.ndarray, h_ru: np.ndarray, h_mu: np.ndarray, scale, _outer=None):
         self.h_mr = np.conj(np.asarray(f_mr, dtype=complex))
@@ -50,9 +54,10 @@ class FactoredJamming:
         self._outer = [] if _outer is None else _outer          # shared by every subset and scaled copy
 
     @classmethod
-    def _raw(cls, h_mr, h_ru, h_mu, outer):
+    def _raw(cls, h_mr, h_ru, h_mu, outer, groups=None):
         obj = cls.__new__(cls)
         obj.h_mr, obj.h_ru, obj.h_mu, obj._outer = h_mr, h_ru, h_mu, outer
+        obj.groups = groups
         return obj
 
     @property
@@ -70,12 +75,12 @@ class FactoredJamming:
 
     def __getitem__(self, idx) -> "FactoredJamming":
         """The same samples for a subset of slots (idx: slice, int array or bool mask)."""
-        return FactoredJamming._raw(self.h_mr, self.h_ru[idx], self.h_mu[idx], self._outer)
+        return FactoredJamming._raw(self.h_mr, self.h_ru[idx], self.h_mu[idx], self._outer, self.groups)
 
     def scaled(self, factor) -> "FactoredJamming":
         """b multiplied by a per-slot factor (N,)."""
         f = np.asarray(factor, dtype=float).reshape(-1, 1)
-        return FactoredJamming._raw(self.h_mr, self.h_ru * f, self.h_mu * f, self._outer)
+        return FactoredJamming._raw(self.h_mr, self.h_ru * f, self.h_mu * f, self._outer, self.groups)
 
     def is_finite(self) -> bool:
         return bool(np.all(np.isfinite(self.h_mr)) and np.all(np.isfinite(self.h_ru))
@@ -139,6 +144,23 @@ class FactoredJamming:
         """The explicit (N, T, L+1) array (for methods that need every vector)."""
         refl = np.conj(self.h_mr)[None, :, :] * self.h_ru[:, None, :]
         return np.concatenate([refl, self.h_mu[:, :, None]], axis=-1)
+
+
+def union_of_jammers(parts: list[FactoredJamming], relative_amplitudes, outer_cache=None) -> FactoredJamming:
+    """The samples of K jammers as one FactoredJamming with ``groups`` set: parts[k] holds jammer k's samples,
+    all built with the same slot scale (e.g. sqrt(p_0)); jammer k's rows are multiplied by the real
+    relative_amplitudes[k] (sqrt(p_k / p_0)), so that every sample's power is its own jammer's."""
+    rel = [float(r) for r in relative_amplitudes]
+    h_mr = np.concatenate([p.h_mr * r for p, r in zip(parts, rel)])
+    h_mu = np.concatenate([p.h_mu * r for p, r in zip(parts, rel)], axis=1)
+    return FactoredJamming._raw(h_mr, parts[0].h_ru, h_mu, [] if outer_cache is None else outer_cache,
+                                tuple(int(p.h_mr.shape[0]) for p in parts))
+
+
+def group_slices(groups) -> list[slice]:
+    """The sample columns of each jammer, for the counts ``groups``."""
+    edges = np.concatenate([[0], np.cumsum(groups)]).astype(int)
+    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
 class WeightedJamming:

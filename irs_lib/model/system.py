@@ -29,6 +29,12 @@ class System:
     "reference_element" (one about q_r) or "every_element" (one about each element, the exact model's
     region; :class:`irs_lib.model.jammer.JammerRegion`). Both are absent from config.json files
     written before they existed and read back as the far-field ones.
+
+    Several jammers (``scenario.jammers``): ``jammer_center_m``, ``jammer_radius_m`` and ``jammer_power_w``
+    are jammer 0's; ``other_jammers`` holds jammers 1..K-1, each ``(x, y, z, radius_m, power_w)``, empty for
+    the paper's one jammer (then nothing reads it). :meth:`jammer_views` gives one single-jammer copy per
+    jammer (the same IRS and exclusion, so every single-jammer computation serves each jammer unchanged);
+    the interference of a slot is the sum over jammers, sum_k p_k g_k (docs/model.md, "Several jammers").
     """
 
     gn_m: np.ndarray
@@ -54,6 +60,7 @@ class System:
     cascade_convention: str = "paper"
     channel_model: str = "far_field"
     jammer_exclusion: str = "reference_element"
+    other_jammers: tuple = ()
 
     @property
     def n_elements(self) -> int:
@@ -65,18 +72,48 @@ class System:
         """Longest step per slot, D_max = V_max * dt (eq. 4), metres."""
         return self.v_max_mps * self.dt_s
 
+    @property
+    def n_jammers(self) -> int:
+        """K, the number of jammers (1: the paper's case)."""
+        return 1 + len(self.other_jammers)
+
+    @property
+    def jammer_powers_w(self) -> np.ndarray:
+        """(K,) the jammers' powers, watts (jammer 0 first)."""
+        return np.array([self.jammer_power_w] + [float(j[4]) for j in self.other_jammers])
+
+    @property
+    def strongest_jammer(self) -> int:
+        """Index of the jammer with the highest power (the lowest index among equals)."""
+        return int(np.argmax(self.jammer_powers_w))
+
+    def jammer_views(self) -> list["System"]:
+        """One single-jammer copy per jammer, jammer k's centre, radius and power in the single-jammer fields
+        and no other jammers: (K,) Systems, the first equal to this one when K = 1."""
+        views = [replace(self, other_jammers=())] if self.other_jammers else [self]
+        for j in self.other_jammers:
+            views.append(replace(self, jammer_center_m=np.array([float(v) for v in j[:3]]),
+                                 jammer_radius_m=float(j[3]), jammer_power_w=float(j[4]), other_jammers=()))
+        return views
+
     def with_jammer(self, *, jammer_radius_m: float | None = None, jammer_power_w: float | None = None) -> "System":
-        """A copy with another uncertainty radius or jammer power (e.g. the non-robust design)."""
+        """A copy with another uncertainty radius (every jammer's: e.g. the non-robust design, D = 0 for all)
+        or jammer power (jammer 0's)."""
         kwargs = {}
         if jammer_radius_m is not None:
             kwargs["jammer_radius_m"] = float(jammer_radius_m)
+            if self.other_jammers:
+                kwargs["other_jammers"] = tuple(tuple(j[:3]) + (float(jammer_radius_m), j[4])
+                                                for j in self.other_jammers)
         if jammer_power_w is not None:
             kwargs["jammer_power_w"] = float(jammer_power_w)
         return replace(self, **kwargs)
 
     def resolved_dict(self) -> dict[str, Any]:
-        """The ``resolved`` object of config.json: one key per field, JSON types (vectors as lists)."""
-        return {f.name: _to_json(f.type, getattr(self, f.name)) for f in fields(self)}
+        """The ``resolved`` object of config.json: one key per field, JSON types (vectors as lists); ``other_jammers``
+        only with several jammers (so a one-jammer config.json is the one written before the field existed)."""
+        return {f.name: _to_json(f.type, getattr(self, f.name)) for f in fields(self)
+                if not (f.name == "other_jammers" and not self.other_jammers)}
 
     @classmethod
     def from_resolved_dict(cls, d: dict[str, Any]) -> "System":
@@ -90,12 +127,16 @@ _SCALARS = {"int": int, "float": float, "str": str}
 
 
 def _to_json(type_name: str, value):
+    if type_name == "tuple":                     # other_jammers: [[x, y, z, radius_m, power_w], ...]
+        return [[float(x) for x in j] for j in value]
     if "ndarray" in type_name:
         return None if value is None else [float(x) for x in value]
     return _SCALARS[type_name](value)
 
 
 def _from_json(type_name: str, value):
+    if type_name == "tuple":
+        return tuple(tuple(float(x) for x in j) for j in value)
     if "ndarray" in type_name:
         return None if value is None else np.asarray(value, dtype=float)
     return _SCALARS[type_name](value)

@@ -31,7 +31,7 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from irs_lib.config.loading import params_from_dict
-from irs_lib.config.schema import Params
+from irs_lib.config.schema import Params, near_jammer_position
 from irs_lib.core.errors import ClusterError, ConfigError, DiskFullError, IrsLibError, MemoryLimitError
 from irs_lib.design.schemes import run_scheme
 from irs_lib.evaluation.evaluate import evaluate
@@ -117,13 +117,17 @@ def sweep_points(params: Params) -> list[Point]:
         d["design"]["scheme"] = scheme
         d["scenario"]["jammer_radius_m"] = radius
         d["radio"]["jammer_power_dbm"] = pm
+        if d["scenario"].get("jammers"):           # the axes vary jammer 0, the single keys' jammer
+            d["scenario"]["jammers"][0].update(radius_m=radius, power_dbm=pm)
         if scheme == "no_irs":
             d["scenario"]["irs"] = None
             el_id = "L0"
         else:
             irs = d["scenario"]["irs"] or {"lx": 1, "lz": 1}
             if dep:
-                irs["position_m"] = list(sw.deployments[dep])
+                where = sw.deployments[dep]
+                irs["position_m"] = (near_jammer_position(params.jammer_list(), where, f"sweep.deployments.{dep}")
+                                     if isinstance(where, str) else list(where))
             if el is not None:
                 irs["lx"], irs["lz"] = int(el[0]), int(el[1])
             irs["n_elements"] = None

@@ -202,6 +202,9 @@ def test_chunked_evaluation_equals_the_unchunked_one(irs, d):
     parts = sampled_evaluation(sol, s, params.evaluation, 7, chunk_slots=64)
     for name in whole.__dataclass_fields__:
         a, b = getattr(whole, name), getattr(parts, name)
+        if a is None or b is None:                              # the several-jammer fields, None for one
+            assert a is None and b is None, name
+            continue
         same = a == b if isinstance(a, (str, bool, int)) else np.array_equal(a, b, equal_nan=True)
         assert same, name
 

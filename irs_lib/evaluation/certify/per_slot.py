@@ -94,7 +94,7 @@ class PerSlotSearch:
 
 
 def certify_per_slot(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None = None, *,
-                     seed_points_m=None) -> PerSlotCertificate:
+                     seed_points_m=None, background_w=None) -> PerSlotCertificate:
     """Per-slot worst jammer position min_x r_n(x) over the admissible region, for every slot, certified.
 
     system: the resolved system (:class:`irs_lib.model.system.System`).
@@ -105,8 +105,10 @@ def certify_per_slot(system: System, uav_m, theta, p_w, g0, settings: CertifySet
     seed_points_m: optional starting positions, (K, 3) for all slots or (N, K, 3) per slot (e.g. the
     evaluator's candidates); inadmissible ones are ignored. Defaults to deterministic samples of the
     volume and every boundary surface; each slot's closest admissible point to the UAV is always added.
+    background_w: optional (N,) W of interference added to the noise in the rates the search stops on (the
+    other jammers', when this is one jammer of several); the gains returned do not depend on it.
     """
-    return per_slot_certificate(prepare(system, uav_m, theta, p_w, g0, settings), seed_points_m)
+    return per_slot_certificate(prepare(system, uav_m, theta, p_w, g0, settings, background_w), seed_points_m)
 
 
 def per_slot_certificate(problem: Problem, seed_points_m=None) -> PerSlotCertificate:

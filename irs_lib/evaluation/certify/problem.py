@@ -68,16 +68,26 @@ class Problem:
         return self.model.region
 
 
-def prepare(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None) -> Problem:
+def prepare(system: System, uav_m, theta, p_w, g0, settings: CertifySettings | None,
+            background_w=None) -> Problem:
     """Check one design and precompute what the searches read.
 
     uav_m (N, 3) metres: q[1..N]; theta (N, L) rad; p_w (N,) W; g0 (N,) linear signal gain.
-    Raises ConfigError naming the argument when one is malformed or a UAV lies in the hemisphere.
+    background_w: None, or (N,) W of interference added to the noise (the other jammers' when one of several
+    jammers is searched). Raises ConfigError naming the argument when one is malformed or a UAV lies in the
+    hemisphere.
     """
     settings = CertifySettings() if settings is None else settings
     uav, theta, p, g0 = _check_design(system, uav_m, theta, p_w, g0)
     model = gain_bound_for(system, uav, theta)
-    rates = SlotRates(p * g0, float(system.jammer_power_w), float(system.noise_w))
+    noise = float(system.noise_w)
+    if background_w is not None:
+        background = np.asarray(background_w, dtype=float)
+        if background.shape != (len(uav),) or not np.all(np.isfinite(background)) or np.any(background < 0.0):
+            raise ConfigError(f"background_w: expected a finite, non-negative ({len(uav)},) array, "
+                              f"got shape {background.shape}")
+        noise = noise + background
+    rates = SlotRates(p * g0, float(system.jammer_power_w), noise)
     rows = model.n_elements * getattr(model, "rows_per_pair", 1)        # length-L rows a pair holds
     return Problem(uav, model, rates, settings.chunk_for(rows), settings)
 

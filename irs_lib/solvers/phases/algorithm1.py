@@ -42,7 +42,7 @@ import numpy as np
 from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
 from irs_lib.model.gains import unit_modulus_vector
-from irs_lib.model.jamming_samples import FactoredJamming
+from irs_lib.model.jamming_samples import FactoredJamming, group_slices
 from irs_lib.model.rate import rate_from_sinr_bps_hz
 from irs_lib.solvers.phases.bcd import solve_p23_bcd, solve_p23_bcd_chunked
 from irs_lib.solvers.phases.discrete import quantise_phases_rad, solve_p23_discrete
@@ -69,7 +69,8 @@ class PhaseDesign:
     objective_bps_hz: (N,) R_irs = log2(1 + |a@s|^2 / (s^H B s + sigma^2)) with B weighted by
         `alpha` (the weights of the last P2.3 solve; for the non-iterative methods and "maxmin",
         eq. 12 evaluated at the final s).
-    worst_sample_bps_hz: (N,) log2(1 + |a@s|^2 / (max_t |b_t@s|^2 + sigma^2)) over the T samples.
+    worst_sample_bps_hz: (N,) log2(1 + |a@s|^2 / (max_t |b_t@s|^2 + sigma^2)) over the T samples (several
+        jammers: the sum over jammers of each one's max, :func:`worst_sample_power`).
     alpha_iterations: (N,) Algorithm-1 iterations (0 for "align", "random", L = 0).
     sdr_bound_bps_hz: (N,) log2(1 + SDR value of P2.5 with the same alpha) where an SDR was solved
         for the slot ("sdr", "sdr_fast", or the slots in P2Settings.sdr_slots), NaN elsewhere. It bounds
@@ -108,16 +109,36 @@ def sample_powers(b, s: np.ndarray) -> np.ndarray:
     return np.abs(np.matmul(b, s[:, :, None])[:, :, 0]) ** 2
 
 
+def _normalised(power: np.ndarray) -> np.ndarray:
+    total = power.sum(axis=1, keepdims=True)
+    uniform = np.full_like(power, 1.0 / max(power.shape[1], 1))
+    return np.where(total > 0, power / np.where(total > 0, total, 1.0), uniform)
+
+
 def jamming_weights(b: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Weights of eq. (12), alpha_t = |b_t@s|^2 / sum_t' |b_t'@s|^2: (N, T), each row sums to 1.
 
     A slot whose samples all give zero jamming gets uniform weights (then B = 0 either way).
+    Samples of several jammers (a FactoredJamming with ``groups``): eq. (12) within each jammer's samples, so
+    each jammer's weights sum to 1 and s^H B s = sum_k sum_{t in k} alpha_t |b_t@s|^2 stands for the summed
+    interference sum_k max_{t in k} |b_t@s|^2 (docs/p2_phases.md, "Several jammers").
     """
     power = sample_powers(b, s)
-    total = power.sum(axis=1, keepdims=True)
-    n_samples = b.shape[1]
-    uniform = np.full_like(power, 1.0 / max(n_samples, 1))
-    return np.where(total > 0, power / np.where(total > 0, total, 1.0), uniform)
+    groups = getattr(b, "groups", None)
+    if groups is None:
+        return _normalised(power)
+    return np.concatenate([_normalised(power[:, sl]) for sl in group_slices(groups)], axis=1)
+
+
+def worst_sample_power(b, power: np.ndarray) -> np.ndarray:
+    """The worst sampled interference of each slot, (N,): max_t of the sample powers (N, T), or with several
+    jammers (``b.groups``) the sum over jammers of each one's largest sample power."""
+    groups = getattr(b, "groups", None)
+    if not power.shape[1]:
+        return np.zeros(len(power))
+    if groups is None:
+        return power.max(axis=1)
+    return np.sum([power[:, sl].max(axis=1) for sl in group_slices(groups)], axis=0)
 
 
 def weighted_jamming_matrix(b, alpha: np.ndarray) -> np.ndarray:
@@ -133,7 +154,7 @@ def _rates(a, b, s, alpha):
     signal = np.abs(np.sum(a * s, axis=1)) ** 2
     power = sample_powers(b, s)
     weighted = np.sum(alpha * power, axis=1)
-    worst = power.max(axis=1) if power.shape[1] else np.zeros(len(s))
+    worst = worst_sample_power(b, power)
     return rate_from_sinr_bps_hz(signal / (weighted + 1.0)), rate_from_sinr_bps_hz(signal / (worst + 1.0))
 
 

@@ -14,6 +14,7 @@ from irs_lib.solvers.trajectory.frozen import (
     _check_trajectory,
     _inverse_distances,
     frozen_gains,
+    several_inverse_distances,
 )
 
 LENGTH_UNIT_M = 100.0        # the solver's length unit: positions and distances in units of 100 m
@@ -118,6 +119,19 @@ class DistanceTangent:
 
 
 @dataclass(frozen=True)
+class JammerBlock:
+    """One jammer's part of C2 with several jammers (all (N,) unless noted): jam, the tangent of its centre's
+    distance; a = sqrt(p_k rho / G0) / dmin0_k, b = sqrt(p_k / G0) b4_k / d_ru0; dist_scale = dmin0_k^2 / L0^2;
+    radius_h = D_k / L0 (0: a known jammer, whose d is bounded by the tangent of ||q - c_k||^2, no S-procedure)."""
+
+    jam: DistanceTangent
+    a: np.ndarray
+    b: np.ndarray
+    dist_scale: np.ndarray
+    radius_h: float
+
+
+@dataclass(frozen=True)
 class P3Expansion:
     """Data of (P3.4) at an expansion point q0 (all (N,) unless noted; dimensionless, L0 units).
 
@@ -132,6 +146,8 @@ class P3Expansion:
     r11, r12, r22, mneg: D_m = 0 C2: Mt = R^T R where Mt12 >= 0 (mneg = 0); R = diag(sqrt(Mt11),
         sqrt(Mt22)) and mneg = |Mt12| where Mt12 < 0.
     obj_const, obj_kappa: objective (1/N) sum (obj_const - obj_kappa (s + g)), obj_const = R0 + 2 kappa.
+    jammers: several jammers only (empty for one): per jammer k a :class:`JammerBlock` (its own centre tangent,
+        C2 amplitudes and S-procedure scale); C2 is then sum_k (a_k t3_k + b_k tU_ru)^2 + sigma^2/G0 <= g.
     """
 
     robust: bool
@@ -155,6 +171,7 @@ class P3Expansion:
     mneg: np.ndarray | None
     obj_const: np.ndarray
     obj_kappa: np.ndarray
+    jammers: tuple = ()
 
     @property
     def n_slots(self) -> int:
@@ -201,7 +218,18 @@ def expand(system: System, model: FrozenModel, q_m, p_w) -> P3Expansion:
     amp = np.sqrt(system.jammer_power_w / G0) * on
 
     jam_a = jam_b = dist_scale = r11 = r12 = r22 = mneg = None
-    if model.robust:
+    blocks = ()
+    if model.n_jammers > 1:
+        inv_min = several_inverse_distances(system, model, uav)                        # (K, N)
+        blocks = tuple(
+            JammerBlock(jam=DistanceTangent.at(xy, c, h),
+                        a=np.sqrt(p_k / G0) * on * np.sqrt(system.rho) * inv_min[k],
+                        b=np.sqrt(p_k / G0) * on * model.b4[k] * z_m[:, 1],
+                        dist_scale=(1.0 / (inv_min[k] * LENGTH_UNIT_M)) ** 2,
+                        radius_h=float(r) / LENGTH_UNIT_M)
+            for k, (c, r, p_k) in enumerate(zip(model.jammer_centers_m, model.jammer_radii_m, model.jammer_powers_w)))
+        jam_a, jam_b, dist_scale = blocks[0].a, blocks[0].b, blocks[0].dist_scale
+    elif model.robust:
         jam_a = amp * np.sqrt(system.rho) * z_m[:, 0]
         jam_b = amp * model.b4 * z_m[:, 1]
         dist_scale = (1.0 / (z_m[:, 0] * LENGTH_UNIT_M)) ** 2
@@ -224,7 +252,7 @@ def expand(system: System, model: FrozenModel, q_m, p_w) -> P3Expansion:
         sig_wp=np.maximum(w, 0.0), sig_wm=np.maximum(-w, 0.0), sig_offset=np.where(active, 1.0, -1.0),
         jam_noise=noise, jam_a=jam_a, jam_b=jam_b, dist_scale=dist_scale,
         radius_h=system.jammer_radius_m / LENGTH_UNIT_M,
-        r11=r11, r12=r12, r22=r22, mneg=mneg, obj_const=obj_const, obj_kappa=kappa,
+        r11=r11, r12=r12, r22=r22, mneg=mneg, obj_const=obj_const, obj_kappa=kappa, jammers=blocks,
     )
 
 
@@ -266,7 +294,19 @@ def surrogate_bps_hz(exp: P3Expansion, q_m) -> float:
     lin = lin - exp.sig_offset
     ok &= lin > 0
     s = 1.0 / np.where(lin > 0, lin, 1.0)
-    if exp.robust:
+    if exp.jammers:
+        g = exp.jam_noise.copy()
+        for blk in exp.jammers:
+            jam = blk.jam
+            e_corner = jam.f0_h2 * jam.tangent_ratio(xy)
+            dist = np.sqrt(jam.ratio(xy) * jam.f0_h2)
+            d_h = sprocedure_max_d_closed_form_h2(e_corner, dist, blk.radius_h) / blk.dist_scale
+            ok &= d_h > 0
+            t3 = 1.0 / np.sqrt(np.where(d_h > 0, d_h, 1.0))
+            ok &= t3 <= SLACK_MAX
+            amp = blk.a * t3 + (blk.b * upper["irs"] if exp.has_irs else 0.0)
+            g = g + amp**2
+    elif exp.robust:
         jam = exp.jam
         e_corner = jam.f0_h2 * jam.tangent_ratio(xy)
         dist = np.sqrt(jam.ratio(xy) * jam.f0_h2)

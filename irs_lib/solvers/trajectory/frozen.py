@@ -42,7 +42,10 @@ class FrozenModel:
     M_m: (N, 2, 2) real PSD, the jamming analogue of M_g with the jammer at its centre (D_m = 0),
         z_m = (1/d_mu, 1/d_ru); its off-diagonal may be negative (destructive combination). None if robust.
     b4: (N,) >= 0, max over the design's jammer samples of |reflected jamming amplitude| times
-        d_ru(q0[n]) (metres, sqrt(rho)-scaled); None unless robust.
+        d_ru(q0[n]) (metres, sqrt(rho)-scaled); None unless robust. Several jammers: (K, N), jammer k's own.
+    jammer_centers_m (K, 3), jammer_radii_m (K,), jammer_powers_w (K,): several jammers only (None for one):
+        every jammer gets the constructive bound (robust is True), its own d_mu,min and b4 (docs/p3_trajectory.md,
+        "Several jammers").
     """
 
     q0_m: np.ndarray
@@ -53,10 +56,22 @@ class FrozenModel:
     has_irs: bool
     M_m: np.ndarray | None = None
     b4: np.ndarray | None = None
+    jammer_centers_m: np.ndarray | None = None
+    jammer_radii_m: np.ndarray | None = None
+    jammer_powers_w: np.ndarray | None = None
 
     @property
     def n_slots(self) -> int:
         return int(self.c1.shape[0])
+
+    @property
+    def n_jammers(self) -> int:
+        return 1 if self.jammer_centers_m is None else int(len(self.jammer_centers_m))
+
+    @property
+    def jammer_robust(self) -> tuple:
+        """Per jammer: whether its region has a radius (its S-procedure block) or is one point (several jammers)."""
+        return tuple(bool(r > 0.0) for r in self.jammer_radii_m) if self.jammer_centers_m is not None else ()
 
 
 def _check_trajectory(system: System, q_m, n_slots: int | None = None) -> np.ndarray:
@@ -108,6 +123,8 @@ def frozen_coefficients(system: System, q0_m, theta, jammer_samples_m=None) -> F
 
     c1, c2 = split(system.gn_m)
     M_m = b4 = None
+    if system.n_jammers > 1:
+        return _frozen_several(system, uav, theta, jammer_samples_m, d_ru, c1, c2, q0, has_irs)
     if robust:
         if jammer_samples_m is None:
             raise ConfigError("D_m > 0: frozen_coefficients needs the design's jammer samples (T, 3)")
@@ -126,6 +143,34 @@ def frozen_coefficients(system: System, q0_m, theta, jammer_samples_m=None) -> F
     return FrozenModel(q0_m=q0, c1=c1, c2=c2, M_g=_gram(c1, c2), robust=robust, has_irs=has_irs, M_m=M_m, b4=b4)
 
 
+def _frozen_several(system: System, uav, theta, groups, d_ru, c1, c2, q0, has_irs) -> FrozenModel:
+    """frozen_coefficients with several jammers: groups, the K jammers' (T_k, 3) design samples; each jammer's
+    b4 from its own samples (the constructive bound for every jammer, a known one's sample being its centre)."""
+    views = system.jammer_views()
+    if groups is None or len(groups) != len(views):
+        raise ConfigError(f"several jammers: frozen_coefficients needs one (T_k, 3) sample array per jammer "
+                          f"({len(views)})")
+    n = uav.shape[0]
+    b4 = np.zeros((len(views), n))
+    for k, samples in enumerate(groups):
+        samples = np.asarray(samples, dtype=float)
+        if samples.ndim != 2 or samples.shape[1] != 3 or samples.shape[0] == 0:
+            raise ConfigError(f"jammer_samples_m[{k}] must have shape (T, 3), got {samples.shape}")
+        if has_irs:
+            total = received_amplitude(system, uav, theta, samples)
+            direct = los_channel(samples[None, :, :], uav[:, None, :], system.rho, system.wavelength_m)
+            b4[k] = np.max(np.abs(total - direct), axis=1) * d_ru
+    return FrozenModel(q0_m=q0, c1=c1, c2=c2, M_g=_gram(c1, c2), robust=True, has_irs=has_irs, b4=b4,
+                       jammer_centers_m=np.array([v.jammer_center_m for v in views], dtype=float),
+                       jammer_radii_m=np.array([v.jammer_radius_m for v in views], dtype=float),
+                       jammer_powers_w=np.array([v.jammer_power_w for v in views], dtype=float))
+
+
+def several_inverse_distances(system: System, model: FrozenModel, uav: np.ndarray) -> np.ndarray:
+    """1 / d_mu,min,k = 1 / (||q - c_k|| - D_k) of every jammer, (K, N), 1/m (several jammers)."""
+    return np.stack([1.0 / (distance_m(uav, c) - r) for c, r in zip(model.jammer_centers_m, model.jammer_radii_m)])
+
+
 def _inverse_distances(system: System, model: FrozenModel, uav: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """z = (1/d_gu, 1/d_ru) and z_m = (1/d_mu or 1/d_mu,min, 1/d_ru), each (N, 2), 1/m (0 for absent links)."""
     inv_ru = 1.0 / distance_m(uav, system.irs_m) if model.has_irs else np.zeros(uav.shape[0])
@@ -139,11 +184,17 @@ def frozen_gains(system: System, model: FrozenModel, q_m) -> tuple[np.ndarray, n
     """Signal and jamming gains of the frozen-phase model at the trajectory q (N+1, 3): two (N,) arrays.
 
     g0 = z^T M_g z; g_m = z_m^T M_m z_m (D_m = 0) or (sqrt(rho)/d_mu,min + b4/d_ru)^2 (D_m > 0), with
-    d_mu,min = ||q - q_c|| - D_m the distance to the closest point of the uncertainty ball.
+    d_mu,min = ||q - q_c|| - D_m the distance to the closest point of the uncertainty ball. Several jammers:
+    g_m is the effective gain at jammer 0's power, sum_k (p_k / p_0) (sqrt(rho)/d_mu,min,k + b4_k/d_ru)^2.
     """
     q = _check_trajectory(system, q_m, model.n_slots)
     z, z_m = _inverse_distances(system, model, q[1:])
     g0 = np.einsum("ni,nij,nj->n", z, model.M_g, z)
+    if model.n_jammers > 1:                  # the effective gain at jammer 0's power: sum_k (p_k / p_0) g_k
+        inv_min = several_inverse_distances(system, model, q[1:])                 # (K, N)
+        g_k = (np.sqrt(system.rho) * inv_min + model.b4 * z_m[None, :, 1]) ** 2
+        rel = model.jammer_powers_w / system.jammer_power_w
+        return g0, np.sum(rel[:, None] * g_k, axis=0)
     if model.robust:
         gm = (np.sqrt(system.rho) * z_m[:, 0] + model.b4 * z_m[:, 1]) ** 2
     else:

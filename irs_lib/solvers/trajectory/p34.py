@@ -122,11 +122,13 @@ class P3Problem:
     solver maximises the sum over slots (coefficients near 1 per slot); :meth:`solve` returns the mean.
     """
 
-    def __init__(self, n_slots: int, robust: bool, has_irs: bool, trust_region: bool, sprocedure: str = "lmi"):
+    def __init__(self, n_slots: int, robust: bool, has_irs: bool, trust_region: bool, sprocedure: str = "lmi",
+                 jammer_robust: tuple = ()):
         if sprocedure not in SPROCEDURE_FORMS:
             raise ConfigError(f"S-procedure form must be one of {SPROCEDURE_FORMS}, got {sprocedure!r}")
         n = int(n_slots)
-        self.key = (n, robust, has_irs, trust_region, sprocedure)
+        self.key = (n, robust, has_irs, trust_region, sprocedure) + ((tuple(jammer_robust),) if jammer_robust else ())
+        self.jammer_robust = tuple(bool(r) for r in jammer_robust)    # several jammers: one C2 block each
         self.n_solves = 0
         self.n_retries = 0
         P = lambda shape=(), **kw: cp.Parameter(shape, **kw)  # noqa: E731
@@ -164,7 +166,9 @@ class P3Problem:
                   for i, nm in enumerate(sig_names))
         cons += [cp.inv_pos(self.s) <= lin - self.par["sig_off"], self.s <= SINR_SLACK_MAX, self.g <= SINR_SLACK_MAX]
 
-        if robust:
+        if self.jammer_robust:
+            self._several_jammers(n, x, has_irs, cons, sprocedure)
+        elif robust:
             for key in ("a", "b", "dscale", "ex", "ey"):
                 self.par[key] = P(n, nonneg=key in ("a", "b", "dscale"))
             self.par["eoff"] = P(n)
@@ -201,6 +205,39 @@ class P3Problem:
         if not self.problem.is_dcp(dpp=True):
             raise RuntimeError("P3.4 is not DPP: a parameter enters non-affinely")
 
+    def _several_jammers(self, n, x, has_irs, cons, sprocedure) -> None:
+        """C2 with several jammers: sum_k (a_k t3_k + b_k tU_ru)^2 + sigma^2 / G0 <= g, each jammer with its own
+        t3_k^{-2} <= d_k and its own S-procedure block (LMI of eq. 16 with its centre, radius, delta_k); a known
+        jammer (radius 0) bounds d_k by the tangent of ||q - c_k||^2 instead (docs/p3_trajectory.md)."""
+        P = lambda shape=(), **kw: cp.Parameter(shape, **kw)  # noqa: E731
+        amps = []
+        self.t3, self.d, self.delta = [], [], []
+        self.par["jammers"] = []
+        for k, robust_k in enumerate(self.jammer_robust):
+            pr = {key: P(n, nonneg=key in ("a", "b", "dscale")) for key in ("a", "b", "dscale", "ex", "ey", "eoff")}
+            pr["center"], pr["wz"], pr["radius2"] = P(2), P(), P(nonneg=True)
+            self.par["jammers"].append(pr)
+            t3 = cp.Variable(n, name=f"t3_{k}")
+            d = cp.Variable(n, name=f"d_hat_{k}")
+            amp = cp.multiply(pr["a"], t3)
+            if has_irs:
+                amp = amp + cp.multiply(pr["b"], self.upper["irs"])
+            amps.append(amp)
+            tangent = pr["eoff"] + cp.multiply(pr["ex"], x[:, 0]) + cp.multiply(pr["ey"], x[:, 1])
+            cons += [cp.power(t3, -2) <= d, t3 <= SLACK_MAX]
+            if robust_k:
+                delta = cp.Variable(n, nonneg=True, name=f"delta_{k}")
+                e_lower = tangent - pr["radius2"] * delta - cp.multiply(pr["dscale"], d)
+                cons += sprocedure_constraints(pr["center"][0] - x[:, 0], pr["center"][1] - x[:, 1],
+                                               pr["wz"] * np.ones(n), delta, e_lower, sprocedure)
+                self.delta.append(delta)
+            else:
+                cons.append(cp.multiply(pr["dscale"], d) <= tangent)
+                self.delta.append(None)
+            self.t3.append(t3)
+            self.d.append(d)
+        cons.append(self.par["noise"] + sum(cp.square(a) for a in amps) <= self.g)
+
     def assign(self, system: System, exp: P3Expansion, trust_region_m: float | None) -> None:
         """Set every parameter from the expansion (and the system's endpoints and step limit)."""
         u = LENGTH_UNIT_M
@@ -220,7 +257,22 @@ class P3Problem:
             pr["lmin"].value = exp.lower_min[name]
         self.par["wp"].value, self.par["wm"].value = exp.sig_wp, exp.sig_wm
         self.par["sig_off"].value, self.par["noise"].value = exp.sig_offset, exp.jam_noise
-        if exp.robust:
+        if self.jammer_robust:
+            if len(exp.jammers) != len(self.jammer_robust):
+                raise ConfigError(f"P3: the expansion has {len(exp.jammers)} jammers, the problem "
+                                  f"{len(self.jammer_robust)}")
+            for pr, blk in zip(self.par["jammers"], exp.jammers):
+                jam = blk.jam
+                pr["a"].value = blk.a
+                pr["b"].value = blk.b if exp.has_irs else np.zeros(exp.n_slots)
+                pr["dscale"].value = blk.dist_scale
+                pr["ex"].value = jam.f0_h2 * jam.coef_h[:, 0]
+                pr["ey"].value = jam.f0_h2 * jam.coef_h[:, 1]
+                pr["eoff"].value = jam.f0_h2 * jam.offset
+                pr["center"].value = jam.node_h[:2]
+                pr["wz"].value = jam.node_h[2] - jam.height_h
+                pr["radius2"].value = blk.radius_h**2
+        elif exp.robust:
             jam = exp.jam
             self.par["a"].value = exp.jam_a
             self.par["b"].value = exp.jam_b if exp.has_irs else np.zeros(exp.n_slots)
@@ -251,6 +303,8 @@ class P3Problem:
 
 
 @lru_cache(maxsize=32)
-def p3_problem(n_slots: int, robust: bool, has_irs: bool, trust_region: bool, sprocedure: str = "lmi") -> P3Problem:
-    """The cached :class:`P3Problem` of one (N, case): built on the first call, reused afterwards."""
-    return P3Problem(n_slots, robust, has_irs, trust_region, sprocedure)
+def p3_problem(n_slots: int, robust: bool, has_irs: bool, trust_region: bool, sprocedure: str = "lmi",
+               jammer_robust: tuple = ()) -> P3Problem:
+    """The cached :class:`P3Problem` of one (N, case): built on the first call, reused afterwards. jammer_robust:
+    several jammers only, whether each has a radius (its S-procedure block) or is known."""
+    return P3Problem(n_slots, robust, has_irs, trust_region, sprocedure, jammer_robust)

@@ -67,7 +67,8 @@ def solve_p3(system: System, q0, p_w, model: FrozenModel, *, trust_region_m: flo
         raise ConfigError(f"trust_region_m must be None or > 0, got {trust_region_m}")
     q = _check_trajectory(system, q0, model.n_slots)
     start = time.perf_counter()
-    problem = p3_problem(model.n_slots, model.robust, model.has_irs, trust_region_m is not None, sprocedure)
+    several = (model.jammer_robust,) if model.jammer_robust else ()      # one jammer: the same cache key as before
+    problem = p3_problem(model.n_slots, model.robust, model.has_irs, trust_region_m is not None, sprocedure, *several)
     surrogates, objectives, expansion_rates = [], [], []
     rate = frozen_rate_bps_hz(system, model, q, p_w)
     status = "not_run"
