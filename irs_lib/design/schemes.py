@@ -15,15 +15,15 @@ Every scheme's reported rates come from the evaluator on the true system. A new 
 ``design.warm_start: far_field`` (with ``scenario.channel_model: exact``) runs the scheme twice: first on
 the far-field model (its own region), then Algorithm 2 on the exact model from that design
 (:func:`irs_lib.design.ao.run_design`'s ``start``). Monotone acceptance keeps the exact design no worse
-than the far-field one on the design-side objective; the reported objective (the per-slot worst rate)
-is then compared once on the true system, and the far-field design is kept where it is higher there,
-so the exact design is never below the far-field design on the reported evaluator (docs/p3_trajectory.md,
-"P3 on the exact channel").
+than the far-field one on the exact design-side objective (the seeded sampled search); nothing is chosen
+on the certified evaluation, which only reports: the run's rates and, for comparison, the far-field
+design's on the same true system (``warm_start`` in metrics.json; docs/p3_trajectory.md, "P3 on the
+exact channel").
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -41,18 +41,17 @@ from irs_lib.model.validity import far_field_validity
 
 @dataclass(frozen=True)
 class WarmStart:
-    """The far-field design a warm-started run began from: its DesignResult (on the far-field model),
-    its reported evaluation on the true (exact) system, and which design the run kept (``exact`` or
-    ``far_field``: the one with the higher reported per-slot worst rate, the exact one on a tie)."""
+    """The far-field design a warm-started run began from: its DesignResult (on the far-field model) and
+    its certified evaluation on the true (exact) system, reported beside the run's own (never selected on)."""
 
     far_field_result: DesignResult
     far_field_evaluation: Evaluation
-    kept: str
 
     def metrics(self) -> dict:
         ev = self.far_field_evaluation
-        return {"from": "far_field", "kept": self.kept,
+        return {"from": "far_field",
                 "far_field_design_rate_per_slot_worst_bps_hz": ev.rate_per_slot_worst_bps_hz,
+                "far_field_design_rate_per_slot_worst_lower_bound_bps_hz": ev.rate_per_slot_worst_lower_bound_bps_hz,
                 "far_field_design_rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
                 "far_field_design_rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
                 "far_field_design_ao_iterations": len(self.far_field_result.history) - 1}
@@ -182,17 +181,13 @@ def run_scheme(params: Params, *, progress: bool = False, faults=None,
 def _warm_started(params: Params, system: System, designer: Designer, design_system: System, progress: bool, faults,
                   on_iteration: IterationHook | None) -> SchemeRun:
     """``design.warm_start: far_field``: the scheme on the far-field model (its own region), then Algorithm 2
-    on the system's model from that design; the design with the higher reported objective on the true
-    system is kept (the module docstring)."""
+    on the system's model from that design (the module docstring); both designs certified on the true
+    system, the far-field one only for comparison."""
     ff_designer, ff_design_system = designer_for(params, with_channel_model(system, "far_field"), faults)
     ff_result = run_design(params, ff_design_system, designer=ff_designer, progress=progress)
     result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration,
                         start=ff_result.solution)
     evaluation = evaluate(result.solution, system, params.evaluation)   # reported, on the true system
     ff_evaluation = evaluate(ff_result.solution, system, params.evaluation)
-    kept = "far_field" if getattr(ff_evaluation, OBJECTIVE) > getattr(evaluation, OBJECTIVE) else "exact"
-    if kept == "far_field":
-        result = replace(result, solution=ff_result.solution)
-        evaluation = ff_evaluation
     return SchemeRun(params=params, system=system, design_system=design_system, result=result,
-                     evaluation=evaluation, warm_start=WarmStart(ff_result, ff_evaluation, kept))
+                     evaluation=evaluation, warm_start=WarmStart(ff_result, ff_evaluation))

@@ -50,7 +50,8 @@ def test_p1_and_p2_take_the_exact_link_vectors(convention):
 def test_the_warm_started_exact_design_is_never_below_the_far_field_design(irs, radius):
     """The smoke points of Fig. 2: the far-field design is the plain far-field run's; on the exact channel the
     warm-started run starts no lower than it on the design-side objective and never goes down; on the exact
-    evaluator its per-slot worst rate is at least the far-field design's."""
+    certified evaluator (which selects nothing) it is not certified below the far-field design: its per-slot
+    worst rate (attained) is at least the far-field design's certified lower bound."""
     base = [f"scenario.irs.position_m={irs}", f"scenario.jammer_radius_m={radius}"]
     far_params, _ = system_for("smoke.yaml", *base)
     params, system = system_for("smoke.yaml", *base, "scenario.channel_model=exact", "design.warm_start=far_field")
@@ -68,7 +69,7 @@ def test_the_warm_started_exact_design_is_never_below_the_far_field_design(irs, 
     best = [row["best_objective_bps_hz"] for row in history]
     assert np.all(np.diff(best) >= 0)
     m = run.metrics()
-    assert m["rate_per_slot_worst_bps_hz"] >= m["warm_start"]["far_field_design_rate_per_slot_worst_bps_hz"]
-    assert m["warm_start"]["kept"] in ("exact", "far_field")
+    assert m["rate_per_slot_worst_bps_hz"] >= m["warm_start"]["far_field_design_rate_per_slot_worst_lower_bound_bps_hz"]
+    assert "kept" not in m["warm_start"]
     assert m["rate_per_slot_worst_bps_hz"] == run.evaluation.rate_per_slot_worst_bps_hz
     assert np.all(JammerRegion.from_system(system).admissible(run.evaluation.slot_worst_jammer_m))
