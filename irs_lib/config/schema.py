@@ -317,6 +317,9 @@ class SweepParams(_Strict):
     phase_bits: list[Annotated[int, Field(strict=True, ge=MIN_PHASE_BITS, le=MAX_PHASE_BITS)] | None] | None = Field(
         default=None, description=f"design.phase_bits per point: b in {MIN_PHASE_BITS}..{MAX_PHASE_BITS}, or null "
                                   "for continuous phases (quantised takes only the b values, no_irs none)")
+    n_jammers: list[Annotated[int, Field(strict=True, ge=1, le=MAX_JAMMERS)]] | None = Field(
+        default=None, description="K per point: the first K jammers of scenario.jammers (which must hold at least "
+                                  "the largest K); jammer 0 is the one the other axes vary")
 
     @model_validator(mode="after")
     def _axes(self):
@@ -325,7 +328,7 @@ class SweepParams(_Strict):
                 near_jammer_index(value, f"sweep.deployments.{name}")
         _unique_non_empty("sweep.schemes", self.schemes)
         _unique_non_empty("sweep.jammer_radius_m", self.jammer_radius_m)
-        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m", "phase_bits"):
+        for name in ("jammer_power_dbm", "irs_elements", "min_irs_distance_m", "phase_bits", "n_jammers"):
             if getattr(self, name) is not None:
                 _unique_non_empty(f"sweep.{name}", getattr(self, name))
         for label in self.schemes:
@@ -382,6 +385,12 @@ class Params(_Strict):
                 f"{n} * {mob.v_max_mps} * {mob.dt_s} = {reach:.2f} m; raise mobility.flight_time_s or v_max_mps"
             )
         self._check_jammer_list()
+        if self.sweep is not None and self.sweep.n_jammers is not None:
+            listed = len(sc.jammers or ())
+            if max(self.sweep.n_jammers) > listed:
+                raise ValueError(f"sweep.n_jammers = {list(self.sweep.n_jammers)}: K = {max(self.sweep.n_jammers)} "
+                                 f"needs at least that many scenario.jammers (it lists {listed}); each point takes "
+                                 "the first K")
         if self.sweep is not None:
             for name, value in self.sweep.deployments.items():
                 if isinstance(value, str):

@@ -74,7 +74,8 @@ class SweepRun:
 @dataclass(frozen=True)
 class Point:
     """One run of a sweep: its id, labels and the full parameter mapping (sweep removed); phase_bits_axis:
-    its sweep varies design.phase_bits (the row then has a ``phase_bits`` column, empty for continuous phases)."""
+    its sweep varies design.phase_bits (the row then has a ``phase_bits`` column, empty for continuous phases);
+    jammers_axis: its sweep varies the number of jammers K (the row then has an ``n_jammers`` column)."""
 
     point_id: str
     label: str
@@ -82,11 +83,13 @@ class Point:
     deployment: str | None
     params: dict
     phase_bits_axis: bool = False
+    jammers_axis: bool = False
 
     def row(self) -> dict:
         sc = self.params["scenario"]
         irs = sc.get("irs")
         bits = {"phase_bits": self.params["design"]["phase_bits"]} if self.phase_bits_axis else {}
+        k = {"n_jammers": len(sc["jammers"])} if self.jammers_axis else {}
         return {
             "point": self.point_id,
             "label": self.label,
@@ -98,6 +101,7 @@ class Point:
             "irs_lz": irs["lz"] if irs else 0,
             "n_elements": irs["lx"] * irs["lz"] if irs else 0,
             **bits,
+            **k,
         }
 
 
@@ -110,12 +114,27 @@ def bits_id(bits: int | None) -> str:
     return "bc" if bits is None else f"b{int(bits)}"
 
 
+def jammers_id(k: int) -> str:
+    """The point-id part of the number of jammers on a sweep's n_jammers axis: ``K2``."""
+    return f"K{int(k)}"
+
+
+def _point_jammers(d: dict) -> list[tuple]:
+    """The jammers of a point's parameter mapping as Params.jammer_list gives them (centre, radius m, power dBm)."""
+    sc = d["scenario"]
+    if not sc.get("jammers"):
+        return [(tuple(sc["jammer_center_m"]), float(sc["jammer_radius_m"]), float(d["radio"]["jammer_power_dbm"]))]
+    return [(tuple(j["center_m"]), float(j["radius_m"]), float(j["power_dbm"])) for j in sc["jammers"]]
+
+
 def sweep_points(params: Params) -> list[Point]:
     """The points of a parameter file's sweep (validated), in a fixed order, without duplicates.
 
     With ``sweep.phase_bits`` each point's id ends in ``_b<bits>`` (``_bc``: continuous phases); a
     ``quantised`` scheme takes only the b values (it needs bits), ``no_irs`` has no phases: one point per
-    D_m and p_m, continuous, without the suffix. Without that axis the ids are those of the other axes."""
+    D_m and p_m, continuous, without the suffix. With ``sweep.n_jammers`` each point takes the first K jammers
+    of ``scenario.jammers`` and its id ends in ``_K<K>`` (every scheme: no_irs is jammed too); a ``near_jammer``
+    deployment is then placed among those K. Without these axes the ids are those of the other axes."""
     if params.sweep is None:
         raise ConfigError(f"{params.name}: the parameter file has no sweep section")
     sw = params.sweep
@@ -125,8 +144,10 @@ def sweep_points(params: Params) -> list[Point]:
     elements = sw.irs_elements or [None]
     bits_axis = sw.phase_bits is not None
     all_bits = sw.phase_bits if bits_axis else [None]
+    jammers_axis = sw.n_jammers is not None
+    all_k = sw.n_jammers if jammers_axis else [None]
     out: dict[str, Point] = {}
-    for label, radius, pm, el, bits in product(sw.schemes, sw.jammer_radius_m, pms, elements, all_bits):
+    for label, radius, pm, el, bits, k in product(sw.schemes, sw.jammer_radius_m, pms, elements, all_bits, all_k):
         scheme, _, dep = label.partition("@")
         if bits_axis and scheme == "quantised" and bits is None:
             continue            # rounding to continuous phases is the proposed design itself
@@ -136,6 +157,8 @@ def sweep_points(params: Params) -> list[Point]:
         d["radio"]["jammer_power_dbm"] = pm
         if d["scenario"].get("jammers"):           # the axes vary jammer 0, the single keys' jammer
             d["scenario"]["jammers"][0].update(radius_m=radius, power_dbm=pm)
+        if jammers_axis:
+            d["scenario"]["jammers"] = d["scenario"]["jammers"][:k]
         if scheme == "no_irs":
             d["scenario"]["irs"] = None
             el_id = "L0"
@@ -143,7 +166,8 @@ def sweep_points(params: Params) -> list[Point]:
             irs = d["scenario"]["irs"] or {"lx": 1, "lz": 1}
             if dep:
                 where = sw.deployments[dep]
-                irs["position_m"] = (near_jammer_position(params.jammer_list(), where, f"sweep.deployments.{dep}")
+                jammers = _point_jammers(d) if jammers_axis else params.jammer_list()
+                irs["position_m"] = (near_jammer_position(jammers, where, f"sweep.deployments.{dep}")
                                      if isinstance(where, str) else list(where))
             if el is not None:
                 irs["lx"], irs["lz"] = int(el[0]), int(el[1])
@@ -154,9 +178,11 @@ def sweep_points(params: Params) -> list[Point]:
         if bits_axis:
             d["design"]["phase_bits"] = None if scheme == "no_irs" else bits
             pid += "" if scheme == "no_irs" else f"_{bits_id(bits)}"
+        if jammers_axis:
+            pid += f"_{jammers_id(k)}"
         d["name"] = pid
         params_from_dict(d)  # validate every point before any work
-        out.setdefault(pid, Point(pid, label, scheme, dep or None, d, bits_axis))
+        out.setdefault(pid, Point(pid, label, scheme, dep or None, d, bits_axis, jammers_axis))
     return list(out.values())
 
 

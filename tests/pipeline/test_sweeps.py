@@ -76,6 +76,42 @@ def test_bad_phase_bits_axes_are_rejected(override, word):
         load_params(PARAMS / "phase_bits.yaml", [override])
 
 
+def test_the_n_jammers_axis_takes_the_first_k_jammers_and_names_its_points():
+    """K jammers' sweep: each point the first K of scenario.jammers, its id ending in ``_K<K>`` (w/o IRS too: it
+    is jammed), an ``n_jammers`` column; IRS-M near the strongest jammer (jammer 0: the others are weaker)."""
+    params = load_params(PARAMS / "jammers.yaml")
+    pts = sweep_points(params)
+    ids = [p.point_id for p in pts]
+    assert ids == [f"{s}_D20_pm30_{el}_K{k}" for s, el in (("proposed-irs_g", "L10x10"), ("proposed-irs_m", "L10x10"),
+                                                           ("no_irs", "L0")) for k in (1, 2, 3)]
+    listed = params.model_dump(mode="json")["scenario"]["jammers"]
+    for p in pts:
+        k = p.row()["n_jammers"]
+        assert p.params["scenario"]["jammers"] == listed[:k] and p.point_id.endswith(f"_K{k}")
+        if p.label == "proposed@irs_m":
+            assert p.params["scenario"]["irs"]["position_m"] == [251.0, 50.0, 5.0]
+    # the axes vary jammer 0 in every K; near_jammer follows the point's own jammers (here the D_m axis
+    # leaves jammer 0 the strongest); a sweep without the axis has no n_jammers column
+    louder = load_params(PARAMS / "jammers.yaml", ["sweep.jammer_power_dbm=[20.0]"])
+    m3 = [p for p in sweep_points(louder) if p.point_id == "proposed-irs_m_D20_pm20_L10x10_K3"][0]
+    assert m3.params["scenario"]["jammers"][0]["power_dbm"] == 20.0
+    assert m3.params["scenario"]["irs"]["position_m"] == [101.0, 80.0, 5.0]     # jammer 1 (27 dBm): the strongest
+    k1 = [p for p in sweep_points(louder) if p.point_id == "proposed-irs_m_D20_pm20_L10x10_K1"][0]
+    assert k1.params["scenario"]["irs"]["position_m"] == [251.0, 50.0, 5.0]
+    assert "n_jammers" not in sweep_points(load_params(PARAMS / "fig3.yaml"))[0].row()
+
+
+@pytest.mark.parametrize("override, word", [
+    ("sweep.n_jammers=[]", "empty"),
+    ("sweep.n_jammers=[1, 1]", "duplicate"),
+    ("sweep.n_jammers=[0]", "greater than or equal to 1"),
+    ("sweep.n_jammers=[4]", "needs at least that many scenario.jammers"),
+])
+def test_bad_n_jammers_axes_are_rejected(override, word):
+    with pytest.raises(ConfigError, match=word):
+        load_params(PARAMS / "jammers.yaml", [override])
+
+
 @pytest.mark.parametrize("override, word", [
     ("sweep.jammer_power_dbm=[]", "empty"),
     ("sweep.jammer_radius_m=[0, 20, 0]", "duplicate"),
