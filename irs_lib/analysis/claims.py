@@ -6,7 +6,8 @@ Each claim is defined once (:data:`CLAIMS`), as the comparisons it needs at one 
 over the paper's points; :mod:`irs_lib.analysis.claims_map` decides the same conditions at every
 point of a sweep. :func:`phase_bits_claims` decides two claims that are not the paper's (it designs
 continuous phases only) on the b-bit phases' sweep (``params/phase_bits.yaml``), with the same
-conditions and verdicts. Nothing here is typed by hand: change a result file and the verdict follows. The
+conditions and verdicts; :func:`jammers_claims` two more on the K jammers' sweep (``params/jammers.yaml``).
+Nothing here is typed by hand: change a result file and the verdict follows. The
 rate used throughout is the evaluator's per-slot worst-case rate (with D_m = 0 it equals the rate at
 the known position).
 
@@ -45,6 +46,7 @@ from irs_lib.analysis.vocabulary import (
     HOLDS_CERTIFIED,
     HOVER_RADIUS_M,
     HOVER_SHARE,
+    JAMMERS_AXIS,
     L_AXIS,
     METRIC,
     NAMES,
@@ -692,9 +694,67 @@ def phase_bits_claims(df: pd.DataFrame) -> list[Claim]:
     ]
 
 
+# -- K jammers (not the paper's: params/jammers.yaml) ----------------------------------------------
+JAMMERS_FIGURE = "K jammers"
+JAMMERS_SCHEMES = (G, M, W)
+
+
+def _jammers_claim(claim_id: str, text: str, points: list[tuple[float, list[Condition]]]) -> Claim:
+    pts = [(x, c) for x, c in points if c]
+    conds = [c for _, cs in pts for c in cs]
+    return Claim(claim_id, JAMMERS_FIGURE, text, evidence(pts, JAMMERS_AXIS), verdict(conds), JAMMERS_AXIS, None,
+                 tuple((x, tuple(c)) for x, c in pts))
+
+
+def _cja(t: SweepTable) -> list[tuple[float, list[Condition]]]:
+    ks = t.axis_values(JAMMERS_SCHEMES)
+    out = []
+    for fewer, more in zip(ks, ks[1:]):
+        conds = []
+        for label in JAMMERS_SCHEMES:
+            for r in t.radii():
+                qa, qb = t.rate(label, r, fewer), t.rate(label, r, more)
+                if qa is not None and qb is not None:
+                    conds.append(Condition(f"{NAMES[label]} with {fewer:g} > with {more:g} jammers, D_m = {r:g}",
+                                           qa, ">", qb, RATE_UNIT))
+        out.append((more, conds))
+    return out
+
+
+def _cjb(t: SweepTable) -> list[tuple[float, list[Condition]]]:
+    out = []
+    for k in t.axis_values((G, W)):
+        conds = []
+        for r in t.radii():
+            qg, qw = t.rate(G, r, k), t.rate(W, r, k)
+            if qg is not None and qw is not None:
+                conds.append(Condition(f"{NAMES[G]} > {NAMES[W]}, D_m = {r:g}", qg, ">", qw, RATE_UNIT))
+        out.append((k, conds))
+    return out
+
+
+def jammers_claims(df: pd.DataFrame) -> list[Claim]:
+    """Claims Ja-Jb of K jammers (not the paper's) from that sweep's summary (column ``n_jammers``), at every D_m
+    of its points, on the certified per-slot worst rate.
+
+    Ja: each added jammer lowers the rate of every scheme (IRS-G, IRS-M, w/o IRS): at every step K -> K + 1 of
+    the axis. More interference can only lower a fixed design's rate, but each K has its own design, so the
+    results decide it. Jb: IRS-G stays above w/o IRS at every K. Only IRS-G: at D_m = 20 the paper finds IRS-M
+    below w/o IRS already with one jammer (claim 4d), so IRS-M has no advantage to keep.
+    """
+    t = SweepTable(df, JAMMERS_AXIS) if JAMMERS_AXIS in df else None
+    ja, jb = (_cja(t), _cjb(t)) if t is not None else ([], [])
+    return [
+        _jammers_claim("Ja", "Not in the paper: each added jammer lowers the certified per-slot worst rate of every "
+                             "scheme (IRS-G, IRS-M, w/o IRS), at every D_m.", ja),
+        _jammers_claim("Jb", "Not in the paper: IRS-G keeps its advantage over w/o IRS as jammers are added, at every "
+                             "K (and D_m).", jb),
+    ]
+
+
 def all_claims(results_dir: str | Path) -> list[Claim]:
     """Every claim from the summaries under results_dir (fig2.csv with its points, fig3.csv, fig4.csv; the
-    b-bit phases' claims from phase_bits.csv)."""
+    b-bit phases' claims from phase_bits.csv, the K jammers' from jammers.csv)."""
     r = Path(results_dir)
     out: list[Claim] = []
     if (r / "fig2.csv").is_file():
@@ -705,4 +765,6 @@ def all_claims(results_dir: str | Path) -> list[Claim]:
         out += fig4_claims(read_summary(r / "fig4.csv"))
     if (r / "phase_bits.csv").is_file():
         out += phase_bits_claims(read_summary(r / "phase_bits.csv"))
+    if (r / "jammers.csv").is_file():
+        out += jammers_claims(read_summary(r / "jammers.csv"))
     return out

@@ -30,7 +30,9 @@ SHORT_RATE = {
 D_KNOWN, D_ROBUST = 0.0, 20.0      # the paper's two uncertainty radii D_m, metres
 PM_AXIS, L_AXIS = "jammer_power_dbm", "n_elements"
 BITS_AXIS = "phase_bits"        # the b-bit phases' sweep: bits per IRS phase, empty (NaN) for continuous phases
-AXIS_SYMBOL = {PM_AXIS: ("p_m", "dBm"), L_AXIS: ("L", ""), BITS_AXIS: ("b", "bits")}     # symbol, unit
+JAMMERS_AXIS = "n_jammers"      # the K jammers' sweep: how many jammers transmit at once
+AXIS_SYMBOL = {PM_AXIS: ("p_m", "dBm"), L_AXIS: ("L", ""), BITS_AXIS: ("b", "bits"),
+               JAMMERS_AXIS: ("K", "jammers")}     # symbol, unit
 
 # -- thresholds -----------------------------------------------------------------------------------
 HOVER_RADIUS_M = 10.0      # "hovers above the GN": horizontal distance <= this

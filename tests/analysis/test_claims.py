@@ -10,12 +10,19 @@ from irs_lib.analysis.claims import (
     exact,
     fig3_claims,
     fig4_claims,
+    jammers_claims,
     phase_bits_claims,
     trajectory_stats,
     verdict,
 )
 from irs_lib.analysis.vocabulary import FAILS, HOLDS, HOLDS_BRACKET, HOLDS_CERTIFIED, METRIC, G, M, W
-from tests.helpers.claims_tables import PHASE_BITS_SERIES, fig4_summary, phase_bits_summary
+from tests.helpers.claims_tables import (
+    JAMMERS_SERIES,
+    PHASE_BITS_SERIES,
+    fig4_summary,
+    jammers_summary,
+    phase_bits_summary,
+)
 
 
 def _fig3(g0, m0, w0, g20, m20, w20, pms=(-40.0, 0.0, 40.0)):
@@ -117,3 +124,30 @@ def test_phase_bits_claims_follow_the_numbers():
     df.loc[df["label"].str.startswith("proposed") & (df["phase_bits"] == 3), "status"] = "failed"
     assert _verdicts(phase_bits_claims(df))["Bb"] == "no data"
     assert _verdicts(phase_bits_claims(fig4_summary())) == {"Ba": "no data", "Bb": "no data"}
+
+
+def test_jammers_claims_follow_the_numbers():
+    """Ja (each added jammer lowers every scheme's rate) and Jb (IRS-G above w/o IRS at every K) on a synthetic
+    table: both certified; a step within the bracket, a rate that rises with a jammer, IRS-G below w/o IRS at
+    K = 3, a failed point, and a table without the sweep."""
+    claims = jammers_claims(jammers_summary())
+    assert _verdicts(claims) == {"Ja": HOLDS_CERTIFIED, "Jb": HOLDS_CERTIFIED}
+    ja, jb = claims
+    assert [x for x, _ in ja.points] == [2.0, 3.0] and all(len(c) == 3 for _, c in ja.points)
+    assert [x for x, _ in jb.points] == [1.0, 2.0, 3.0] and all(len(c) == 1 for _, c in jb.points)
+    # the tightest Jb condition: K = 3 (0.71 against 0.69), and the points it reads
+    tight = jb.deciding
+    assert tight.x == 3.0 and np.isclose(tight.condition.margin, 0.02)
+    assert tight.condition.points == ("proposed-irs_g_D20_K3", "no_irs_D20_K3")
+    assert "K in jammers" in ja.evidence
+    series = {k: list(v) for k, v in JAMMERS_SERIES.items()}
+    series[("no_irs", 20.0)][2] = 0.7995                        # 0.0005 below K = 2: inside the bracket
+    assert _verdicts(jammers_claims(jammers_summary(series)))["Ja"] == HOLDS_BRACKET
+    series = {k: list(v) for k, v in JAMMERS_SERIES.items()}
+    series[("proposed@irs_m", 20.0)][2] = 0.85                  # IRS-M gains from the third jammer
+    series[("proposed@irs_g", 20.0)][2] = 0.68                  # IRS-G below w/o IRS at K = 3
+    assert _verdicts(jammers_claims(jammers_summary(series))) == {"Ja": "partly", "Jb": "partly"}
+    df = jammers_summary()
+    df.loc[df["label"] == G, "status"] = "failed"
+    assert _verdicts(jammers_claims(df))["Jb"] == "no data"
+    assert _verdicts(jammers_claims(fig4_summary())) == {"Ja": "no data", "Jb": "no data"}
