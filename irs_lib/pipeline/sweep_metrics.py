@@ -10,11 +10,12 @@ one small JSON file that ``dvc.yaml`` declares as the stage's ``metrics:``. Its 
   ``proposed@irs_g.D20.pm30.rate_per_slot_worst_bps_hz``. The point is named by the axes the sweep
   varies: D_m (m) always, p_m (dBm) when ``sweep.jammer_power_dbm`` is given, L (the element count,
   0 without IRS) when ``sweep.irs_elements`` is given, the phase bits (``b3``, ``bc`` for continuous; none
-  without IRS) when ``sweep.phase_bits`` is given. A failed point has ``status: failed`` instead.
+  without IRS) when ``sweep.phase_bits`` is given, the number of jammers (``K2``) when ``sweep.n_jammers`` is
+  given. A failed point has ``status: failed`` instead.
 - ``claims.<id>``: the verdict (:data:`irs_lib.analysis.vocabulary.VERDICTS`) of every claim of the paper
   that this sweep alone decides, computed by :mod:`irs_lib.analysis.claims` (Fig. 2: 2a-2f, Fig. 3:
-  3a-3e, Fig. 4: 4a-4d, and the b-bit phases' Ba-Bb, not the paper's; :data:`CLAIMS_BY_SWEEP`); absent for
-  a sweep that decides none alone.
+  3a-3e, Fig. 4: 4a-4d, and the b-bit phases' Ba-Bb and the K jammers' Ja-Jb, not the paper's;
+  :data:`CLAIMS_BY_SWEEP`); absent for a sweep that decides none alone.
 
 The numbers are those of the summary CSV (read back with :func:`irs_lib.io.results.read_summary`, the
 reader every notebook uses), so the metrics and the figures never disagree. The file is written
@@ -29,12 +30,20 @@ from pathlib import Path
 
 import pandas as pd
 
-from irs_lib.analysis.claims import Claim, fig2_claims, fig2_stats, fig3_claims, fig4_claims, phase_bits_claims
+from irs_lib.analysis.claims import (
+    Claim,
+    fig2_claims,
+    fig2_stats,
+    fig3_claims,
+    fig4_claims,
+    jammers_claims,
+    phase_bits_claims,
+)
 from irs_lib.config.schema import Params
 from irs_lib.core.errors import ConfigError
 from irs_lib.io import atomic
 from irs_lib.io.results import read_summary
-from irs_lib.pipeline.sweeps import bits_id
+from irs_lib.pipeline.sweeps import bits_id, jammers_id
 
 POINT_METRICS = (
     "rate_per_slot_worst_bps_hz",
@@ -55,6 +64,7 @@ CLAIMS_BY_SWEEP: dict[str, Callable[[pd.DataFrame, Path], list[Claim]]] = {
     "fig3": lambda summary, points: fig3_claims(summary),
     "fig4": lambda summary, points: fig4_claims(summary),
     "phase_bits": lambda summary, points: phase_bits_claims(summary),
+    "jammers": lambda summary, points: jammers_claims(summary),
 }
 
 
@@ -64,8 +74,8 @@ def _number(x: float) -> str:
 
 
 def point_keys(params: Params, row: pd.Series) -> tuple[str, ...]:
-    """The nested keys of one summary row: (label, D<D_m>[, pm<p_m>][, L<L>][, b<bits>]), by the axes the sweep
-    varies (no bits level without IRS: no phases)."""
+    """The nested keys of one summary row: (label, D<D_m>[, pm<p_m>][, L<L>][, b<bits>][, K<K>]), by the axes the
+    sweep varies (no bits level without IRS: no phases)."""
     keys = [str(row["label"]), f"D{_number(row['jammer_radius_m'])}"]
     if params.sweep.jammer_power_dbm:
         keys.append(f"pm{_number(row['jammer_power_dbm'])}")
@@ -73,6 +83,8 @@ def point_keys(params: Params, row: pd.Series) -> tuple[str, ...]:
         keys.append(f"L{int(row['n_elements'])}")
     if params.sweep.phase_bits and row["scheme"] != "no_irs":
         keys.append(bits_id(None if pd.isna(row["phase_bits"]) else row["phase_bits"]))
+    if params.sweep.n_jammers:
+        keys.append(jammers_id(row["n_jammers"]))
     return tuple(keys)
 
 

@@ -8,14 +8,21 @@ import json
 import pandas as pd
 import pytest
 
-from irs_lib.analysis.claims import fig3_claims, fig4_claims, phase_bits_claims
+from irs_lib.analysis.claims import fig3_claims, fig4_claims, jammers_claims, phase_bits_claims
 from irs_lib.analysis.vocabulary import METRIC, G, M, W, is_holding
 from irs_lib.config.loading import load_params
 from irs_lib.core.errors import ConfigError
 from irs_lib.io.results import lower_bound_column
 from irs_lib.pipeline.sweep_metrics import CLAIMS_KEY, POINT_METRICS, sweep_metrics, write_sweep_metrics
 from tests.conftest import PARAMS
-from tests.helpers.claims_tables import FIG3_PMS, fig3_base, fig3_summary, fig4_summary, phase_bits_summary
+from tests.helpers.claims_tables import (
+    FIG3_PMS,
+    fig3_base,
+    fig3_summary,
+    fig4_summary,
+    jammers_summary,
+    phase_bits_summary,
+)
 
 OTHER_RATES = [m for m in POINT_METRICS if m not in (METRIC, lower_bound_column(METRIC))]
 
@@ -78,6 +85,19 @@ def test_phase_bits_points_are_named_by_their_bits(tmp_path):
     assert m[G]["D0"]["bc"][METRIC] == 3.4 and m[W]["D20"][METRIC] == 1.2
     assert m[CLAIMS_KEY] == {c.claim_id: c.verdict for c in phase_bits_claims(summary)} == {
         "Ba": "holds, certified", "Bb": "holds, certified"}
+
+
+def test_jammers_points_are_named_by_k(tmp_path):
+    """The K jammers' sweep: a level K1 .. K3 under each scheme's D_m (w/o IRS too: it is jammed), and its
+    claims Ja-Jb."""
+    params = load_params(PARAMS / "jammers.yaml")
+    summary = _with_rates(jammers_summary())
+    m = sweep_metrics(params, summary, tmp_path)
+    assert set(m) == {G, M, W, CLAIMS_KEY}
+    assert set(m[G]["D20"]) == set(m[W]["D20"]) == {"K1", "K2", "K3"}
+    assert m[G]["D20"]["K3"][METRIC] == 0.71 and m[W]["D20"]["K1"][METRIC] == 1.18
+    assert m[CLAIMS_KEY] == {c.claim_id: c.verdict for c in jammers_claims(summary)} == {
+        "Ja": "holds, certified", "Jb": "holds, certified"}
 
 
 def test_a_sweep_without_claims_of_its_own_and_a_failed_point(fig3, tmp_path):
