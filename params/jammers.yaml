@@ -42,8 +42,10 @@ assumptions:
     strongest jammer's centre: jammer 0 at every K (the others are weaker), so the paper's (251, 50, 5).
   evaluation.certify_max_boxes_static: >-
     With K >= 2 the static worst case couples the jammers and is certified by a branch and bound over product
-    boxes without the Taylor bound (docs/certified_worst_case.md section 11), which runs to its box budget:
-    20000 product boxes (instead of 500000) keep a K = 2 or 3 point within seconds on the smoke profile. The
-    bracket it ends with is still valid and is reported with certify_converged false; the per-slot worst
-    case, the headline, separates per jammer and is not affected (its own budget is certify_max_boxes_per_slot).
-    With K = 1 the one-jammer search converges far below either budget, so its numbers do not change.
+    boxes without the Taylor bound (docs/certified_worst_case.md section 11), which runs to its box budget and
+    stops there unconverged even at the default 500000 boxes (smoke profile: brackets 0.002-0.005 bit/s/Hz,
+    about 30 s a point). 20000 product boxes keep a K = 2 or 3 smoke point within about 2 s, with brackets
+    0.005-0.009 bit/s/Hz, still valid and reported with certify_converged false, and far below the rate
+    differences between K (0.1-0.4 bit/s/Hz). The per-slot worst case, the headline, separates per jammer and
+    has its own budget (certify_max_boxes_per_slot): it changes by at most 1e-6 bit/s/Hz. With K = 1 the
+    one-jammer search converges below 20000 boxes on the smoke profile, so its numbers equal the default's.
