@@ -46,6 +46,10 @@ stages:
       phase_bits:
         parent: paper
         extra: --no-rrd
+      # K jammers (not in the paper): the rate with K = 1, 2, 3 jammers transmitting at once
+      jammers:
+        parent: paper
+        extra: --no-rrd
     do:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
@@ -108,6 +112,9 @@ stages:
         args: -p min_distance_csv results/robustness/min_distance.csv
       phase_bits:
         sweep: phase_bits
+        args: ""
+      jammers:
+        sweep: jammers
         args: ""
     do:
       cmd: >-
@@ -241,6 +248,8 @@ stages:
       - results/robustness
       - results/phase_bits.csv
       - results/phase_bits
+      - results/jammers.csv
+      - results/jammers
       # the figures it embeds (SVG)
       - reports/figures/fig2_trajectories.svg
       - reports/figures/fig3_rate_vs_pm.svg
@@ -250,6 +259,7 @@ stages:
       - reports/figures/claims_map.svg
       - reports/figures/ablations.svg
       - reports/figures/phase_bits.svg
+      - reports/figures/jammers.svg
       - results/fig3
       - results/fig2
       - results/fig4

@@ -49,7 +49,7 @@ from irs_lib.analysis.mechanisms import (
     jamming_noise_crossover_dbm,
     mechanisms,
 )
-from irs_lib.analysis.vocabulary import AXIS_SYMBOL, BITS_AXIS, D_KNOWN, D_ROBUST, VERDICT_COLOR
+from irs_lib.analysis.vocabulary import AXIS_SYMBOL, BITS_AXIS, D_KNOWN, D_ROBUST, JAMMERS_AXIS, VERDICT_COLOR
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
 from irs_lib.io import atomic
@@ -67,15 +67,18 @@ FIGURES = [
                   "spherical-wave channel"),
     ("phase_bits", "b-bit IRS phases (not in the paper): rate versus the phase resolution b, the design for the "
                    "alphabet against the continuous design rounded to it"),
+    ("jammers", "K jammers (not in the paper): the certified per-slot worst rate with K = 1, 2, 3 jammers, IRS-G, "
+                "IRS-M (near the strongest jammer) and w/o IRS; the static worst case's certified bracket with its "
+                "converged flag"),
 ]
-SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS] + ["phase_bits"]
+SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS] + ["phase_bits", "jammers"]
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc",
             "rerun-sdk", "dask", "distributed"]
 # the sweep (results/<sweep>.csv, results/<sweep>/<point>) and the figure (FIGURES) of each claim, by its first digit
 CLAIM_SOURCES = {"2": ("fig2", "fig2_trajectories"), "3": ("fig3", "fig3_rate_vs_pm"), "4": ("fig4", "fig4_rate_vs_L"),
-                 "B": ("phase_bits", "phase_bits")}
+                 "B": ("phase_bits", "phase_bits"), "J": ("jammers", "jammers")}
 DASH = "\u2014"           # what an empty cell shows (a missing value, no event, a point without the column)
 STYLE = (
     "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.4;"
@@ -320,9 +323,9 @@ def _outcome(c: Condition) -> str:
 
 def _where(claim: Claim, x: float) -> str:
     """The axis value and the D_m of a point of a claim (``p_m = 40 dBm, D_m = 20 m``; for the b-bit phases'
-    claims only ``b = 3 bits``: their conditions name their D_m)."""
+    claims only ``b = 3 bits``, for the K jammers' ``K = 2 jammers``: their conditions name their D_m)."""
     sym, unit = AXIS_SYMBOL.get(claim.axis, ("", ""))
-    if claim.axis == BITS_AXIS:
+    if claim.axis in (BITS_AXIS, JAMMERS_AXIS):
         return f"{sym} = {x:g} {unit}"
     at = f"{sym} = {x:g}{' ' + unit if unit else ''}, " if sym else ""
     radius = (f"D_m = {claim.radius_m:g} m" if claim.radius_m is not None
@@ -577,6 +580,9 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
     counts = pd.Series([c.verdict for c in claims]).value_counts().to_dict() if claims else {}
     extension = (" Claims Ba-Bb are not the paper's (it designs continuous phases only): they are decided the same way "
                  "on the b-bit phases' sweep." if any(c.claim_id.startswith("B") for c in claims) else "")
+    if any(c.claim_id.startswith("J") for c in claims):
+        extension += (" Claims Ja-Jb are not the paper's (it has one jammer): they are decided the same way on the "
+                      "K jammers' sweep.")
     body = [
         _heading(2, "section-claims", "The paper's claims"),
         f"<p>Verdicts: {html.escape(', '.join(f'{k}: {v}' for k, v in counts.items()))}. Each row shows the "

@@ -35,7 +35,7 @@ from tests.helpers.dvc import stages_run as _stages_run
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map",
-        "ablations", "phase_bits"]
+        "ablations", "phase_bits", "jammers"]
 ABLATION_SWEEPS = ["ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm", "ablation_cascade"]
 CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L",
                     "ablation_non_robust_pm", "phase_bits"]
@@ -72,10 +72,10 @@ def repo(tmp_path_factory):
 
 def test_every_output_exists(repo):
     dst, log = repo
-    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "sweep@phase_bits", "report", "claims_map",
-            "channel_models", "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
+    assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "sweep@phase_bits", "sweep@jammers", "report",
+            "claims_map", "channel_models", "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
         f"notebook@{f}" for f in FIGS if f not in ("claims_map", "ablations")} <= _stages_run(log)
-    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models", "phase_bits"] + ABLATION_SWEEPS:
+    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models", "phase_bits", "jammers"] + ABLATION_SWEEPS:
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
         for ext in ("png", "pdf", "svg"):
@@ -96,6 +96,23 @@ def test_every_point_is_certified_within_the_tolerance(repo):
         for col in ("per_slot_bracket_width_bps_hz", "static_bracket_width_bps_hz"):
             assert (df[col] >= 0).all() and (df[col] <= df["certify_tolerance_bps_hz"] + 1e-12).all(), (name, col)
             assert (df.loc[df["jammer_radius_m"] == 0, col] == 0).all(), (name, col)
+
+
+def test_the_jammers_sweep_is_certified_per_slot_and_brackets_the_static_case(repo):
+    """K jammers: every point within the tolerance per slot (the headline, separable per jammer); the static
+    worst case certified with one jammer and, with K >= 2, a valid bracket that may end at the product-box
+    budget (certify_converged false) without leaving the order per-slot lower bound <= per-slot <= static."""
+    dst, _ = repo
+    df = pd.read_csv(dst / "results" / "jammers.csv")
+    assert (df["status"] != "failed").all() and sorted(set(df["n_jammers"])) == [1, 2, 3]
+    tol = df["certify_tolerance_bps_hz"] + 1e-12
+    assert ((df["per_slot_bracket_width_bps_hz"] >= 0) & (df["per_slot_bracket_width_bps_hz"] <= tol)).all()
+    assert (df["static_bracket_width_bps_hz"] >= 0).all()
+    one = df["n_jammers"] == 1
+    assert df.loc[one, "certify_converged"].all() and (df.loc[one, "static_bracket_width_bps_hz"] <= tol[one]).all()
+    assert (df.loc[~df["certify_converged"], "static_bracket_width_bps_hz"] > df["certify_tolerance_bps_hz"]).all()
+    assert (df["rate_per_slot_worst_lower_bound_bps_hz"] <= df["rate_per_slot_worst_bps_hz"]).all()
+    assert (df["rate_per_slot_worst_bps_hz"] <= df["rate_static_worst_bps_hz"] + 1e-12).all()
 
 
 def test_the_ablations_run_end_to_end(repo):
@@ -256,7 +273,7 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
     # every anchor of the contents and every claim's anchor: its element exists and is in view after the jump
     # from the top of the page (the contents list every claim, figure and section)
     claims = {f"claim-{c}" for c in ("2a", "2b", "2c", "2d", "2e", "2f", "3a", "3b", "3c", "3d", "3e", "4a", "4b",
-                                      "4c", "4d", "Ba", "Bb")}
+                                      "4c", "4d", "Ba", "Bb", "Ja", "Jb")}
     toc = {a["id"] for a in probe["anchors"] if a["kind"] == "toc"}
     assert claims | {f"figure-{f}" for f in FIGS} | {"section-claims", "section-figures", "section-runs"} <= toc
     assert {a["id"] for a in probe["anchors"] if a["kind"] == "claim"} == claims
