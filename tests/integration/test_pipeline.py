@@ -110,7 +110,8 @@ def test_the_jammers_sweep_is_certified_per_slot_and_brackets_the_static_case(re
     assert (df["static_bracket_width_bps_hz"] >= 0).all()
     one = df["n_jammers"] == 1
     assert df.loc[one, "certify_converged"].all() and (df.loc[one, "static_bracket_width_bps_hz"] <= tol[one]).all()
-    assert (df.loc[~df["certify_converged"], "static_bracket_width_bps_hz"] > df["certify_tolerance_bps_hz"]).all()
+    open_ = df[~df["certify_converged"]]
+    assert (open_["static_bracket_width_bps_hz"] > open_["certify_tolerance_bps_hz"]).all()
     assert (df["rate_per_slot_worst_lower_bound_bps_hz"] <= df["rate_per_slot_worst_bps_hz"]).all()
     assert (df["rate_per_slot_worst_bps_hz"] <= df["rate_static_worst_bps_hz"] + 1e-12).all()
 
