@@ -379,38 +379,13 @@ def _evaluate_several(solution: Solution, system: System, settings: EvaluationPa
     views = system.jammer_views()
     g0 = signal_gain(system, uav, theta)
     cert = certify_several(system, uav, theta, p, g0, certify_settings)
-    ps, st = cert.per_slot, cert.static
     gm_nominal = _effective(system, [channel_gain(v, uav, theta, v.jammer_center_m[None, :])[:, 0] for v in views])
     rate_nominal_slots = slot_rates_bps_hz(p, g0, gm_nominal, system.jammer_power_w, system.noise_w)
     mc = [_mc_positions(JammerRegion.from_system(v), settings, k) for k, v in enumerate(views)]
     avg_mc = _mc_several(solution, system, views, mc)
-    stderr = float(np.std(avg_mc, ddof=1) / np.sqrt(len(avg_mc))) if len(avg_mc) > 1 else 0.0
-    return Evaluation(
-        rate_nominal_bps_hz=float(np.mean(rate_nominal_slots)),
-        rate_per_slot_worst_bps_hz=float(ps.mean_worst_rate_bps_hz),
-        rate_per_slot_worst_lower_bound_bps_hz=float(ps.mean_rate_lower_bound_bps_hz),
-        rate_static_worst_bps_hz=float(st.worst_rate_bps_hz),
-        rate_mc_mean_bps_hz=float(np.mean(avg_mc)),
-        rate_mc_p05_bps_hz=float(np.percentile(avg_mc, 5)),
-        static_worst_jammer_m=st.jammer_m,
-        slot_signal_gain=g0,
-        slot_nominal_jamming_gain=gm_nominal,
-        slot_worst_jamming_gain=ps.worst_gain,
-        slot_jamming_gain_upper_bound=ps.gain_upper_bound,
-        slot_worst_jammer_m=ps.worst_jammer_m,
-        slot_nominal_rate_bps_hz=rate_nominal_slots,
-        slot_worst_rate_bps_hz=ps.worst_rate_bps_hz,
-        n_candidates=0,
-        n_mc=int(max(len(x) for x in mc)),
-        rate_static_worst_lower_bound_bps_hz=float(st.rate_lower_bound_bps_hz),
-        rate_mc_mean_stderr_bps_hz=stderr,
-        method="certified",
-        certify_tolerance_bps_hz=certify_settings.tolerance_bps_hz,
-        certify_converged=bool(ps.converged and st.converged),
-        certify_boxes=int(np.sum(ps.boxes_explored) + st.boxes_explored),
-        static_worst_jammers_m=cert.static_jammers_m,
-        slot_worst_jammers_m=cert.slot_worst_jammers_m,
-    )
+    return _certified_evaluation(g0, gm_nominal, rate_nominal_slots, avg_mc, int(max(len(x) for x in mc)), cert,
+                                 certify_settings.tolerance_bps_hz, static_worst_jammers_m=cert.static_jammers_m,
+                                 slot_worst_jammers_m=cert.slot_worst_jammers_m)
 
 
 def _mc_positions(region: JammerRegion, settings: EvaluationParams, jammer: int = 0) -> np.ndarray:
@@ -441,12 +416,19 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams,
     region = JammerRegion.from_system(system)
     g0 = signal_gain(system, uav, theta)
     cert = certify_worst_case(system, uav, theta, p, g0, certify_settings)
-    ps, st = cert.per_slot, cert.static
     gm_nominal = channel_gain(system, uav, theta, region.center_m[None, :])[:, 0]
     rate_nominal_slots = slot_rates_bps_hz(p, g0, gm_nominal, system.jammer_power_w, system.noise_w)
     mc = _mc_positions(region, settings)
     avg_mc = np.mean(slot_rates_bps_hz(p[:, None], g0[:, None], channel_gain(system, uav, theta, mc),
                                        system.jammer_power_w, system.noise_w), axis=0)          # (M,)
+    return _certified_evaluation(g0, gm_nominal, rate_nominal_slots, avg_mc, int(len(mc)), cert, tol)
+
+
+def _certified_evaluation(g0, gm_nominal, rate_nominal_slots, avg_mc, n_mc: int, cert, tolerance_bps_hz: float,
+                          **several) -> Evaluation:
+    """The Evaluation of a certified search ``cert`` (its ``per_slot`` and ``static`` parts), with the nominal
+    gains and rates (N,) and the Monte Carlo average rates (M,); ``several``: the fields of several jammers."""
+    ps, st = cert.per_slot, cert.static
     stderr = float(np.std(avg_mc, ddof=1) / np.sqrt(len(avg_mc))) if len(avg_mc) > 1 else 0.0
     return Evaluation(
         rate_nominal_bps_hz=float(np.mean(rate_nominal_slots)),
@@ -464,13 +446,14 @@ def evaluate(solution: Solution, system: System, settings: EvaluationParams,
         slot_nominal_rate_bps_hz=rate_nominal_slots,
         slot_worst_rate_bps_hz=ps.worst_rate_bps_hz,
         n_candidates=0,
-        n_mc=int(len(mc)),
+        n_mc=n_mc,
         rate_static_worst_lower_bound_bps_hz=float(st.rate_lower_bound_bps_hz),
         rate_mc_mean_stderr_bps_hz=stderr,
         method="certified",
-        certify_tolerance_bps_hz=tol,
+        certify_tolerance_bps_hz=tolerance_bps_hz,
         certify_converged=bool(ps.converged and st.converged),
         certify_boxes=int(np.sum(ps.boxes_explored) + st.boxes_explored),
+        **several,
     )
 
 
