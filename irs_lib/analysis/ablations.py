@@ -19,8 +19,9 @@ points in place of the reference's (e.g. claims 3d and 4d with max-min phases);
 The model ablation re-evaluates every final design of the figure sweeps under the exact spherical-wave
 channel without recomputing it (:mod:`irs_lib.pipeline.channel_model_cache` computes and caches the
 rows, ``results/channel_models.csv``); here its table is summarised: :func:`channel_model_summary`
-(a computed sentence), :func:`channel_model_points` (one row per design) and :func:`search_excess`
-(how far the sampled far-field search lies above the certified worst case). The figure is
+(a computed sentence), :func:`channel_model_points` (one row per design) and :func:`certified_discrepancy`
+(how far the comparison's certified far-field worst case lies from the point's own certified one, where
+both are on the same region). The figure is
 :func:`irs_lib.figures.ablations.plot_ablations`.
 """
 
@@ -109,8 +110,8 @@ def paired_table(reference: pd.DataFrame, ablated: pd.DataFrame, ablation: Ablat
 
     reference, ablated: sweep summaries (failed points left out). Columns: deployment, scheme (IRS-G,
     IRS-M), jammer_radius_m, the axis, point_reference / point_ablation, reference / ablation (the
-    metric, bit/s/Hz) and their lower bounds (certified; for a design the branch and bound cannot
-    certify, e.g. under the physical convention, the sampled evaluator's coarse bound), difference
+    metric, bit/s/Hz) and their certified lower bounds (both cascade conventions and both channel models are
+    certified), difference
     (ablation - reference) with difference_low / difference_high, the interval the true difference
     lies in by those bounds, relative_difference
     (difference / |reference|), and verdict of "ablation ``expect`` reference" in the claims'
@@ -256,7 +257,7 @@ def channel_model_summary(table: pd.DataFrame) -> str:
     by_point = table.groupby(["sweep", "point"])
     flagged = by_point["exact_differs"].any()
     worst = table.loc[table["exact_relative_difference"].abs().idxmax()]
-    excess, relative = search_excess(table)
+    excess, relative = certified_discrepancy(table)
     radii = ", ".join(f"{r:.2f}" for r in sorted(table["exclusion_radius_m"].unique()))
     n_same = int(by_point["region_as_designed"].all().sum())
     per_scheme = []
@@ -266,18 +267,17 @@ def channel_model_summary(table: pd.DataFrame) -> str:
     return (f"{int(flagged.sum())} of {len(flagged)} final designs have at least one of the four rates more than "
             f"{DIFFERENCE_THRESHOLD:.0%} apart under the spherical-wave channel ({'; '.join(per_scheme)}). The largest "
             f"difference is {worst['exact_relative_difference']:+.1%} ({worst['rate']}, {worst['far_field']:.3f} "
-            f"-> {worst['exact']:.3f} bit/s/Hz) at {worst['sweep']}/{worst['point']}. Both models are evaluated by "
-            "the same sampled search on one admissible region, which keeps every jammer position at least r_min from "
-            f"every element (exclusion radius {radii} m about the reference element; the designs' own region for "
-            f"{n_same} of {len(flagged)} designs); on the far-field channel the search finds worst cases at most "
-            f"{excess:.4f} bit/s/Hz ({relative:.1%} of the value) above the certified ones of those designs, so a flag "
-            f"on a worst case within that margin of {DIFFERENCE_THRESHOLD:.0%} may come from the search rather than "
-            "the model.")
+            f"-> {worst['exact']:.3f} bit/s/Hz) at {worst['sweep']}/{worst['point']}. Both models are certified "
+            "(branch and bound under each model's own bound, the same tolerance) on one admissible region, which keeps "
+            f"every jammer position at least r_min from every element (exclusion radius {radii} m about the reference "
+            f"element; the designs' own region for {n_same} of {len(flagged)} designs); on those designs the "
+            f"comparison's far-field worst cases lie within {excess:.4f} bit/s/Hz ({relative:.1%} of the value) of "
+            "the points' own certified ones, at most the two brackets.")
 
 
 def channel_model_points(table: pd.DataFrame) -> pd.DataFrame:
     """One row per design of :func:`irs_lib.pipeline.channel_model_cache.channel_model_sweep`'s table: the
-    per-slot worst rate under both models (sampled search) and its relative difference, the largest
+    per-slot worst rate under both models (certified) and its relative difference, the largest
     |relative difference| of the four rates, and the rates that differ by more than the threshold."""
     if table is None or table.empty:
         return pd.DataFrame()
@@ -294,17 +294,17 @@ def channel_model_points(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def search_excess(table: pd.DataFrame) -> tuple[float, float]:
-    """(bit/s/Hz, relative) largest amounts by which the sampled search's far-field worst case (per slot
-    or static) lies above the certified one of the same design, absolute and relative to the certified
-    value, over the designs whose comparison region is their own (the others have no certified value
-    for it): how much a found worst case can overstate the true one here. Never below minus the
-    certified bracket (the certified lower bound holds for every position)."""
+def certified_discrepancy(table: pd.DataFrame) -> tuple[float, float]:
+    """(bit/s/Hz, relative) largest |difference| between the comparison's certified far-field worst case (per
+    slot or static) and the point's own certified one, absolute and relative to the latter, over the designs
+    whose comparison region is their own (the others have no own value for it). Two certified evaluations of
+    one design on one region: at most the sum of their brackets, 2 x ``evaluation.certify_tolerance_bps_hz``."""
     worst = table[table["rate"].isin(["rate_per_slot_worst_bps_hz", "rate_static_worst_bps_hz"])]
+    worst = worst[worst["far_field_certified"].notna()]
     if worst.empty:
         return math.nan, math.nan
-    excess = worst["far_field"] - worst["far_field_certified"]
-    return float(excess.max()), float((excess / worst["far_field_certified"].abs()).max())
+    gap = (worst["far_field"] - worst["far_field_certified"]).abs()
+    return float(gap.max()), float((gap / worst["far_field_certified"].abs()).max())
 
 
 # -- everything at once: the notebook's and the report's input --------------------------------------

@@ -1,12 +1,12 @@
-"""The channel-model cache: every final design of the figure sweeps re-evaluated under the exact
-spherical-wave channel, without recomputing it, with per-point reuse like the sweeps (docs/ablations.md).
+"""The channel-model cache: every final design of the figure sweeps re-evaluated under the exact spherical-
+wave channel, without recomputing it, with per-point reuse like the sweeps (docs/ablations.md).
 
-:func:`channel_model_point` compares the four rates of one saved design under both channel models by
-the same sampled search (:mod:`irs_lib.evaluation.channel_models`), beside the point's certified
-far-field rates, and flags differences above 5 %; :func:`channel_model_sweep` does so for every IRS
-point of the sweeps and caches each point's rows under a key that changes with the point, the design
-code and the code that builds the rows (:func:`row_code_hash`). The summaries of its table are in
-:mod:`irs_lib.analysis.ablations`.
+:func:`channel_model_point` compares the four rates of one saved design under both channel models by the
+certified evaluator, each model under its own bound (:mod:`irs_lib.evaluation.channel_models`), beside
+the point's own certified far-field rates, and flags differences above 5 %; :func:`channel_model_sweep`
+does so for every IRS point of the sweeps and caches each point's rows under a key that changes with the
+point, the design code and the code that builds the rows (:func:`row_code_hash`). The summaries of its
+table are in :mod:`irs_lib.analysis.ablations`.
 """
 
 from __future__ import annotations
@@ -58,12 +58,13 @@ def _rate_bounds(metrics: dict) -> dict[str, tuple[float, float]]:
 def channel_model_point(point_dir: str | Path, threshold: float = DIFFERENCE_THRESHOLD) -> list[dict]:
     """The four rates of one saved design under both channel models, one row per rate.
 
-    Columns: rate, far_field and exact (the same sampled search, bit/s/Hz), exact_relative_difference
+    Columns: rate, far_field and exact (certified on one region, bit/s/Hz), exact_relative_difference
     ((exact - far_field) / |far_field|), exact_differs (above ``threshold``), exclusion_radius_m
     (the comparison region's, :func:`~irs_lib.evaluation.channel_models.comparison_system`),
     region_as_designed (whether that region is the point's own), and the point's certified far-field
-    value and lower bound (``far_field_certified``, ``far_field_certified_lower_bound``: the sampled
-    far-field worst case can never lie below that bound; NaN, except for the nominal rate, where the
+    value and lower bound (``far_field_certified``, ``far_field_certified_lower_bound``: on the point's own
+    region the comparison's far-field worst case agrees with it within the brackets; NaN, except for the
+    nominal rate, where the
     comparison region is not the point's own, e.g. IRS-M inside the hemisphere). The design is not recomputed.
     """
     solution, params, system = read_point(point_dir)

@@ -39,7 +39,6 @@ from irs_lib.analysis.ablations import (
     channel_model_points,
     channel_model_summary,
     claims_sentence,
-    search_excess,
 )
 from irs_lib.analysis.claims import AT_TOP, CLAIM_BY_ID, CROSSOVER, Claim, Condition, Tightest, all_claims
 from irs_lib.analysis.claims_map import claims_map_from_results, holding_ranges
@@ -176,8 +175,8 @@ def assumptions_table(params_dir: str | Path) -> pd.DataFrame:
 
 def runs_table(results_dir: Path) -> pd.DataFrame:
     """One row per run: status, iterations, the design-side objective (what Algorithm 2 selected on)
-    beside the reported per-slot worst rate (certified, or for the physical cascade convention the
-    sampled search's: column evaluator) and their difference, the certified brackets, wall time,
+    beside the reported per-slot worst rate (certified under the run's channel model and convention: column
+    evaluator) and their difference, the certified brackets, wall time,
     P3 statuses, the largest SDR gap and any events."""
     rows = []
     for sweep in SWEEPS:
@@ -509,13 +508,6 @@ def ablations_section(results_dir: Path) -> str:
                     "<p>The paper's claims on these points, with each design (margin: the claim's tightest condition, "
                     "larger minus smaller side, over the axis; negative where it fails):</p>",
                     _table(claims[["claim", "design", "statement", "smallest_margin", "largest_margin"]])]
-        if a.name == "cascade":
-            excess = search_excess(ab.channel_models)[0] if ab.channel_models is not None else float("nan")
-            out.append("<p>The physical designs' worst cases come from the sampled search (the branch and bound is "
-                       "derived for the paper's convention); their lower bound is that evaluator's coarse one (the sum "
-                       "of the path amplitudes), so no verdict here is certified"
-                       + (f"; on the figures' far-field designs the same search finds worst cases at most {excess:.4f} "
-                          "bit/s/Hz above the certified ones" if excess == excess else "") + ".</p>")
         if a.name == "cascade" and ab.shift is not None:
             out += ["<p>How far the trajectories move (horizontal distance slot by slot) and the share of slots within "
                     "10 m of the GN under each convention:</p>", _table(ab.shift)]

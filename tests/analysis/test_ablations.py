@@ -92,7 +92,7 @@ def test_summary_sentence_counts_flagged_designs_and_names_the_largest():
                       for p, d in (("a", 0.01), ("b", -0.2)) for rate in COMPARED_RATES])
     s = A.channel_model_summary(t)
     assert s.startswith("1 of 2 final designs") and "-20.0%" in s and "fig3/b" in s
-    assert "0.0010 bit/s/Hz (0.1% of the value)" in s
+    assert "within 0.0010 bit/s/Hz (0.1% of the value)" in s
     pts = A.channel_model_points(t).set_index("point")
     assert pts.loc["a", "differs"] == "" and pts.loc["b", "differs"] == "nominal, per-slot worst, static worst, MC mean"
-    assert A.search_excess(t) == pytest.approx((0.001, 0.001 / 1.999))         # found 2.0 against certified 1.999
+    assert A.certified_discrepancy(t) == pytest.approx((0.001, 0.001 / 1.999))   # 2.0 against its own 1.999
