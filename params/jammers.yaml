@@ -9,8 +9,6 @@ scenario:
     - {center_m: [250.0, 50.0, 0.0], radius_m: 20.0, power_dbm: 30.0}    # paper: q_m, D_m = 20, p_m = 30 dBm
     - {center_m: [100.0, 80.0, 0.0], radius_m: 20.0, power_dbm: 27.0}
     - {center_m: [320.0, 190.0, 0.0], radius_m: 20.0, power_dbm: 24.0}
-evaluation:
-  certify_max_boxes_static: 20000
 sweep:
   deployments:
     irs_g: [201.0, 100.0, 5.0]
@@ -40,12 +38,3 @@ assumptions:
   sweep.deployments: >-
     IRS-G is the paper's (201, 100, 5); IRS-M is near_jammer, the paper's IRS-M offset (1, 0, 5) m from the
     strongest jammer's centre: jammer 0 at every K (the others are weaker), so the paper's (251, 50, 5).
-  evaluation.certify_max_boxes_static: >-
-    With K >= 2 the static worst case couples the jammers and is certified by a branch and bound over product
-    boxes without the Taylor bound (docs/certified_worst_case.md section 11), which runs to its box budget and
-    stops there unconverged even at the default 500000 boxes (smoke profile: brackets 0.002-0.005 bit/s/Hz,
-    about 30 s a point). 20000 product boxes keep a K = 2 or 3 smoke point within about 2 s, with brackets
-    0.005-0.009 bit/s/Hz, still valid and reported with certify_converged false, and far below the rate
-    differences between K (0.1-0.4 bit/s/Hz). The per-slot worst case, the headline, separates per jammer and
-    has its own budget (certify_max_boxes_per_slot): it changes by at most 1e-6 bit/s/Hz. With K = 1 the
-    one-jammer search converges below 20000 boxes on the smoke profile, so its numbers equal the default's.

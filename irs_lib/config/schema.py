@@ -239,6 +239,13 @@ class EvaluationParams(_Strict):
         description="branch-and-bound box budget of each slot's certified worst case")
     certify_max_boxes_static: int = Field(default=500_000, ge=100, le=100_000_000,
                                           description="branch-and-bound box budget of the certified static worst case")
+    certify_max_boxes_static_product: int = Field(
+        default=20_000, ge=100, le=100_000_000,
+        description="box budget of the static worst case of K >= 2 jammers (product boxes, one box per jammer; "
+                    "docs/certified_worst_case.md section 11); one jammer uses certify_max_boxes_static. It has no "
+                    "Taylor bound and does not converge at any budget tried on the smoke profile (brackets 0.002-0.005 "
+                    "bit/s/Hz after 500000 boxes, about 30 s a point; 0.005-0.009 after 20000, about 2 s), so the "
+                    "default keeps it cheap: the bracket stays valid and is reported with certify_converged false")
     jammer_exclusion: Literal[JAMMER_EXCLUSIONS] | None = Field(
         default=None,
         description="where the exclusion balls of radius jammer_irs_min_distance_m sit: reference_element (one "

@@ -162,7 +162,7 @@ def static_product(problems: list, rel: np.ndarray, rates: SlotRates, caps: list
             counter += 1
 
     push(np.zeros((1, k_jam), dtype=int))
-    while heap and boxes < settings.max_boxes_static:
+    while heap and boxes < settings.max_boxes_static_product:
         batch = [heapq.heappop(heap) for _ in range(min(SPLIT_BATCH, len(heap)))]
         children = []
         for lb, _, ids in batch:
