@@ -46,6 +46,17 @@ stages:
       phase_bits:
         parent: paper
         extra: --no-rrd
+      # the figures on the exact spherical-wave channel (scenario.channel_model: exact, Algorithm 2 warm-started
+      # from the far-field design): a figure's file with the channel model changed, compared with it point by point
+      exact_fig2:
+        parent: fig2
+        extra: --no-rrd
+      exact_fig3:
+        parent: fig3
+        extra: --no-rrd
+      exact_fig4:
+        parent: fig4
+        extra: --no-rrd
     do:
       cmd: >-
         python -m irs_lib sweep params/${key}.yaml --base params/${profile}.yaml --out results/${key}
@@ -91,23 +102,31 @@ stages:
 
   notebook:
     foreach:
+      # exact: the sweep a figure draws beside its own on the exact channel; a notebook that draws none names
+      # its own sweep again (the dependency repeats, which DVC records twice and treats as one)
       fig2_trajectories:
         sweep: fig2
-        args: -p results_dir results/fig2
+        exact: exact_fig2
+        args: -p results_dir results/fig2 -p exact_results_dir results/exact_fig2 -p exact_summary_csv results/exact_fig2.csv
       fig3_rate_vs_pm:
         sweep: fig3
-        args: ""
+        exact: exact_fig3
+        args: -p exact_summary_csv results/exact_fig3.csv
       fig4_rate_vs_L:
         sweep: fig4
-        args: ""
+        exact: exact_fig4
+        args: -p exact_summary_csv results/exact_fig4.csv
       convergence:
         sweep: fig2
+        exact: fig2
         args: -p results_dir results/fig2
       robustness:
         sweep: robustness
+        exact: robustness
         args: -p min_distance_csv results/robustness/min_distance.csv
       phase_bits:
         sweep: phase_bits
+        exact: phase_bits
         args: ""
     do:
       cmd: >-
@@ -127,13 +146,15 @@ stages:
         - irs_lib/figures
         - results/${item.sweep}.csv
         - results/${item.sweep}
+        - results/${item.exact}.csv
+        - results/${item.exact}
       outs:
         - reports/notebooks/${key}.ipynb
         - reports/figures/${key}.png
         - reports/figures/${key}.pdf
         - reports/figures/${key}.svg
 
-  claims_map:                # every claim over every regime point: reads the Fig. 3 and Fig. 4 sweeps
+  claims_map:                # every claim over every regime point, under each channel model: the Fig. 3 and Fig. 4 sweeps and their exact ones
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
       papermill --cwd . -k irs-lib --no-progress-bar notebooks/claims_map.ipynb reports/notebooks/claims_map.ipynb
@@ -152,6 +173,9 @@ stages:
       - results/fig3.csv
       - results/fig3
       - results/fig4.csv
+      - results/exact_fig3.csv
+      - results/exact_fig3
+      - results/exact_fig4.csv
     outs:
       - reports/notebooks/claims_map.ipynb
       - reports/figures/claims_map.png
@@ -259,6 +283,13 @@ stages:
       - results/ablation_cascade
       - results/ablation_cascade.csv
       - results/channel_models.csv
+      # the figures on the exact channel (the section "Do the conclusions survive the exact channel?")
+      - results/exact_fig2.csv
+      - results/exact_fig2
+      - results/exact_fig3.csv
+      - results/exact_fig3
+      - results/exact_fig4.csv
+      - results/exact_fig4
     outs:
       - reports/report.html
 

@@ -752,17 +752,44 @@ def jammers_claims(df: pd.DataFrame) -> list[Claim]:
     ]
 
 
-def all_claims(results_dir: str | Path) -> list[Claim]:
-    """Every claim from the summaries under results_dir (fig2.csv with its points, fig3.csv, fig4.csv; the
-    b-bit phases' claims from phase_bits.csv, the K jammers' from jammers.csv)."""
+# -- the paper's claims under each IRS channel model ---------------------------------------------
+FAR_FIELD, EXACT = "far_field", "exact"
+MODEL_SWEEPS: dict[str, dict[str, str]] = {
+    # channel model -> the sweep of each figure (by the claims' first digit) designed and certified on it:
+    # the paper's figures (far field, eq. 7-8) and the same axes on the spherical wave (params/exact_fig*.yaml)
+    FAR_FIELD: {"2": "fig2", "3": "fig3", "4": "fig4"},
+    EXACT: {"2": "exact_fig2", "3": "exact_fig3", "4": "exact_fig4"},
+}
+MODEL_NAMES = {FAR_FIELD: "far field", EXACT: "exact"}
+
+
+def model_sweep(channel_model: str, figure: str) -> str:
+    """The sweep of figure ``figure`` ("2", "3", "4") under ``channel_model`` (:data:`MODEL_SWEEPS`)."""
+    return MODEL_SWEEPS[channel_model][figure]
+
+
+def paper_claims(results_dir: str | Path, channel_model: str = FAR_FIELD) -> list[Claim]:
+    """Claims 2a-4d decided on the sweeps of one channel model (:data:`MODEL_SWEEPS`: fig2/fig3/fig4 for the far
+    field, exact_fig2/3/4 for the exact channel), with the same claim functions, from the summaries under
+    results_dir that exist (Fig. 2's with its points, for the trajectories)."""
     r = Path(results_dir)
+    sweeps = MODEL_SWEEPS[channel_model]
     out: list[Claim] = []
-    if (r / "fig2.csv").is_file():
-        out += fig2_claims(fig2_stats(read_summary(r / "fig2.csv"), r / "fig2"))
-    if (r / "fig3.csv").is_file():
-        out += fig3_claims(read_summary(r / "fig3.csv"))
-    if (r / "fig4.csv").is_file():
-        out += fig4_claims(read_summary(r / "fig4.csv"))
+    if (r / f"{sweeps['2']}.csv").is_file():
+        out += fig2_claims(fig2_stats(read_summary(r / f"{sweeps['2']}.csv"), r / sweeps["2"]))
+    if (r / f"{sweeps['3']}.csv").is_file():
+        out += fig3_claims(read_summary(r / f"{sweeps['3']}.csv"))
+    if (r / f"{sweeps['4']}.csv").is_file():
+        out += fig4_claims(read_summary(r / f"{sweeps['4']}.csv"))
+    return out
+
+
+def all_claims(results_dir: str | Path) -> list[Claim]:
+    """Every claim from the summaries under results_dir (fig2.csv with its points, fig3.csv, fig4.csv: the
+    paper's far-field model; the b-bit phases' claims from phase_bits.csv, the K jammers' from jammers.csv).
+    The same claims on the exact channel: ``paper_claims(results_dir, EXACT)``."""
+    r = Path(results_dir)
+    out: list[Claim] = paper_claims(r, FAR_FIELD)
     if (r / "phase_bits.csv").is_file():
         out += phase_bits_claims(read_summary(r / "phase_bits.csv"))
     if (r / "jammers.csv").is_file():

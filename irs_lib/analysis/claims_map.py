@@ -13,7 +13,10 @@ The paper states each claim for its own figure: 2a-2f at one jammer power (Fig. 
 numbers and the verdict of the claim at that point, in the vocabulary of
 :mod:`irs_lib.analysis.claims`, certified bracket included); :func:`point_verdicts` collapses it to
 one row per claim and point; :func:`holding_ranges` states, for each claim, the sub-ranges of the
-axis where it holds, computed from the points. The figure (claims x regime coloured by verdict) is
+axis where it holds, computed from the points. :func:`claims_maps_by_model` builds the map of each IRS
+channel model (the far-field sweeps and the exact channel's, :data:`irs_lib.analysis.claims.MODEL_SWEEPS`) in one
+table with a ``channel_model`` column, :func:`holding_ranges_by_model` their statements side by side. The
+figure (claims x regime coloured by verdict) is
 :func:`irs_lib.figures.claims_map.plot_claims_map`.
 """
 
@@ -29,11 +32,15 @@ from irs_lib.analysis.claims import (
     AT_TOP,
     CLAIMS,
     CROSSOVER,
+    FAR_FIELD,
+    MODEL_NAMES,
+    MODEL_SWEEPS,
     ClaimSpec,
     SweepTable,
     certified,
     conditions_at,
     fig2_stats,
+    model_sweep,
     verdict,
 )
 from irs_lib.analysis.vocabulary import AXIS_SYMBOL, FAILS, L_AXIS, PARTLY, PM_AXIS, is_holding
@@ -96,14 +103,43 @@ def claims_map(fig3: pd.DataFrame | None = None, fig4: pd.DataFrame | None = Non
     return pd.DataFrame(rows, columns=MAP_COLUMNS)
 
 
-def claims_map_from_results(results_dir: str | Path, every_radius: bool = False) -> pd.DataFrame:
-    """:func:`claims_map` of the result files: results/fig3.csv with its points (results/fig3/<point>)
-    and results/fig4.csv, those that exist."""
+def claims_map_from_results(results_dir: str | Path, every_radius: bool = False,
+                            channel_model: str = FAR_FIELD) -> pd.DataFrame:
+    """:func:`claims_map` of the result files of one channel model (:data:`irs_lib.analysis.claims.MODEL_SWEEPS`):
+    for the far field results/fig3.csv with its points (results/fig3/<point>) and results/fig4.csv, for the
+    exact channel exact_fig3 and exact_fig4; those that exist."""
     r = Path(results_dir)
-    fig3 = read_summary(r / "fig3.csv") if (r / "fig3.csv").is_file() else None
-    fig4 = read_summary(r / "fig4.csv") if (r / "fig4.csv").is_file() else None
-    traj = fig2_stats(fig3, r / "fig3") if fig3 is not None else None
+    s3, s4 = model_sweep(channel_model, "3"), model_sweep(channel_model, "4")
+    fig3 = read_summary(r / f"{s3}.csv") if (r / f"{s3}.csv").is_file() else None
+    fig4 = read_summary(r / f"{s4}.csv") if (r / f"{s4}.csv").is_file() else None
+    traj = fig2_stats(fig3, r / s3) if fig3 is not None else None
     return claims_map(fig3, fig4, traj, every_radius)
+
+
+MODEL_COLUMN = "channel_model"
+
+
+def claims_maps_by_model(results_dir: str | Path, every_radius: bool = False) -> pd.DataFrame:
+    """The claims map of every channel model whose sweeps exist, one table: :func:`claims_map_from_results` per
+    model (far field first), with a first column ``channel_model`` (far_field | exact). Split it by that column
+    before :func:`point_verdicts` or :func:`holding_ranges` (:func:`holding_ranges_by_model`)."""
+    maps = []
+    for model in MODEL_SWEEPS:
+        cmap = claims_map_from_results(results_dir, every_radius, model)
+        if len(cmap):
+            maps.append(cmap.assign(**{MODEL_COLUMN: model}))
+    if not maps:
+        return pd.DataFrame(columns=[MODEL_COLUMN, *MAP_COLUMNS])
+    out = pd.concat(maps, ignore_index=True)
+    return out[[MODEL_COLUMN, *MAP_COLUMNS]]
+
+
+def by_model(cmap: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """A claims map split by channel model (one entry, far_field, for a map without the column)."""
+    if MODEL_COLUMN not in cmap or cmap.empty:
+        return {FAR_FIELD: cmap.drop(columns=MODEL_COLUMN, errors="ignore")}
+    return {m: g.drop(columns=MODEL_COLUMN).reset_index(drop=True)
+            for m, g in cmap.groupby(MODEL_COLUMN, sort=False)}
 
 
 _KEYS = ["claim", "jammer_radius_m", "regime_value"]
@@ -243,3 +279,21 @@ def holding_ranges(cmap: pd.DataFrame, claims: tuple[ClaimSpec, ...] = CLAIMS) -
         rows.append({"claim": cid, "jammer_radius_m": radius, "regime_axis": spec.axis, "statement": text,
                      "holds_at": [float(v) for v in holding["regime_value"]], "as_paper": ok})
     return pd.DataFrame(rows)
+
+
+def holding_ranges_by_model(cmap: pd.DataFrame, claims: tuple[ClaimSpec, ...] = CLAIMS) -> pd.DataFrame:
+    """:func:`holding_ranges` of each channel model of a map (:func:`claims_maps_by_model`), side by side: one row
+    per claim and D_m, a statement column per model (``far field``, ``exact``; a dash where a model has no row)."""
+    out = None
+    for model, part in by_model(cmap).items():
+        ranges = holding_ranges(part, claims)
+        if ranges.empty:
+            continue
+        col = MODEL_NAMES.get(model, model)
+        ranges = ranges[["claim", "jammer_radius_m", "regime_axis", "statement"]].rename(columns={"statement": col})
+        ranges = ranges.assign(_r=ranges["jammer_radius_m"].fillna(-1.0))
+        out = ranges if out is None else out.merge(ranges.drop(columns=["jammer_radius_m", "regime_axis"]),
+                                                   on=["claim", "_r"], how="outer")
+    if out is None:
+        return pd.DataFrame(columns=["claim", "jammer_radius_m", "regime_axis"])
+    return out.drop(columns="_r").reset_index(drop=True)

@@ -98,27 +98,55 @@ def draw_scene(ax, system, label_irs: dict[str, np.ndarray] | None = None) -> No
     ax.annotate("qN", system.q_end_m[:2], textcoords="offset points", xytext=(-18, 5))
 
 
-def rate_panels(summary: pd.DataFrame, x: str, metric: str, xlabel: str, radii=None, logx: bool = False):
-    """Figs. 3-4: rate (the metric named on the axis) versus x, one panel per jammer radius."""
+EXACT_LINESTYLE = "--"        # the exact channel's curves beside the far-field ones (Figs. 3-4): dashed, hollow marks
+
+
+def _same_rates(a: pd.DataFrame, b: pd.DataFrame, x: str, metric: str) -> bool:
+    """Whether two groups of points have the same axis values and rates (w/o IRS under both channel models)."""
+    a, b = a.sort_values(x), b.sort_values(x)
+    return (len(a) == len(b) and np.allclose(a[x].astype(float), b[x].astype(float))
+            and np.allclose(a[metric].astype(float), b[metric].astype(float), rtol=0, atol=1e-12))
+
+
+def rate_panels(summary: pd.DataFrame, x: str, metric: str, xlabel: str, radii=None, logx: bool = False,
+                exact: pd.DataFrame | None = None):
+    """Figs. 3-4: rate (the metric named on the axis) versus x, one panel per jammer radius. ``exact``: the
+    same sweep on the exact spherical-wave channel, drawn beside the far-field curves in the same colours,
+    dashed with hollow marks (a scheme whose exact points equal its far-field ones, w/o IRS without an IRS
+    channel, is drawn once and named so)."""
 
     radii = sorted(summary["jammer_radius_m"].unique()) if radii is None else radii
     fig, axes = plt.subplots(1, len(radii), figsize=(6.0 * len(radii), 4.4), squeeze=False, sharey=True)
     for ax, radius in zip(axes[0], radii):
         rows = summary[(summary["jammer_radius_m"] == radius) & (summary["status"] != "failed")]
+        ex_rows = None if exact is None else exact[(exact["jammer_radius_m"] == radius) & (exact["status"] != "failed")]
         for label, grp in rows.groupby("label", sort=False):
             st = style(label)
             grp = grp.sort_values(x)
+            ex = None if ex_rows is None else ex_rows[ex_rows["label"] == label].sort_values(x)
+            same = ex is not None and len(ex) and _same_rates(grp, ex, x, metric)
+            name = st["name"] + (" (the same under both models)" if same else "")
             if label == "no_irs" and x == "n_elements":
                 # w/o IRS does not depend on L: draw it as a horizontal reference
-                ax.axhline(float(grp[metric].iloc[0]), color=st["color"], linestyle=":", label=st["name"])
+                ax.axhline(float(grp[metric].iloc[0]), color=st["color"], linestyle=":", label=name)
+                if ex is not None and len(ex) and not same:
+                    ax.axhline(float(ex[metric].iloc[0]), color=st["color"], linestyle=(0, (6, 3)), linewidth=1.0)
                 continue
             ax.plot(grp[x], grp[metric], color=st["color"], marker=st["marker"], linestyle=st["linestyle"],
-                    label=st["name"])
-        failed = summary[(summary["jammer_radius_m"] == radius) & (summary["status"] == "failed")]
-        for _, r in failed.iterrows():
-            ax.axvline(r[x], color="red", alpha=0.3, linestyle="--")
+                    label=name)
+            if ex is not None and len(ex) and not same:
+                ax.plot(ex[x], ex[metric], color=st["color"], marker=st["marker"], linestyle=EXACT_LINESTYLE,
+                        markerfacecolor="none", linewidth=1.2)
+        for frame in (summary,) if exact is None else (summary, exact):
+            failed = frame[(frame["jammer_radius_m"] == radius) & (frame["status"] == "failed")]
+            for _, r in failed.iterrows():
+                ax.axvline(r[x], color="red", alpha=0.3, linestyle="--")
         if logx:
             ax.set_xscale("log")
+        if exact is not None:
+            ax.plot([], [], color="gray", linestyle="-", marker="o", label="far field (the paper's eq. 7-8)")
+            ax.plot([], [], color="gray", linestyle=EXACT_LINESTYLE, marker="o", markerfacecolor="none",
+                    label="exact spherical wave")
         label_axis(ax, xlabel, RATE_LABELS.get(metric, metric), f"D_m = {radius:g} m", legend_size=8)
     fig.tight_layout()
     return fig

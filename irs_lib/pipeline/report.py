@@ -1,7 +1,9 @@
 """The report: one self-contained HTML page (figures embedded as SVG) written from the result files.
 
 Sections: the paper's claims with the numbers that decide them and computed verdicts
-(:mod:`irs_lib.analysis.claims`), the figures, where the noise- and jamming-limited regimes lie, what
+(:mod:`irs_lib.analysis.claims`), the same claims under the exact spherical-wave channel with the computed reason
+wherever a verdict differs (:mod:`irs_lib.analysis.model_comparison`), the figures, where the noise- and
+jamming-limited regimes lie, what
 robustness buys, the assumptions table (generated from ``params/``), per-run solver statuses,
 iterations, wall times and SDR gaps, the deviations from the printed paper, and the environment.
 
@@ -49,6 +51,7 @@ from irs_lib.analysis.mechanisms import (
     jamming_noise_crossover_dbm,
     mechanisms,
 )
+from irs_lib.analysis.model_comparison import compare_claims, comparison_sentence
 from irs_lib.analysis.vocabulary import AXIS_SYMBOL, BITS_AXIS, D_KNOWN, D_ROBUST, VERDICT_COLOR
 from irs_lib.config.loading import load_params
 from irs_lib.core.units import w_to_dbm
@@ -56,19 +59,22 @@ from irs_lib.io import atomic
 from irs_lib.io.results import read_csv, read_json, read_point, read_summary
 
 FIGURES = [
-    ("fig2_trajectories", "Fig. 2: UAV trajectories (D_m = 0 left, D_m = 20 m right)"),
-    ("fig3_rate_vs_pm", "Fig. 3: rate versus the jammer power p_m"),
-    ("fig4_rate_vs_L", "Fig. 4: rate versus the number of IRS elements L"),
+    ("fig2_trajectories", "Fig. 2: UAV trajectories (D_m = 0 left, D_m = 20 m right; far field above, the exact "
+                          "channel below)"),
+    ("fig3_rate_vs_pm", "Fig. 3: rate versus the jammer power p_m (far field solid, the exact channel dashed)"),
+    ("fig4_rate_vs_L", "Fig. 4: rate versus the number of IRS elements L (far field solid, the exact channel dashed)"),
     ("convergence", "Convergence of Algorithm 2 (Fig. 2 runs)"),
     ("robustness", "What robustness buys, and how the worst case moves with the admissible region"),
-    ("claims_map", "The paper's claims over every regime point: verdict per claim and p_m (Fig. 2, 3 claims) or L "
+    ("claims_map", "The paper's claims over every regime point, far field above and the exact channel below: verdict "
+                   "per claim and p_m (Fig. 2, 3 claims) or L "
                    "(Fig. 4)"),
     ("ablations", "Ablations of the paper's choices: max-min phases, robustness along p_m, the cascade convention, the "
                   "spherical-wave channel"),
     ("phase_bits", "b-bit IRS phases (not in the paper): rate versus the phase resolution b, the design for the "
                    "alphabet against the continuous design rounded to it"),
 ]
-SWEEPS = ["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS] + ["phase_bits"]
+SWEEPS = (["fig2", "fig3", "fig4", "robustness"] + [a.sweep for a in ABLATIONS] + ["phase_bits"]
+          + ["exact_fig2", "exact_fig3", "exact_fig4"])
 MIN_DISTANCE_CSV = "robustness/min_distance.csv"     # under the results folder (written by the robustness sweep)
 LOCK_FILE = "environment.lock"
 PACKAGES = ["numpy", "scipy", "cvxpy", "clarabel", "scs", "pandas", "matplotlib", "pydantic", "papermill", "dvc",
@@ -474,6 +480,42 @@ def claims_map_section(results_dir: Path) -> str:
     return "\n".join(out)
 
 
+EXACT_SECTION = "section-exact-channel"
+EXACT_TITLE = "Do the conclusions survive the exact channel?"
+
+
+def exact_channel_section(results_dir: Path) -> str:
+    """Every claim of the paper with its certified verdict under the far-field model (fig2-4) and under the exact
+    spherical-wave channel (exact_fig2-4, the same claim functions), and where they differ the reason computed
+    from the numbers (:mod:`irs_lib.analysis.model_comparison`). Empty without the exact sweeps."""
+    table = compare_claims(results_dir)
+    if table.empty:
+        return ""
+    head = ["claim", "the paper says", "far field (eq. 7-8)", "exact channel", "same verdict", "why it differs"]
+    rows = []
+    for _, r in table.iterrows():
+        cells = [f'<td><a href="#{claim_anchor(r["claim"])}">{html.escape(r["claim"])}</a></td>',
+                 f"<td>{html.escape(r['text'])}</td>"]
+        for model in ("far_field", "exact"):
+            v = r[model] or DASH
+            cells.append(f'<td class="verdict verdict-{model}" style="background:{VERDICT_COLOR.get(v, "")}">'
+                         f"{html.escape(v)}</td>")
+        cells += [f"<td>{'yes' if r['same_verdict'] else 'no'}</td>",
+                  f"<td>{html.escape(r['reason']) if r['reason'] else DASH}</td>"]
+        rows.append(f'<tr id="exact-{html.escape(r["claim"])}">' + "".join(cells) + "</tr>")
+    return "\n".join([
+        _heading(2, EXACT_SECTION, EXACT_TITLE),
+        "<p>Each claim decided twice, with the same claim functions: on the paper's far-field sweeps (fig2, fig3, "
+        "fig4) and on the same axes designed and certified on the exact spherical-wave channel (exact_fig2, "
+        "exact_fig3, exact_fig4: each element at its own distance, amplitude and phase; Algorithm 2 started from the "
+        "far-field design; docs/model.md). "
+        f"{html.escape(comparison_sentence(table))} Where the verdicts differ, the reason is built from the results: "
+        "the comparison the model changes, each compared point's certified rate under both, and the reflection "
+        "bounds of its deployment under both models.</p>",
+        '<div class="wide"><table class="claims exact-channel"><thead><tr>' + "".join(f"<th>{h}</th>" for h in head)
+        + "</tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>"])
+
+
 PAIR_COLUMNS = ["scheme", "jammer_radius_m", "jammer_power_dbm", "n_elements", "reference", "ablation", "difference",
                 "difference_low", "difference_high", "relative_difference", "verdict"]
 
@@ -585,6 +627,7 @@ def build_report(results_dir: str | Path, figures_dir: str | Path, params_dir: s
         f"every point folds out.{extension}</p>",
         claims_table(claims, ClaimLinks(results_dir, notebooks, base)),
         claims_map_section(results_dir),
+        exact_channel_section(results_dir),
         _heading(2, "section-figures", "Figures"),
     ]
     body += [_figure(figures_dir, name, caption, notebooks, base) for name, caption in FIGURES]

@@ -13,7 +13,8 @@ one small JSON file that ``dvc.yaml`` declares as the stage's ``metrics:``. Its 
   without IRS) when ``sweep.phase_bits`` is given. A failed point has ``status: failed`` instead.
 - ``claims.<id>``: the verdict (:data:`irs_lib.analysis.vocabulary.VERDICTS`) of every claim of the paper
   that this sweep alone decides, computed by :mod:`irs_lib.analysis.claims` (Fig. 2: 2a-2f, Fig. 3:
-  3a-3e, Fig. 4: 4a-4d, and the b-bit phases' Ba-Bb, not the paper's; :data:`CLAIMS_BY_SWEEP`); absent for
+  3a-3e, Fig. 4: 4a-4d, the same on the exact channel's exact_fig2-4, and the b-bit
+  phases' Ba-Bb, not the paper's; :data:`CLAIMS_BY_SWEEP`); absent for
   a sweep that decides none alone.
 
 The numbers are those of the summary CSV (read back with :func:`irs_lib.io.results.read_summary`, the
@@ -55,6 +56,10 @@ CLAIMS_BY_SWEEP: dict[str, Callable[[pd.DataFrame, Path], list[Claim]]] = {
     "fig3": lambda summary, points: fig3_claims(summary),
     "fig4": lambda summary, points: fig4_claims(summary),
     "phase_bits": lambda summary, points: phase_bits_claims(summary),
+    # the same claims on the exact channel (params/exact_fig*.yaml)
+    "exact_fig2": lambda summary, points: fig2_claims(fig2_stats(summary, points)),
+    "exact_fig3": lambda summary, points: fig3_claims(summary),
+    "exact_fig4": lambda summary, points: fig4_claims(summary),
 }
 
 

@@ -134,7 +134,9 @@ def sweep_points(params: Params) -> list[Point]:
     ``quantised`` scheme takes only the b values (it needs bits), ``no_irs`` has no phases: one point per
     D_m and p_m, continuous, without the suffix. With ``sweep.n_jammers`` each point takes the first K jammers
     of ``scenario.jammers`` and its id ends in ``_K<K>`` (every scheme: no_irs is jammed too); a ``near_jammer``
-    deployment is then placed among those K. Without these axes the ids are those of the other axes."""
+    deployment is then placed among those K. Without these axes the ids are those of the other axes.
+    ``no_irs`` points are designed without ``design.warm_start`` (it has no IRS channel, so the far-field and
+    the exact model are the same problem: a sweep on the exact channel designs them once)."""
     if params.sweep is None:
         raise ConfigError(f"{params.name}: the parameter file has no sweep section")
     sw = params.sweep
@@ -161,6 +163,9 @@ def sweep_points(params: Params) -> list[Point]:
             d["scenario"]["jammers"] = d["scenario"]["jammers"][:k]
         if scheme == "no_irs":
             d["scenario"]["irs"] = None
+            # no IRS, no IRS channel: both channel models are the same link, so there is no far-field design
+            # to start from (a warm start would run Algorithm 2 twice on the same problem)
+            d["design"]["warm_start"] = "none"
             el_id = "L0"
         else:
             irs = d["scenario"]["irs"] or {"lx": 1, "lz": 1}

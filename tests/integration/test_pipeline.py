@@ -25,6 +25,9 @@ from matplotlib.image import imread
 from nbclient import NotebookClient
 
 from irs_lib.analysis.ablations import ABLATIONS, ablations_from_results
+from irs_lib.analysis.claims import EXACT, FAR_FIELD, paper_claims
+from irs_lib.analysis.claims_map import claims_maps_by_model
+from irs_lib.analysis.vocabulary import VERDICTS
 from irs_lib.evaluation.channel_models import COMPARED_RATES
 from irs_lib.pipeline.report import build_report
 from irs_lib.pipeline.sweeps import damaged_files
@@ -37,8 +40,9 @@ pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 FIGS = ["fig2_trajectories", "fig3_rate_vs_pm", "fig4_rate_vs_L", "convergence", "robustness", "claims_map",
         "ablations", "phase_bits"]
 ABLATION_SWEEPS = ["ablation_maxmin_pm", "ablation_maxmin_L", "ablation_non_robust_pm", "ablation_cascade"]
+EXACT_SWEEPS = ["exact_fig2", "exact_fig3", "exact_fig4"]     # the figures on the exact channel (fig4's trimmed too)
 CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", "ablation_maxmin_L",
-                    "ablation_non_robust_pm", "phase_bits"]
+                    "ablation_non_robust_pm", "phase_bits"] + EXACT_SWEEPS
 
 
 # Fig. 4's L axis (and the max-min ablation's, which extends it) up to 4 x 4 in this copy: its 8 x 8 and
@@ -73,9 +77,9 @@ def repo(tmp_path_factory):
 def test_every_output_exists(repo):
     dst, log = repo
     assert {"sweep@fig2", "sweep@fig3", "sweep@fig4", "sweep@robustness", "sweep@phase_bits", "report", "claims_map",
-            "channel_models", "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS} | {
+            "channel_models", "ablations"} | {f"sweep@{a}" for a in ABLATION_SWEEPS + EXACT_SWEEPS} | {
         f"notebook@{f}" for f in FIGS if f not in ("claims_map", "ablations")} <= _stages_run(log)
-    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models", "phase_bits"] + ABLATION_SWEEPS:
+    for name in ["fig2", "fig3", "fig4", "robustness", "channel_models", "phase_bits"] + ABLATION_SWEEPS + EXACT_SWEEPS:
         assert (dst / "results" / f"{name}.csv").is_file()
     for fig in FIGS:
         for ext in ("png", "pdf", "svg"):
@@ -120,6 +124,38 @@ def test_the_ablations_run_end_to_end(repo):
     html = (dst / "reports" / "report.html").read_text()
     assert "Ablations of the paper" in html and all(escape(a.title) in html for a in ABLATIONS)
     assert "spherical-wave channel" in html
+
+
+def test_the_report_decides_every_claim_under_both_channel_models(repo):
+    """The section "Do the conclusions survive the exact channel?": every claim 2a-4d with its verdict under the far
+    field and under the exact channel, each the verdict the claim functions give on that model's sweeps (and the
+    exact sweeps' metrics files); where the two differ, a reason with numbers, and the same verdicts in the claims
+    map notebook's figure data. The verdicts of the smoke run are printed (pytest -s)."""
+    dst, _ = repo
+    html = (dst / "reports" / "report.html").read_text()
+    assert 'id="section-exact-channel"' in html and "Do the conclusions survive the exact channel?" in html
+    rows = dict(re.findall(r'<tr id="exact-(\w+)">(.*?)</tr>', html, re.S))
+    ids = [f"{f}{c}" for f, cs in (("2", "abcdef"), ("3", "abcde"), ("4", "abcd")) for c in cs]
+    assert sorted(rows) == ids
+    far = {c.claim_id: c.verdict for c in paper_claims(dst / "results", FAR_FIELD)}
+    exact = {c.claim_id: c.verdict for c in paper_claims(dst / "results", EXACT)}
+    for sweep in EXACT_SWEEPS:
+        metrics = json.loads((dst / "results" / f"{sweep}.metrics.json").read_text())["claims"]
+        assert metrics == {k: v for k, v in exact.items() if k in metrics} and metrics, sweep
+    for cid, row in rows.items():
+        shown = [unescape(v) for v in re.findall(r'<td class="verdict verdict-(?:far_field|exact)"[^>]*>([^<]*)</td>',
+                                                 row)]
+        assert shown == [far[cid], exact[cid]], cid
+        assert all(v in VERDICTS for v in shown), cid
+        why = unescape(re.findall(r"<td>(.*?)</td>", row, re.S)[-1])
+        if far[cid] != exact[cid]:
+            assert re.search(r"[-+]?\d+\.\d+", why) and "exact" in why and "far field" in why, (cid, why)
+        else:
+            assert why == "\u2014", (cid, why)
+    changed = [c for c in ids if far[c] != exact[c]]
+    print("\nsmoke verdicts (far field | exact):", {c: (far[c], exact[c]) for c in ids}, "\nchanged:", changed)
+    cmap = claims_maps_by_model(dst / "results")
+    assert set(cmap["channel_model"]) == {FAR_FIELD, EXACT}
 
 
 def test_second_repro_runs_nothing(repo):
@@ -189,13 +225,13 @@ def test_changing_one_sweep_value_reruns_only_its_figure(repo):
     assert "40.0]" in text
     f.write_text(text.replace("40.0]", "35.0]"))
     log = _run(["dvc", "repro"], dst)
-    # the figure, the ablations that extend its file, and what reads them
+    # the figure, the ablations and the exact-channel sweep that extend its file, and what reads them
     assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report",
-                                "sweep@ablation_maxmin_pm",
+                                "sweep@ablation_maxmin_pm", "sweep@exact_fig3",
                                 "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
-    # six new points (3 schemes x 2 radii at the new p_m), the others reused; two in each ablation
-    # (2 deployments at D_m = 20); the spherical-wave evaluation only of the four new IRS designs
-    for name, new in (("fig3", 6), ("ablation_maxmin_pm", 2), ("ablation_non_robust_pm", 2)):
+    # six new points (3 schemes x 2 radii at the new p_m), the others reused, on either channel model; two in
+    # each ablation (2 deployments at D_m = 20); the spherical-wave evaluation only of the four new IRS designs
+    for name, new in (("fig3", 6), ("exact_fig3", 6), ("ablation_maxmin_pm", 2), ("ablation_non_robust_pm", 2)):
         m = re.search(name + r": (\d+) points .*?(\d+) computed, (\d+) reused", log)
         assert m and int(m.group(2)) == new and int(m.group(3)) == int(m.group(1)) - new, (name, log)
     m = re.search(r"channel models: (\d+) designs \((\d+) computed, (\d+) reused\)", log)
