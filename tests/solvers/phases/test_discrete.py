@@ -186,7 +186,7 @@ def _random_design_data(rng, n_slots=16, n_elements=6, n_samples=8):
     return a * 1e-5, b * 1e-5, np.full(n_slots, 1e-10)
 
 
-@pytest.mark.parametrize("method", ["bcd", "sdr_fast"])
+@pytest.mark.parametrize("method", ["bcd", pytest.param("sdr_fast", marks=pytest.mark.slow)])   # sdr_fast: 10.5 s
 def test_design_phases_with_bits(method):
     """design_phases with phase_bits: theta exactly on the alphabet, the continuous design (same settings
     without bits) as its start, the same weights, never below that design rounded (same alpha), and the SDR
