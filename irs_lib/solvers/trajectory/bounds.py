@@ -269,6 +269,18 @@ def sprocedure_max_d_closed_form_h2(e_corner_h2, dist_h, radius_h):
     return np.asarray(e_corner_h2, dtype=float) - penalty
 
 
+def _robust_jamming_amplitude(jam, xy, radius_h, dist_scale, a, b, upper_irs):
+    """One jammer's robust amplitude bound at the trajectory ``xy``: the S-procedure's largest squared distance
+    (closed form) turned into the slack t3 = 1 / sqrt(d), then a t3 + b * (the IRS slack's upper value, where
+    there is an IRS). Returns (amplitude (N,), feasible (N,) bool: d > 0 and t3 within SLACK_MAX)."""
+    e_corner = jam.f0_h2 * jam.tangent_ratio(xy)
+    dist = np.sqrt(jam.ratio(xy) * jam.f0_h2)
+    d_h = sprocedure_max_d_closed_form_h2(e_corner, dist, radius_h) / dist_scale
+    t3 = 1.0 / np.sqrt(np.where(d_h > 0, d_h, 1.0))
+    feasible = (d_h > 0) & (t3 <= SLACK_MAX)
+    return a * t3 + (b * upper_irs if upper_irs is not None else 0.0), feasible
+
+
 def surrogate_bps_hz(exp: P3Expansion, q_m) -> float:
     """The (P3.4) objective at a trajectory q (N+1, 3) with every slack at its best value, bit/s/Hz.
 
@@ -294,27 +306,18 @@ def surrogate_bps_hz(exp: P3Expansion, q_m) -> float:
     lin = lin - exp.sig_offset
     ok &= lin > 0
     s = 1.0 / np.where(lin > 0, lin, 1.0)
+    upper_irs = upper["irs"] if exp.has_irs else None
     if exp.jammers:
         g = exp.jam_noise.copy()
         for blk in exp.jammers:
-            jam = blk.jam
-            e_corner = jam.f0_h2 * jam.tangent_ratio(xy)
-            dist = np.sqrt(jam.ratio(xy) * jam.f0_h2)
-            d_h = sprocedure_max_d_closed_form_h2(e_corner, dist, blk.radius_h) / blk.dist_scale
-            ok &= d_h > 0
-            t3 = 1.0 / np.sqrt(np.where(d_h > 0, d_h, 1.0))
-            ok &= t3 <= SLACK_MAX
-            amp = blk.a * t3 + (blk.b * upper["irs"] if exp.has_irs else 0.0)
+            amp, feasible = _robust_jamming_amplitude(blk.jam, xy, blk.radius_h, blk.dist_scale, blk.a, blk.b,
+                                                      upper_irs)
+            ok &= feasible
             g = g + amp**2
     elif exp.robust:
-        jam = exp.jam
-        e_corner = jam.f0_h2 * jam.tangent_ratio(xy)
-        dist = np.sqrt(jam.ratio(xy) * jam.f0_h2)
-        d_h = sprocedure_max_d_closed_form_h2(e_corner, dist, exp.radius_h) / exp.dist_scale
-        ok &= d_h > 0
-        t3 = 1.0 / np.sqrt(np.where(d_h > 0, d_h, 1.0))
-        ok &= t3 <= SLACK_MAX
-        amp = exp.jam_a * t3 + (exp.jam_b * upper["irs"] if exp.has_irs else 0.0)
+        amp, feasible = _robust_jamming_amplitude(exp.jam, xy, exp.radius_h, exp.dist_scale, exp.jam_a, exp.jam_b,
+                                                  upper_irs)
+        ok &= feasible
         g = exp.jam_noise + amp**2
     else:
         g = exp.jam_noise + (exp.r11 * upper["jam"] + (exp.r12 * upper["irs"] if exp.has_irs else 0.0)) ** 2

@@ -76,6 +76,19 @@ def powers(system, rng, n_silent=0):
     return p
 
 
+def assert_surrogate_tight_and_below(system, model, exp, q0, p, rng):
+    """P3's surrogate of ``exp`` (expanded at q0) equals the frozen rate at q0 and lies below it at random
+    trajectories 3, 15 and 40 m around q0."""
+    assert surrogate_bps_hz(exp, q0) == pytest.approx(frozen_rate_bps_hz(system, model, q0, p), rel=1e-12)
+    for spread_m in (3.0, 15.0, 40.0):
+        for q in random_trajectories(system, q0, rng, 40, spread_m):
+            value = surrogate_bps_hz(exp, q)
+            # the surrogate's domain holds a neighbourhood of q0; farther out a linearised signal
+            # bound can reach zero in some slot (value -inf), which is still a lower bound
+            assert np.isfinite(value) or spread_m > 15.0
+            assert value <= frozen_rate_bps_hz(system, model, q, p) + 1e-12
+
+
 def random_trajectories(system, q0, rng, count, spread_m):
     """Perturbed copies of q0 (endpoints kept, height kept): (count, N+1, 3)."""
     out = np.repeat(q0[None], count, axis=0)
@@ -266,15 +279,7 @@ def test_surrogate_is_tight_at_q0_and_a_lower_bound_elsewhere(smoke, case):
         assert np.any(model.M_m[:, 0, 1] < 0) and np.any(model.M_m[:, 0, 1] > 0)
         assert np.any(model.M_g[:, 0, 1] < 0)
     p = powers(system, rng, n_silent=2)
-    exp = expand(system, model, q0, p)
-    assert surrogate_bps_hz(exp, q0) == pytest.approx(frozen_rate_bps_hz(system, model, q0, p), rel=1e-12)
-    for spread_m in (3.0, 15.0, 40.0):
-        for q in random_trajectories(system, q0, rng, 40, spread_m):
-            value = surrogate_bps_hz(exp, q)
-            # the surrogate's domain holds a neighbourhood of q0; farther out a linearised signal
-            # bound can reach zero in some slot (value -inf), which is still a lower bound
-            assert np.isfinite(value) or spread_m > 15.0
-            assert value <= frozen_rate_bps_hz(system, model, q, p) + 1e-12
+    assert_surrogate_tight_and_below(system, model, expand(system, model, q0, p), q0, p, rng)
 
 
 # ---------------------------------------------------------------------------------------------

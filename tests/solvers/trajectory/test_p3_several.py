@@ -15,7 +15,14 @@ from irs_lib.model.jammer import design_sample_groups
 from irs_lib.solvers.trajectory.bounds import expand, surrogate_bps_hz
 from irs_lib.solvers.trajectory.frozen import frozen_coefficients, frozen_gains, frozen_rate_bps_hz
 from irs_lib.solvers.trajectory.sca import solve_p3
-from tests.solvers.trajectory.test_p3 import assert_feasible, assert_sca_chain, gn_phases, powers, random_trajectories
+from tests.solvers.trajectory.test_p3 import (
+    assert_feasible,
+    assert_sca_chain,
+    assert_surrogate_tight_and_below,
+    gn_phases,
+    powers,
+    random_trajectories,
+)
 
 SECOND = {"robust": "{center_m: [120.0, 160.0, 0.0], radius_m: 15.0, power_dbm: 27.0}",
           "known": "{center_m: [120.0, 160.0, 0.0], radius_m: 0.0, power_dbm: 27.0}"}
@@ -52,12 +59,7 @@ def test_surrogate_is_tight_at_q0_and_a_lower_bound_elsewhere(case):
     p = powers(system, rng, n_silent=2)
     exp = expand(system, model, q0, p)
     assert len(exp.jammers) == 2
-    assert surrogate_bps_hz(exp, q0) == pytest.approx(frozen_rate_bps_hz(system, model, q0, p), rel=1e-12)
-    for spread_m in (3.0, 15.0, 40.0):
-        for q in random_trajectories(system, q0, rng, 40, spread_m):
-            value = surrogate_bps_hz(exp, q)
-            assert np.isfinite(value) or spread_m > 15.0
-            assert value <= frozen_rate_bps_hz(system, model, q, p) + 1e-12
+    assert_surrogate_tight_and_below(system, model, exp, q0, p, rng)
 
 
 def test_sum_of_blocks_is_below_each_single_jammer_surrogate(case):
