@@ -1,6 +1,7 @@
 """``python -m benchmarks.soak``: consecutive solves on the smoke profile with random valid parameters.
 
-Each solve draws (seeded) every parameter of :data:`SPACE` on the smoke profile, validates the draw with the
+Each solve draws (seeded) every parameter of :data:`SPACE` and, half the time, ``scenario.jammers`` (K = 1 to
+:data:`JAMMERS_MAX`, :func:`_draw_jammers`) on the smoke profile, validates the draw with the
 schema (:mod:`irs_lib.config.schema`; a draw it refuses, e.g. a hemisphere that reaches the flight height,
 is drawn again and counted) and runs it as ``solve`` does: :func:`irs_lib.design.schemes.run_scheme`, then
 :func:`irs_lib.io.run.write_run` (run.rrd included, unless ``--no-rrd``) into a temporary directory, all in
@@ -67,6 +68,7 @@ METRICS_NULL_WITHOUT_APERTURE = tuple(f"far_field_validity.links.{link}.distance
 HISTORY_NAN_BY_DEFINITION = ("objective_change_bps_hz", "p3_surrogate_bps_hz", "p2_objective_bps_hz",
                              "p2_worst_sample_bps_hz", "trust_region_m")      # the last: null without a trust region
 FLAT_WINDOW, FLAT_TOLERANCE = 50, 0.10
+JAMMERS_MAX = 3        # scenario.jammers: K = 1..3 (the schema allows 8; K = 3 is the jammers figure's largest)
 
 # (parameter path, kind, low, high, note): the ranges the schema allows, capped where noted at smoke scale
 SPACE = [
@@ -147,7 +149,25 @@ def draw(base: dict, rng: np.random.Generator, name: str) -> tuple[dict, dict[st
         _set(d, path, value)
     if d["design"]["scheme"] == "no_irs":
         d["scenario"]["irs"] = None
+    d["scenario"]["jammers"] = _draw_jammers(d, rng)
     return d, edges
+
+
+def _draw_jammers(d: dict, rng: np.random.Generator) -> list | None:
+    """``scenario.jammers``: absent (one jammer, the single keys) half the time, else K = 1..3 jammers, the first
+    the single keys' (the schema requires it), the others anywhere in the paper's 400 m x 200 m area with radius
+    0..30 m and power -150..80 dBm (the schema's range), each at an edge of its range with probability 1/4."""
+    if rng.random() < 0.5:
+        return None
+    first = {"center_m": list(d["scenario"]["jammer_center_m"]), "radius_m": d["scenario"]["jammer_radius_m"],
+             "power_dbm": d["radio"]["jammer_power_dbm"]}
+    out = [first]
+    for _ in range(int(rng.integers(0, JAMMERS_MAX - 1, endpoint=True))):
+        radius = 0.0 if rng.random() < 0.125 else 30.0 if rng.random() < 0.125 else float(rng.uniform(0.0, 30.0))
+        power = -150.0 if rng.random() < 0.125 else 80.0 if rng.random() < 0.125 else float(rng.uniform(-150.0, 80.0))
+        out.append({"center_m": [float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 200.0)), 0.0],
+                    "radius_m": radius, "power_dbm": power})
+    return out
 
 
 def nan_findings(folder: Path, has_irs: bool, n_elements: int = 0) -> list[str]:
@@ -203,7 +223,7 @@ def soak(count: int, max_minutes: float, seed: int, rrd: bool = True) -> dict:
                 raise RuntimeError("100 draws in a row refused by the schema: SPACE is wrong")
             row = {"solve": i, "scheme": params.design.scheme, "p2_method": params.design.p2_method,
                    "L": 0 if params.scenario.irs is None else params.scenario.irs.lx * params.scenario.irs.lz,
-                   "edges": edges}
+                   "K": len(params.scenario.jammers or [None]), "edges": edges}
             peak = PeakMemory().start()
             t0 = time.perf_counter()
             folder = Path(tmp) / f"run{i}"
@@ -220,7 +240,7 @@ def soak(count: int, max_minutes: float, seed: int, rrd: bool = True) -> dict:
             shutil.rmtree(folder, ignore_errors=True)
             rows.append(row)
             found = (" CRASH " + row["crash"] if row["crash"] else "") + (f" NaN {row['nan']}" if row["nan"] else "")
-            print(f"solve {i}: {row['scheme']} {row['p2_method']} L={row['L']} {row['status']} "
+            print(f"solve {i}: {row['scheme']} {row['p2_method']} L={row['L']} K={row['K']} {row['status']} "
                   f"{row['wall_s']:.1f} s, peak {row['peak_rss_gb']:.3f} GB{found}", flush=True)
     return {"seed": seed, "requested": count, "max_minutes": max_minutes, "rows": rows, "refused_draws": refused,
             "wall_s": time.perf_counter() - t_start, "rrd": rrd}
@@ -273,6 +293,8 @@ def section(figures: dict, v: dict) -> str:
         f"{v['peak_max_last_gb']:.3f} GB; resident size after a solve, mean {v['rss_after_first_gb']:.3f} and "
         f"{v['rss_after_last_gb']:.3f} GB; threads after a solve, at most {v['threads_after_first']:.0f} and "
         f"{v['threads_after_last']:.0f}",
+        "- solves by number of jammers K (scenario.jammers): "
+        + ", ".join(f"K = {k}: {n}" for k, n in sorted(pd.Series([r["K"] for r in rows]).value_counts().items())),
         "- solves with a parameter at an edge of its range (low, high or null), by parameter: "
         + ", ".join(f"`{p}` {k}" for p, k in edge_hits.items()),
         "",

@@ -302,7 +302,7 @@ class P3Problem:
         return q, float(self.problem.value) / self.key[0]
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=4)      # a sweep alternates a few cases (schemes, K); more would hold memory for none
 def p3_problem(n_slots: int, robust: bool, has_irs: bool, trust_region: bool, sprocedure: str = "lmi",
                jammer_robust: tuple = ()) -> P3Problem:
     """The cached :class:`P3Problem` of one (N, case): built on the first call, reused afterwards. jammer_robust:
