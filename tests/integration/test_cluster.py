@@ -9,29 +9,14 @@ import pytest
 
 from tests.helpers.cluster import (
     Cluster,
-    Processes,
     assert_same_points,
     free_port,
-    reference_sweep,
     run_sweep_cli,
     summary_line,
 )
 
 pytestmark = pytest.mark.slow
 distributed = pytest.importorskip("distributed")
-
-
-@pytest.fixture
-def procs(tmp_path):
-    (tmp_path / "logs").mkdir()
-    p = Processes(tmp_path / "logs")
-    yield p
-    p.kill_all()
-
-
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    return reference_sweep(tmp_path_factory)
 
 
 @pytest.mark.parametrize("workers", [

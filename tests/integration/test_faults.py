@@ -30,7 +30,6 @@ from tests.helpers.cluster import (
     Processes,
     assert_same_points,
     env,
-    reference_sweep,
     run_sweep_cli,
     summary_line,
     sweep_argv,
@@ -39,19 +38,6 @@ from tests.helpers.cluster import (
 
 pytestmark = pytest.mark.slow
 N_POINTS = 6          # the smoke Fig. 2 sweep: 3 schemes x 2 radii
-
-
-@pytest.fixture
-def procs(tmp_path):
-    (tmp_path / "logs").mkdir()
-    p = Processes(tmp_path / "logs")
-    yield p
-    p.kill_all()
-
-
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    return reference_sweep(tmp_path_factory)
 
 
 def _point_dirs(pts: Path) -> list[Path]:
