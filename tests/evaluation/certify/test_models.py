@@ -35,6 +35,7 @@ def test_per_slot_agrees_with_brute_force(any_model_case):
     g_at = np.array([channel_gain(system, uav[n:n + 1], theta[n:n + 1], cert.worst_jammer_m[n:n + 1])[0, 0]
                      for n in range(3)])
     np.testing.assert_allclose(g_at, cert.worst_gain, rtol=1e-9)
+    assert np.all(cert.gain_upper_bound >= cert.worst_gain)
 
 
 def test_static_agrees_with_brute_force(any_model_case):

@@ -1,5 +1,6 @@
-"""The per-slot search (irs_lib.evaluation.certify.per_slot): it agrees with brute force, does not depend on
-the chunk size, reports an exhausted budget, and names a malformed argument."""
+"""The per-slot search (irs_lib.evaluation.certify.per_slot) does not depend on the chunk size, reports an
+exhausted budget, and names a malformed argument; its agreement with brute force, under every channel model
+and convention, is in test_models.py."""
 
 from __future__ import annotations
 
@@ -8,25 +9,6 @@ import pytest
 
 from irs_lib.core.errors import ConfigError, IrsLibError
 from irs_lib.evaluation.certify import CertifySettings, certify_per_slot
-from irs_lib.model.gains import channel_gain
-from irs_lib.model.jammer import JammerRegion
-
-
-def test_per_slot_agrees_with_brute_force(small_case):
-    system, design, grid, rates = small_case
-    tol = 1e-3
-    cert = certify_per_slot(system, *design, CertifySettings(tolerance_bps_hz=tol))
-    grid_worst = rates.min(axis=1)
-    assert cert.converged and np.all(cert.bracket_bps_hz <= tol)
-    assert np.all(cert.rate_lower_bound_bps_hz <= grid_worst + 1e-12)     # the bound holds
-    assert np.all(cert.worst_rate_bps_hz <= grid_worst + tol)             # the search found the worst
-    region = JammerRegion.from_system(system)
-    assert np.all(region.admissible(cert.worst_jammer_m))
-    uav, theta, p, g0 = design
-    g_at = np.array([channel_gain(system, uav[n:n + 1], theta[n:n + 1], cert.worst_jammer_m[n:n + 1])[0, 0]
-                     for n in range(3)])
-    np.testing.assert_allclose(g_at, cert.worst_gain, rtol=1e-9)
-    assert np.all(cert.gain_upper_bound >= cert.worst_gain)
 
 
 @pytest.mark.slow

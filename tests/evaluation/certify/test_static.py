@@ -1,5 +1,5 @@
-"""The static search (irs_lib.evaluation.certify.static): it agrees with brute force and reports an exhausted
-budget."""
+"""The static search (irs_lib.evaluation.certify.static) reports an exhausted budget; its agreement with brute
+force, under every channel model and convention, is in test_models.py."""
 
 from __future__ import annotations
 
@@ -8,23 +8,6 @@ import pytest
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.evaluation.certify import CertifySettings, certify_static
-from irs_lib.model.gains import channel_gain
-from irs_lib.model.jammer import JammerRegion
-from tests.evaluation.certify.cases import rates_of
-
-
-def test_static_agrees_with_brute_force(small_case):
-    system, design, grid, rates = small_case
-    tol = 1e-3
-    cert = certify_static(system, *design, CertifySettings(tolerance_bps_hz=tol))
-    grid_worst = rates.mean(axis=0).min()
-    assert cert.converged and cert.bracket_bps_hz <= tol
-    assert cert.rate_lower_bound_bps_hz <= grid_worst + 1e-12
-    assert cert.worst_rate_bps_hz <= grid_worst + tol
-    assert JammerRegion.from_system(system).admissible(cert.jammer_m[None])[0]
-    uav, theta, p, g0 = design
-    at = rates_of(system, p, g0, channel_gain(system, uav, theta, cert.jammer_m[None])).mean()
-    np.testing.assert_allclose(at, cert.worst_rate_bps_hz, rtol=1e-9)
 
 
 def test_budget_exhaustion_is_reported(small_case):
