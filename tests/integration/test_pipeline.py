@@ -46,7 +46,7 @@ CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", 
 
 
 # Fig. 4's L axis (and the max-min ablation's, which extends it) up to 4 x 4 in this copy: its 8 x 8 and
-# 10 x 10 points were two thirds of the smoke repro's certification time, and L = 100 is tested apart
+# 10 x 10 points took about two thirds of those two sweeps' point time (60 of 93 s), and L = 100 is tested apart
 # (tests/solvers, tests/evaluation); the pipeline's mechanics are the same for any axis
 L_AXIS = "  irs_elements: [[2, 2], [4, 4], [6, 6], [8, 8], [10, 10]]\n"
 L_AXIS_TRIMMED = "  irs_elements: [[2, 2], [4, 4]]\n"
