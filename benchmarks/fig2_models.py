@@ -6,7 +6,7 @@ design on the far-field channel, the same design on the exact (spherical-wave) c
 the exact channel. Each is certified per slot and static by :func:`irs_lib.evaluation.evaluate.evaluate` under
 its channel's own admissible region (the exact model's keeps the jammer r_min from every element), and printed
 as ``value [certified lower bound]``. The exact design is the ``exact_fig2`` sweep's point; the middle column is
-what the paper's design would get on the physical channel. Not part of ``make test`` (about 10 min on one core).
+what the paper's design would get on the physical channel. Not part of ``make test`` (about 7 min on one core).
 """
 
 from __future__ import annotations
@@ -37,19 +37,24 @@ def _cell(ev: Evaluation) -> str:
 
 
 def case_row(params_file: str, irs_m: list[float] | None, radius_m: float) -> tuple[str, str, str]:
-    """The three cells of one case (far-field design on far field, on exact; exact design on exact)."""
+    """The three cells of one case (far-field design on far field, on exact; exact design on exact). With an
+    IRS the far-field design is the warm start's own (designed once); w/o IRS there is no IRS channel, so
+    the one design is evaluated on each system."""
     overrides = [f"scenario.jammer_radius_m={radius_m}"]
     if irs_m is None:
         overrides += ["design.scheme=no_irs", "scenario.irs=null"]
     else:
         overrides += [f"scenario.irs.position_m={irs_m}"]
-    far = run_scheme(load_params(params_file, overrides))
-    exact_overrides = overrides + ["scenario.channel_model=exact"] + ([] if irs_m is None else
-                                                                      ["design.warm_start=far_field"])
-    exact_params = load_params(params_file, exact_overrides)
-    far_on_exact = evaluate(far.result.solution, resolve(exact_params), exact_params.evaluation)
+    far_params = load_params(params_file, overrides)
+    exact_params = load_params(params_file, overrides + ["scenario.channel_model=exact"]
+                               + ([] if irs_m is None else ["design.warm_start=far_field"]))
     exact = run_scheme(exact_params)
-    return _cell(far.evaluation), _cell(far_on_exact), _cell(exact.evaluation)
+    if exact.warm_start is None:
+        far_solution, far_on_exact = exact.result.solution, exact.evaluation
+    else:
+        far_solution, far_on_exact = exact.warm_start.far_field_result.solution, exact.warm_start.far_field_evaluation
+    far_on_far = evaluate(far_solution, resolve(far_params), far_params.evaluation)
+    return _cell(far_on_far), _cell(far_on_exact), _cell(exact.evaluation)
 
 
 def main(argv=None) -> int:
