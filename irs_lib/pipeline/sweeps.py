@@ -191,6 +191,28 @@ def sweep_points(params: Params) -> list[Point]:
     return list(out.values())
 
 
+def expected_cost(point: Point) -> float:
+    """A rough relative cost of computing ``point``, only to start the longest points first: a pool that
+    takes the points in their file order can end with one worker on a long point while the others idle.
+
+    Factors measured on the paper profile's sweeps (per-point wall time, not a model of the algorithms): an
+    IRS of L elements (1 + L/10: Algorithm 1's P2 and the certification grow with L), a jammer region of
+    non-zero radius (x4: the sampled search and the branch and bound; D_m = 0 is one position), the max-min
+    phases (x4), each jammer (x K) and b-bit phases (x1.2). Only the order of submission depends on it; every
+    point's numbers are its own (each runs alone, seeded by its parameters)."""
+    d = point.params
+    irs = d["scenario"].get("irs")
+    cost = 1.0 + ((irs.get("lx") or 1) * (irs.get("lz") or 1) / 10.0 if irs else 0.0)
+    if d["scenario"]["jammer_radius_m"] > 0:
+        cost *= 4.0
+    if d["design"].get("p2_method") == "maxmin":
+        cost *= 4.0
+    cost *= max(1, len(d["scenario"].get("jammers") or ()))
+    if d["design"].get("phase_bits") is not None:
+        cost *= 1.2
+    return cost
+
+
 def point_key(point: Point, fingerprint: str, environment: str | None = None) -> str:
     """The key a point's result is reused under: its resolved parameters, the algorithm code and the environment."""
     env = environment_fingerprint() if environment is None else environment
@@ -344,7 +366,8 @@ def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb:
     done: dict[str, PointResult] = {}
     restarts = 0
     while len(done) < len(todo):
-        pending = [(p, key) for p, key in todo if p.point_id not in done]
+        # the longest first (a stable sort: equal costs keep the file order)
+        pending = sorted(((p, key) for p, key in todo if p.point_id not in done), key=lambda pk: -expected_cost(pk[0]))
         ex, submit, result = make_executor(workers, scheduler)
         cancel, futs = True, {}
         try:

@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -110,6 +111,33 @@ def test_the_n_jammers_axis_takes_the_first_k_jammers_and_names_its_points():
 def test_bad_n_jammers_axes_are_rejected(override, word):
     with pytest.raises(ConfigError, match=word):
         load_params(PARAMS / "jammers.yaml", [override])
+
+
+def test_the_longest_points_are_submitted_first(monkeypatch):
+    """Every point of Fig. 2 goes to the pool once, ordered by expected_cost (IRS points with a jammer region
+    first, the one-position no-IRS point last); the results come back under their own ids."""
+    points = sweep_points(load_params(PARAMS / "fig2.yaml"))
+    order, by_dir = [], {}
+
+    class Pool:
+        def submit(self, fn, params, out_dir, *rest):
+            order.append(os.path.basename(out_dir))
+            by_dir[order[-1]] = params["name"]
+            return order[-1]
+
+    monkeypatch.setattr(sweeps, "make_executor", lambda w, s: (Pool(), Pool().submit, lambda fut: by_dir[fut]))
+    monkeypatch.setattr(sweeps, "close_executor", lambda ex, cancel=False: None)
+
+    class Bar:
+        def update(self, n):
+            pass
+
+    done = sweeps._compute([(p, "k") for p in points], Path("/nonexistent"), False, None, 1,
+                           None, Bar(), ("f", "e"))
+    assert sorted(order) == sorted(p.point_id for p in points) and done == {pid: pid for pid in order}
+    costs = [sweeps.expected_cost(next(p for p in points if p.point_id == pid)) for pid in order]
+    assert costs == sorted(costs, reverse=True)
+    assert order[0].startswith("proposed-irs_") and "_D20_" in order[0] and order[-1] == "no_irs_D0_pm30_L0"
 
 
 @pytest.mark.parametrize("override, word", [
