@@ -71,7 +71,6 @@ class ExactGain:
     centre_m: np.ndarray                 # (3,)
     offsets_m: np.ndarray                # (L, 3)
     offset_norm_m: np.ndarray            # (L,) |o_l|
-    offset_powers: np.ndarray            # (L, 4): |o_l|^k, k = 0..3
     element_floor_m: np.ndarray          # (L,)
     weights: np.ndarray                  # (N, L) complex
     weight_max: np.ndarray               # (N,)
@@ -118,7 +117,6 @@ class ExactGain:
             centre_m=centre,
             offsets_m=offsets,
             offset_norm_m=norm,
-            offset_powers=np.stack([np.ones_like(norm), norm, norm**2, norm**3], axis=-1),
             element_floor_m=floor,
             weights=weights,
             weight_max=np.max(np.abs(weights), axis=1),
@@ -221,28 +219,46 @@ def box_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxRows:
     # element distances over the box (d_l(x0) - R, and the admissible floor) and the jets' element sums
     d_c_box = box_nearest_m(model.centre_m, lo_m, hi_m)
     d_box = np.maximum(geo.d - radius[:, None], 0.0)
-    powers = np.empty((11,) + d_box.shape)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(1.0, np.maximum(d_box, model.element_floor_m), out=powers[0])          # 1 / d over admissible x
-        inv = np.divide(1.0, d_box, out=powers[1])                                        # 1 / d over the box
-        np.multiply(inv, inv, out=powers[2])
-        np.multiply(powers[2], inv, out=powers[3])
-        np.multiply(powers[3], inv, out=powers[4])                                        # 1 / d^4
-        mx = np.maximum(inv, 1.0 / d_c_box[:, None])                                      # m_l >= |(d_l - d_c)''|
-        np.multiply(mx, inv, out=powers[5])
-        np.multiply(mx, powers[2], out=powers[6])
-        np.multiply(np.sqrt(inv), inv, out=powers[7])                                     # 1 / d^1.5
-        np.multiply(powers[7], inv, out=powers[8])                                        # 1 / d^2.5
-        np.multiply(powers[8], inv, out=powers[9])                                        # 1 / d^3.5
-        np.multiply(powers[7], mx, out=powers[10])                                        # m_l / d^1.5
-        op = model.offset_powers
-        sums = np.concatenate([powers[:7] @ op[:, 0], powers[7:11] @ op[:, 1], powers[2:4] @ op[:, 2],
-                               powers[8:9] @ op[:, 3]], axis=0)                          # (14, R)
+    mx, eps = phase_derivative_bounds(model, x0, radius, geo, d_box, d_c_box)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inv = 1.0 / d_box
+        i2 = inv * inv
+        i3 = i2 * inv
+        rows_s = (1.0 / np.maximum(d_box, model.element_floor_m), inv, i2, i3, i2 * i2, mx * inv, mx * i2,
+                  eps * inv, eps * i2, eps * i3, eps * mx * inv, eps * eps * inv, eps * eps * i2, eps**3 * inv)
+        sums = np.stack([r.sum(axis=1) for r in rows_s])                                 # (14, R)
     return BoxRows(x0, half, radius, geo, rows, d_c_box, np.where(np.isnan(sums), np.inf, sums))
 
 
-# the element sums of BoxRows.sums: (power row, |o|^k) -> index
-(_ADM, _I1, _I2, _I3, _I4, _MI1, _MI2, _O_I15, _O_I25, _O_I35, _O_MI15, _O2_I2, _O2_I3, _O3_I25) = range(14)
+def phase_derivative_bounds(model: ExactGain, x0: np.ndarray, radius: np.ndarray, geo: ElementGeometry,
+                            d_box: np.ndarray, d_c_box: np.ndarray):
+    """Bounds over each box (centre x0 (R, 3), half-diagonal radius (R,)) on the derivatives of every element's
+    phase difference delta_l = d_l - d_c (section 10.1), (R, L) each:
+
+    m_l >= sup |t^T (H_l - H_c) t| = sup |delta_l''| (|t| = 1): the smaller of 1 / min(d_l,B, d_c,B) (two PSD
+    Hessians) and (2 / sqrt 3) |o_l| / (min(d_l,B, d_c,B)^2 - |o_l|^2 / 4) (the third derivative of a distance
+    along the segment from p_c to p_l);
+    eps_l >= sup |u_l - u_c| >= sup |delta_l'|: the smaller of |o_l| / sqrt(d_l,B d_c,B) (G2) and its value at
+    x0 plus m_l R (the Jacobian of u_l - u_c is H_l - H_c), from |u_l - u_c| d_l d_c = |delta_l y + d_c o_l|
+    (y = x0 - p_c), with EPS_ROUNDING |o_l| / d_l for its rounding.
+
+    geo: the element geometry at x0; d_box (R, L), d_c_box (R,): lower bounds on d_l and d_c over the box."""
+    o_norm = model.offset_norm_m
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        near = np.minimum(d_box, d_c_box[:, None])
+        seg2 = near * near - 0.25 * o_norm**2
+        m = np.minimum(1.0 / near, np.where(seg2 > 0.0, (2.0 / SQRT3) * o_norm / seg2, np.inf))
+        d_c0 = geo.d_c[:, None]
+        delta = geo.d - d_c0
+        y_o = (x0 - model.centre_m) @ model.offsets_m.T
+        w2 = (d_c0 * delta) ** 2 + 2.0 * delta * d_c0 * y_o + (o_norm * d_c0) ** 2
+        eps0 = np.sqrt(np.maximum(w2, 0.0)) / (geo.d * d_c0) + EPS_ROUNDING * o_norm / geo.d
+        eps = np.fmin(o_norm / np.sqrt(d_box * d_c_box[:, None]), eps0 + m * radius[:, None])
+    return m, np.where(np.isnan(eps), np.inf, eps)
+
+
+# the element sums of BoxRows.sums (d = d_l,B; _ADM: 1 / max(d, floor_l)) -> index
+(_ADM, _I1, _I2, _I3, _I4, _MI1, _MI2, _E_I1, _E_I2, _E_I3, _EM_I1, _E2_I1, _E2_I2, _E3_I1) = range(14)
 
 
 def _moments(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray, tiled: bool = False):
@@ -300,6 +316,7 @@ def exact_box_bounds(model: ExactGain, slot: np.ndarray, lo_m: np.ndarray, hi_m:
     return BoxBounds(*(getattr(bb, f.name)[back] for f in fields(BoxBounds)))
 
 
+EPS_ROUNDING = 1e-7             # relative rounding of |u_l - u_c| at a box centre (of |o_l| / d_l; section 10.1)
 PAIR_SLICE = 2**13               # pairs whose per-pair arrays are formed at once (they then stay in the cache)
 
 
@@ -365,13 +382,12 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, b0, m1, 
     grad_b_norm = np.sqrt(np.sum(np.abs(grad_b) ** 2, axis=-1))
     b0_abs = np.abs(b0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        rc = 1.0 / np.sqrt(d_c_box)
         k2, k3 = kappa * kappa, kappa**3
-        jb1 = kappa * rc * sums[_O_I15] + sums[_I2]
-        jb2 = k2 * rc**2 * sums[_O2_I2] + kappa * sums[_MI1] + 2.0 * kappa * rc * sums[_O_I25] + 2.0 * sums[_I3]
-        jb3 = (k3 * rc**3 * sums[_O3_I25] + 3.0 * k2 * rc * sums[_O_MI15]
-               + kappa * (2.0 / SQRT3) * (sums[_I3] + rc**4 * sums[_I1]) + 3.0 * k2 * rc**2 * sums[_O2_I3]
-               + 3.0 * kappa * sums[_MI2] + 6.0 * kappa * rc * sums[_O_I35] + 6.0 * sums[_I4])
+        jb1 = kappa * sums[_E_I1] + sums[_I2]
+        jb2 = k2 * sums[_E2_I1] + kappa * sums[_MI1] + 2.0 * kappa * sums[_E_I2] + 2.0 * sums[_I3]
+        jb3 = (k3 * sums[_E3_I1] + 3.0 * k2 * sums[_EM_I1]
+               + kappa * (2.0 / SQRT3) * (sums[_I3] + sums[_I1] / d_c_box**2) + 3.0 * k2 * sums[_E2_I2]
+               + 3.0 * kappa * sums[_MI2] + 6.0 * kappa * sums[_E_I3] + 6.0 * sums[_I4])
         jb3 = np.where(np.isfinite(jb3), jb3, np.inf)
         jb2 = np.where(np.isfinite(jb2), np.minimum(jb2, hess_b_norm + jb3 * radius), np.inf)
         jb1 = np.minimum(jb1, grad_b_norm + hess_b_norm * radius + 0.5 * jb3 * r2)

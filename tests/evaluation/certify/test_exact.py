@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from irs_lib.core.errors import ConfigError
-from irs_lib.evaluation.certify.exact import ExactGain, element_geometry
+from irs_lib.evaluation.certify.boxes import box_nearest_m
+from irs_lib.evaluation.certify.exact import ExactGain, element_geometry, phase_derivative_bounds
 from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE
 from irs_lib.model.gains import channel_gain
 from irs_lib.model.jammer import JammerRegion
@@ -106,6 +107,52 @@ def test_box_bounds_hold_on_random_boxes(irs, convention):
                 lo, hi = random_box(region, rng, uav[s], cut_at_base=False)
             checked += _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng)
     assert checked >= 35          # IRS-G lies outside the hemisphere: its element boxes hold no admissible point
+
+
+def _phase_bounds(model, lo, hi):
+    """phase_derivative_bounds of one box [lo, hi] as box_rows forms it: (m (L,), eps (L,))."""
+    x0, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    radius = np.array([np.linalg.norm(half)])
+    geo = element_geometry(model, x0[None])
+    d_box = np.maximum(geo.d - radius[:, None], 0.0)
+    m, eps = phase_derivative_bounds(model, x0[None], radius, geo, d_box, box_nearest_m(model.centre_m, lo[None],
+                                                                                         hi[None]))
+    return m[0], eps[0]
+
+
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_phase_derivative_bounds_hold_on_random_boxes(irs, rng):
+    """Over the whole box, |u_l(x) - u_c(x)| <= eps_l and |t^T (H_l - H_c) t| <= m_l (H = (I - u u^T) / d, the
+    Hessian of a distance; uniform points of the box, uniform unit t) for every element, on boxes near single
+    elements and random boxes of L = 16 to 100; and eps_l tends to |u_l - u_c| at the centre as the box shrinks."""
+    for _ in range(3):
+        lx, lz = rng.integers(4, 11, 2)
+        system = exact_deployment(irs, lx, lz)
+        region = JammerRegion.from_system(system)
+        uav, theta, _, _ = random_design(system, rng, 1)
+        model = ExactGain.from_design(system, uav, theta)
+        pos = model.centre_m + model.offsets_m
+        for k in range(12):
+            lo, hi = element_box(system, rng) if k % 2 else random_box(region, rng, uav[0], cut_at_base=False)
+            m, eps = _phase_bounds(model, lo, hi)
+            x = rng.uniform(lo, hi, (400, 3))
+            t = rng.normal(size=(400, 3))
+            t /= np.linalg.norm(t, axis=1, keepdims=True)
+            y_c = x - model.centre_m
+            u_c = y_c / np.linalg.norm(y_c, axis=1, keepdims=True)
+            y_l = x[:, None, :] - pos[None]
+            d_l = np.linalg.norm(y_l, axis=-1)
+            u_l = y_l / d_l[..., None]
+            dev = np.linalg.norm(u_l - u_c[:, None, :], axis=-1)                            # (400, L)
+            curv = ((1.0 - np.einsum("plk,pk->pl", u_l, t) ** 2) / d_l
+                    - ((1.0 - np.einsum("pk,pk->p", u_c, t) ** 2) / np.linalg.norm(y_c, axis=1))[:, None])
+            assert np.all(dev <= eps * (1.0 + 1e-12))
+            assert np.all(np.abs(curv) <= m * (1.0 + 1e-12))
+        x = region.sample_volume(3, rng)[1]
+        dev0 = np.linalg.norm((x - pos) / np.linalg.norm(x - pos, axis=1, keepdims=True)
+                              - (x - model.centre_m) / np.linalg.norm(x - model.centre_m), axis=1)
+        _, eps = _phase_bounds(model, x - 1e-6, x + 1e-6)
+        assert np.all(eps >= dev0) and np.all(eps <= dev0 * (1.0 + 1e-4) + 1e-9)
 
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
