@@ -52,7 +52,7 @@ def case_row(params_file: str, irs_m: list[float] | None, radius_m: float) -> tu
     if exact.warm_start is None:
         far_solution, far_on_exact = exact.result.solution, exact.evaluation
     else:
-        far_solution, far_on_exact = exact.warm_start.far_field_result.solution, exact.warm_start.far_field_evaluation
+        far_solution, far_on_exact = exact.warm_start.far_field.solution, exact.warm_start.far_field_evaluation
     far_on_far = evaluate(far_solution, resolve(far_params), far_params.evaluation)
     return _cell(far_on_far), _cell(far_on_exact), _cell(exact.evaluation)
 

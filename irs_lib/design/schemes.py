@@ -35,16 +35,25 @@ from irs_lib.design.ao import OBJECTIVE, Designer, DesignResult, IterationHook, 
 from irs_lib.design.initial_trajectory import straight_line
 from irs_lib.evaluation.evaluate import Evaluation, evaluate
 from irs_lib.model.channel_model import with_channel_model
+from irs_lib.model.solution import Solution
 from irs_lib.model.system import System
 from irs_lib.model.validity import far_field_validity
 
 
 @dataclass(frozen=True)
-class WarmStart:
-    """The far-field design a warm-started run began from: its DesignResult (on the far-field model) and
-    its certified evaluation on the true (exact) system, reported beside the run's own (never selected on)."""
+class FarFieldDesign:
+    """A far-field design to start from: its solution and the number of Algorithm-2 iterations it took."""
 
-    far_field_result: DesignResult
+    solution: Solution
+    ao_iterations: int
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """The far-field design a warm-started run began from (:class:`FarFieldDesign`, designed on the far-field
+    model) and its certified evaluation on the true (exact) system, reported beside the run's (never selected on)."""
+
+    far_field: FarFieldDesign
     far_field_evaluation: Evaluation
 
     def metrics(self) -> dict:
@@ -54,7 +63,7 @@ class WarmStart:
                 "far_field_design_rate_per_slot_worst_lower_bound_bps_hz": ev.rate_per_slot_worst_lower_bound_bps_hz,
                 "far_field_design_rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
                 "far_field_design_rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
-                "far_field_design_ao_iterations": len(self.far_field_result.history) - 1}
+                "far_field_design_ao_iterations": self.far_field.ao_iterations}
 
 
 @dataclass
@@ -166,28 +175,35 @@ def designer_for(params: Params, system: System, faults=None) -> tuple[Designer,
 
 
 def run_scheme(params: Params, *, progress: bool = False, faults=None,
-               on_iteration: IterationHook | None = None) -> SchemeRun:
+               on_iteration: IterationHook | None = None, far_field: FarFieldDesign | None = None) -> SchemeRun:
     """Design with the scheme of ``params`` and evaluate the result on the true system; ``on_iteration`` is
-    passed to :func:`irs_lib.design.ao.run_design` (called as each Algorithm-2 iteration finishes)."""
+    passed to :func:`irs_lib.design.ao.run_design` (called as each Algorithm-2 iteration finishes).
+
+    far_field: with ``design.warm_start: far_field``, the far-field design of the same parameters when it is
+    already at hand (a sweep finds it in the far-field sweep's point, :func:`irs_lib.pipeline.sweeps.far_field_twin`):
+    it is the one Algorithm 2 would compute first (deterministic, seeded by the parameters), so it is not
+    designed again. Ignored without a warm start."""
     system = resolve(params)
     designer, design_system = designer_for(params, system, faults)
     if params.design.warm_start == "far_field":
-        return _warm_started(params, system, designer, design_system, progress, faults, on_iteration)
+        return _warm_started(params, system, designer, design_system, progress, faults, on_iteration, far_field)
     result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration)
     evaluation = evaluate(result.solution, system, params.evaluation)   # certified, on the true system: reported
     return SchemeRun(params=params, system=system, design_system=design_system, result=result, evaluation=evaluation)
 
 
 def _warm_started(params: Params, system: System, designer: Designer, design_system: System, progress: bool, faults,
-                  on_iteration: IterationHook | None) -> SchemeRun:
-    """``design.warm_start: far_field``: the scheme on the far-field model (its own region), then Algorithm 2
-    on the system's model from that design (the module docstring); both designs certified on the true
-    system, the far-field one only for comparison."""
-    ff_designer, ff_design_system = designer_for(params, with_channel_model(system, "far_field"), faults)
-    ff_result = run_design(params, ff_design_system, designer=ff_designer, progress=progress)
+                  on_iteration: IterationHook | None, far_field: FarFieldDesign | None) -> SchemeRun:
+    """``design.warm_start: far_field``: the scheme on the far-field model (its own region), unless ``far_field``
+    gives that design, then Algorithm 2 on the system's model from it (the module docstring); both designs
+    certified on the true system, the far-field one only for comparison."""
+    if far_field is None:
+        ff_designer, ff_design_system = designer_for(params, with_channel_model(system, "far_field"), faults)
+        ff_result = run_design(params, ff_design_system, designer=ff_designer, progress=progress)
+        far_field = FarFieldDesign(ff_result.solution, len(ff_result.history) - 1)
     result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration,
-                        start=ff_result.solution)
+                        start=far_field.solution)
     evaluation = evaluate(result.solution, system, params.evaluation)   # reported, on the true system
-    ff_evaluation = evaluate(ff_result.solution, system, params.evaluation)
+    ff_evaluation = evaluate(far_field.solution, system, params.evaluation)
     return SchemeRun(params=params, system=system, design_system=design_system, result=result,
-                     evaluation=evaluation, warm_start=WarmStart(ff_result, ff_evaluation))
+                     evaluation=evaluation, warm_start=WarmStart(far_field, ff_evaluation))

@@ -33,11 +33,11 @@ from tqdm.auto import tqdm
 from irs_lib.config.loading import params_from_dict
 from irs_lib.config.schema import Params, near_jammer_position
 from irs_lib.core.errors import ClusterError, ConfigError, DiskFullError, IrsLibError, MemoryLimitError
-from irs_lib.design.schemes import run_scheme
+from irs_lib.design.schemes import FarFieldDesign, run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
 from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
-from irs_lib.io.run import write_run
+from irs_lib.io.run import HISTORY_FILE, write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
 from irs_lib.model.jammer import same_admissible_region
 from irs_lib.pipeline.locks import sweep_lock
@@ -220,6 +220,56 @@ def point_key(point: Point, fingerprint: str, environment: str | None = None) ->
     return hashlib.sha256(blob).hexdigest()
 
 
+def design_key(point_params: dict, fingerprint: str, environment: str) -> str:
+    """The key of what a point computes: its parameters without ``assumptions`` (their prose changes no number),
+    the algorithm code and the environment. Recorded in every point's key.json, so that another sweep can find
+    the same computation (:func:`far_field_twin`)."""
+    params = {k: v for k, v in point_params.items() if k != "assumptions"}
+    blob = json.dumps({"params": params, "code": fingerprint, "environment": environment}, sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
+def far_field_params(point_params: dict) -> dict | None:
+    """The parameters of the far-field design that a ``design.warm_start: far_field`` point starts from: its own
+    with ``scenario.channel_model: far_field`` and no warm start (what :func:`irs_lib.design.schemes.run_scheme`
+    designs first); None for a point without a warm start."""
+    if point_params["design"].get("warm_start") != "far_field":
+        return None
+    d = json.loads(json.dumps(point_params))
+    d["scenario"]["channel_model"] = "far_field"
+    d["design"]["warm_start"] = "none"
+    return d
+
+
+def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) -> Path | None:
+    """A complete, intact point of another sweep beside ``out`` (``out/../*/<point id>``) that computed the
+    far-field design ``point`` starts from: its key.json's design key is that of :func:`far_field_params`
+    (same parameters up to their assumptions, same code, same environment) and no file is damaged. None
+    when there is none (or the point has no warm start); the point then designs it itself, to the same bytes."""
+    twin_params = far_field_params(point.params)
+    if twin_params is None:
+        return None
+    want = design_key(twin_params, fingerprint, environment)
+    for candidate in sorted(out.parent.glob(f"*/{point.point_id}")):
+        if candidate.parent == out:
+            continue
+        try:
+            if json.loads((candidate / KEY_FILE).read_text()).get("design_key") != want:
+                continue
+        except (OSError, ValueError, AttributeError):
+            continue
+        if not damaged_files(candidate):
+            return candidate
+    return None
+
+
+def _far_field_design(twin: Path):
+    """The far-field design a twin point holds (:class:`irs_lib.design.schemes.FarFieldDesign`)."""
+    solution, _, _ = load_solution(twin)
+    iterations = len(pd.read_csv(twin / HISTORY_FILE)) - 1
+    return FarFieldDesign(solution, iterations)
+
+
 def _file_hashes(folder: Path) -> dict[str, str]:
     """sha256 of every file of a point directory (key.json itself excepted), by name."""
     return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(folder.iterdir())
@@ -273,8 +323,13 @@ def _record_failure(out: Path, attempt: int, reason: str, trace: str, peak_gb: f
 
 
 def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
-              max_memory_gb: float | None = None, fingerprints: tuple[str, str] | None = None) -> PointResult:
+              max_memory_gb: float | None = None, fingerprints: tuple[str, str] | None = None,
+              far_field_dir: str | None = None) -> PointResult:
     """Design, evaluate and write one point (its row, attempt and peak memory: :class:`PointResult`).
+
+    far_field_dir: a point of another sweep holding the far-field design this (warm-started) point starts
+    from (:func:`far_field_twin`): read instead of designed again; the point's files are the same bytes
+    either way, and its timing.json names the directory (``far_field_design_from``).
 
     A failure of the point is recorded (failure.json, status ``failed``) and returned, never raised; so
     is a point that needs more than ``max_memory_gb`` GiB (:func:`irs_lib.pipeline.resources.memory_limit`),
@@ -300,11 +355,16 @@ def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
         try:
             with memory_limit(max_memory_gb):           # the design and its evaluation; the files are small
                 params = params_from_dict(point_params)
-                run = run_scheme(params)
+                far_field = None if far_field_dir is None else _far_field_design(Path(far_field_dir))
+                run = run_scheme(params, far_field=far_field)
             if max_memory_gb is not None and memory_event(run.result.events):
                 raise MemoryError(memory_event(run.result.events))
-            write_run(out, run, time.perf_counter() - t0, rrd=rrd, resources=peak.record)
-            atomic.write_json(out / KEY_FILE, {"key": key, "files": _file_hashes(out)})   # last: the point is complete
+            provenance = {} if far_field_dir is None else {"far_field_design_from": os.path.relpath(far_field_dir,
+                                                                                                    out)}
+            write_run(out, run, time.perf_counter() - t0, rrd=rrd, resources=lambda: {**peak.record(), **provenance})
+            fp, env = fingerprints or (code_fingerprint(), environment_fingerprint())
+            atomic.write_json(out / KEY_FILE, {"key": key, "design_key": design_key(point_params, fp, env),
+                                               "files": _file_hashes(out)})   # last: the point is complete
             (out / ATTEMPTS_FILE).unlink(missing_ok=True)
             return PointResult({"status": run.result.status, **_metric_columns(run.metrics())}, attempt, peak.gb())
         except DiskFullError:
@@ -355,7 +415,7 @@ def _lost_point(out: Path, reason: str) -> PointResult:
     return _record_failure(out, attempts, reason, "", None)
 
 
-def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb: float | None,
+def _compute(todo: list[tuple[Point, str, str | None]], out: Path, rrd: bool, max_memory_gb: float | None,
              workers: int | None, scheduler: str | None, bar, fingerprints: tuple[str, str]) -> dict[str, PointResult]:
     """Run every point of ``todo`` on the executor; returns their results by point id.
 
@@ -367,12 +427,12 @@ def _compute(todo: list[tuple[Point, str]], out: Path, rrd: bool, max_memory_gb:
     restarts = 0
     while len(done) < len(todo):
         # the longest first (a stable sort: equal costs keep the file order)
-        pending = sorted(((p, key) for p, key in todo if p.point_id not in done), key=lambda pk: -expected_cost(pk[0]))
+        pending = sorted((t for t in todo if t[0].point_id not in done), key=lambda t: -expected_cost(t[0]))
         ex, submit, result = make_executor(workers, scheduler)
         cancel, futs = True, {}
         try:
             futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb,
-                                       fingerprints) for p, key in pending}
+                                       fingerprints, twin) for p, key, twin in pending}
             for pid, fut in futs.items():
                 try:
                     done[pid] = result(fut)
@@ -441,7 +501,8 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
             else:
                 if (out / p.point_id).exists():
                     shutil.rmtree(out / p.point_id)
-                todo.append((p, key))
+                twin = far_field_twin(out, p, fp, env)
+                todo.append((p, key, None if twin is None else str(twin)))
         results: dict[str, PointResult] = {}
         if todo:
             os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -449,8 +510,8 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
             dask = scheduler or os.environ.get(SCHEDULER_ENV)
             try:
                 if len(todo) == 1 and not dask and max_memory_gb is None:
-                    p, key = todo[0]
-                    results[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd)
+                    p, key, twin = todo[0]
+                    results[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd, None, (fp, env), twin)
                 else:
                     with tqdm(total=len(todo), desc=f"sweep {params.name}", leave=False,
                               disable=None if progress else True) as bar:
@@ -461,7 +522,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
                                 "a rerun computes only the rest") from None
         rows.update({pid: r.row for pid, r in results.items()})
         summary = [{**p.row(), **rows[p.point_id]} for p in points]
-        retried = [p.point_id for p, _ in todo if results[p.point_id].attempt > 1]
+        retried = [p.point_id for p, _, _ in todo if results[p.point_id].attempt > 1]
         peaks = [r.peak_rss_gb for r in results.values() if r.peak_rss_gb is not None]
         return SweepRun(summary, len(todo), len(points) - len(todo), damaged_points, retried,
                         max(peaks) if peaks else None)

@@ -59,7 +59,7 @@ def test_the_warm_started_exact_design_is_never_below_the_far_field_design(irs, 
     warm = run.warm_start
     plain = run_scheme(far_params)
     for k in ("q_m", "p_w", "theta"):
-        assert np.array_equal(getattr(warm.far_field_result.solution, k), getattr(plain.result.solution, k))
+        assert np.array_equal(getattr(warm.far_field.solution, k), getattr(plain.result.solution, k))
     ff_exact = evaluate(plain.result.solution, system, params.evaluation)
     assert ff_exact.rate_per_slot_worst_bps_hz == warm.far_field_evaluation.rate_per_slot_worst_bps_hz
     history = run.result.history

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from irs_lib.config.loading import load_params
+from irs_lib.config.loading import load_params, params_from_dict
 from irs_lib.core.errors import ConfigError, SweepLockedError
 from irs_lib.pipeline import sweeps
 from irs_lib.pipeline.locks import SWEEP_LOCK_FILE, sweep_lock
@@ -132,7 +132,7 @@ def test_the_longest_points_are_submitted_first(monkeypatch):
         def update(self, n):
             pass
 
-    done = sweeps._compute([(p, "k") for p in points], Path("/nonexistent"), False, None, 1,
+    done = sweeps._compute([(p, "k", None) for p in points], Path("/nonexistent"), False, None, 1,
                            None, Bar(), ("f", "e"))
     assert sorted(order) == sorted(p.point_id for p in points) and done == {pid: pid for pid in order}
     costs = [sweeps.expected_cost(next(p for p in points if p.point_id == pid)) for pid in order]
@@ -343,3 +343,36 @@ def test_a_worker_with_other_code_or_environment_fails_the_point_by_name(tmp_pat
     assert r.row["status"] == "failed" and r.row["failure"].startswith(f"EnvironmentMismatch: the worker computing "
                                                                        f"{p.point_id} runs other code")
     assert not (tmp_path / p.point_id / "key.json").exists()
+
+
+@pytest.mark.slow
+def test_an_exact_sweep_starts_from_its_far_field_sweeps_designs_to_the_same_bytes(tmp_path):
+    """A warm-started (exact) point beside the far-field sweep of the same axes reads its far-field design from
+    that sweep's point instead of designing it again: every result file is byte-identical to the exact sweep run
+    alone, and timing.json names where the design came from. A twin with other parameters (another assumption
+    text is not one) or a damaged file is not used."""
+    far = _tiny(tmp_path, "[30.0]")
+    d = far.model_dump(mode="json")
+    d["scenario"]["channel_model"], d["design"]["warm_start"], d["name"] = "exact", "far_field", "exact_tiny"
+    d["assumptions"]["scenario.channel_model"] = "another text: changes no number"
+    exact = params_from_dict(d)
+    alone = run_sweep(exact, tmp_path / "alone" / "exact", workers=1, rrd=False, progress=False)
+    run_sweep(far, tmp_path / "res" / "far", workers=1, rrd=False, progress=False)
+    beside = run_sweep(exact, tmp_path / "res" / "exact", workers=1, rrd=False, progress=False)
+    assert [r["status"] for r in beside.rows] == ["ok", "ok"] and beside.rows == alone.rows
+    irs = "proposed-irs_g_D20_pm30_L2x2"
+    for name in ("solution.npz", "config.json", "history.csv", "metrics.json"):
+        for pid in (irs, "no_irs_D20_pm30_L0"):
+            assert (tmp_path / "res" / "exact" / pid / name).read_bytes() == \
+                (tmp_path / "alone" / "exact" / pid / name).read_bytes(), (pid, name)
+    timing = json.loads((tmp_path / "res" / "exact" / irs / "timing.json").read_text())
+    assert timing["far_field_design_from"] == os.path.join("..", "..", "far", irs)
+    assert "far_field_design_from" not in json.loads((tmp_path / "alone" / "exact" / irs / "timing.json").read_text())
+    fp, env = code_fingerprint(), sweeps.environment_fingerprint()
+    point = next(p for p in sweep_points(exact) if p.point_id == irs)
+    assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, env) == tmp_path / "res" / "far" / irs
+    assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, "another lock") is None
+    (tmp_path / "res" / "far" / irs / "history.csv").write_text("damaged\n")
+    assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, env) is None
+    no_irs = next(p for p in sweep_points(exact) if p.point_id == "no_irs_D20_pm30_L0")
+    assert sweeps.far_field_twin(tmp_path / "res" / "exact", no_irs, fp, env) is None     # no warm start
