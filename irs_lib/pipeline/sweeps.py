@@ -263,10 +263,14 @@ def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) 
     return None
 
 
-def _far_field_design(twin: Path):
-    """The far-field design a twin point holds (:class:`irs_lib.design.schemes.FarFieldDesign`)."""
-    solution, _, _ = load_solution(twin)
-    iterations = len(pd.read_csv(twin / HISTORY_FILE)) - 1
+def _far_field_design(twin: Path) -> FarFieldDesign | None:
+    """The far-field design a twin point holds; None when this process cannot read it (e.g. a cluster worker
+    that does not see the directory): the point then designs it itself."""
+    try:
+        solution, _, _ = load_solution(twin)
+        iterations = len(pd.read_csv(twin / HISTORY_FILE)) - 1
+    except (OSError, ValueError, IrsLibError):
+        return None
     return FarFieldDesign(solution, iterations)
 
 
@@ -356,6 +360,8 @@ def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
             with memory_limit(max_memory_gb):           # the design and its evaluation; the files are small
                 params = params_from_dict(point_params)
                 far_field = None if far_field_dir is None else _far_field_design(Path(far_field_dir))
+                if far_field is None:
+                    far_field_dir = None
                 run = run_scheme(params, far_field=far_field)
             if max_memory_gb is not None and memory_event(run.result.events):
                 raise MemoryError(memory_event(run.result.events))
@@ -502,7 +508,7 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
                 if (out / p.point_id).exists():
                     shutil.rmtree(out / p.point_id)
                 twin = far_field_twin(out, p, fp, env)
-                todo.append((p, key, None if twin is None else str(twin)))
+                todo.append((p, key, None if twin is None else str(twin.resolve())))
         results: dict[str, PointResult] = {}
         if todo:
             os.environ.setdefault("OMP_NUM_THREADS", "1")
