@@ -42,6 +42,23 @@ def stages_run(log: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", log))
 
 
+# the certification tolerance of a copy whose edit calls coarser_certification: 10x the profile's 1e-3 bit/s/Hz.
+# The static branch and bound refines until its bracket is this narrow, most of a smoke point's time (an IRS-M
+# point at D_m = 20, p_m = 0 dBm: 1.5 s at 1e-3, 0.5 s at 1e-2); the pipeline's mechanics and the checks against
+# the tolerance are the same at any value, and brackets at the profile's tolerance are tested apart (tests/evaluation)
+COPY_TOLERANCE_BPS_HZ = 0.01
+SMOKE_EVALUATION = "evaluation:\n  volume_samples: 300\n"
+
+
+def coarser_certification(repo: Path) -> None:
+    """params/smoke.yaml of the copy ``repo`` certifies its worst cases to COPY_TOLERANCE_BPS_HZ."""
+    f = repo / "params" / "smoke.yaml"
+    text = f.read_text()
+    assert text.count(SMOKE_EVALUATION) == 1, "params/smoke.yaml's evaluation block moved: update SMOKE_EVALUATION"
+    f.write_text(text.replace(SMOKE_EVALUATION, f"evaluation:\n  certify_tolerance_bps_hz: {COPY_TOLERANCE_BPS_HZ}\n"
+                                                "  volume_samples: 300\n"))
+
+
 def smoke_repository(dst: Path, edit: Callable[[Path], None] | None = None) -> Path:
     """A git repository at ``dst``: the working tree (:func:`copy_working_tree`) with params/pipeline.yaml
     on the smoke profile, changed by ``edit(dst)`` if given, committed."""

@@ -1,4 +1,5 @@
-"""The DVC pipeline end to end on the smoke profile, in a copy of the repository.
+"""The DVC pipeline end to end on the smoke profile, in a copy of the repository (some axes trimmed, worst cases
+certified to a coarser tolerance: see _trim).
 
 Runs every stage (sweeps, notebooks, report), then checks: every output exists; a second
 `dvc repro` runs nothing; the results can be pushed to a DVC remote and pulled into a fresh clone
@@ -31,9 +32,9 @@ from irs_lib.analysis.vocabulary import VERDICTS
 from irs_lib.evaluation.channel_models import COMPARED_RATES
 from irs_lib.pipeline.report import build_report
 from irs_lib.pipeline.sweeps import damaged_files
+from tests.helpers.dvc import coarser_certification, smoke_repository
 from tests.helpers.dvc import dvc_env as _env
 from tests.helpers.dvc import run as _run
-from tests.helpers.dvc import smoke_repository
 from tests.helpers.dvc import stages_run as _stages_run
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
@@ -45,11 +46,12 @@ CERTIFIED_SWEEPS = ["fig2", "fig3", "fig4", "robustness", "ablation_maxmin_pm", 
                     "ablation_non_robust_pm", "phase_bits"] + EXACT_SWEEPS
 
 
-# Fig. 4's L axis (and the max-min ablation's, which extends it) up to 4 x 4 in this copy: its 8 x 8 and
-# 10 x 10 points took about two thirds of those two sweeps' point time (60 of 93 s), and L = 100 is tested apart
-# (tests/solvers, tests/evaluation); the pipeline's mechanics are the same for any axis
+# Fig. 4's L axis (and the max-min ablation's, which extends it) up to 3 x 3 in this copy: its 4 x 4 to 10 x 10
+# points took most of those sweeps' point time (an IRS-M point at D_m = 20 on the exact channel: 11.4 s at 4 x 4,
+# 4.2 s at 3 x 3), and L = 100 is tested apart (tests/solvers, tests/evaluation); the pipeline's mechanics are
+# the same for any axis
 L_AXIS = "  irs_elements: [[2, 2], [4, 4], [6, 6], [8, 8], [10, 10]]\n"
-L_AXIS_TRIMMED = "  irs_elements: [[2, 2], [4, 4]]\n"
+L_AXIS_TRIMMED = "  irs_elements: [[2, 2], [3, 3]]\n"
 
 
 # the b-bit phases' sweep takes its array from the profile (2 x 2 here); its b axis is trimmed to 3 bits and
@@ -59,12 +61,21 @@ BITS_AXIS = "  phase_bits: [1, 2, 3, null]\n"
 BITS_AXIS_TRIMMED = "  phase_bits: [3, null]\n"
 
 
+# Fig. 3's p_m axis (and so those of exact_fig3 and the two p_m ablations, which extend it) at its two ends in this
+# copy, noise- and jamming-limited: 12 points instead of 48, and four instead of 16 per ablation; claim 3b (a
+# crossover between the lowest and the highest p_m) still has both. The sweep-value change below moves the top end.
+PM_AXIS = "  jammer_power_dbm: [-60.0, -40.0, -20.0, 0.0, 10.0, 20.0, 30.0, 40.0]\n"
+PM_AXIS_TRIMMED = "  jammer_power_dbm: [-60.0, 40.0]\n"
+
+
 def _trim(repo) -> None:
-    for name, axis, trimmed in (("fig4", L_AXIS, L_AXIS_TRIMMED), ("phase_bits", BITS_AXIS, BITS_AXIS_TRIMMED)):
+    for name, axis, trimmed in (("fig4", L_AXIS, L_AXIS_TRIMMED), ("phase_bits", BITS_AXIS, BITS_AXIS_TRIMMED),
+                                ("fig3", PM_AXIS, PM_AXIS_TRIMMED)):
         f = repo / "params" / f"{name}.yaml"
         text = f.read_text()
         assert text.count(axis) == 1, f"params/{name}.yaml's axis moved: update {axis.strip()!r} here"
         f.write_text(text.replace(axis, trimmed))
+    coarser_certification(repo)
 
 
 @pytest.fixture(scope="module")
