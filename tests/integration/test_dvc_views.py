@@ -3,7 +3,8 @@
 ``dvc exp show``).
 
 To stay affordable the copy runs only ``sweep@fig3`` (it depends on no other stage), with Fig. 3's p_m axis
-trimmed to two values before the first commit: 12 points. The experiment changes one of them.
+trimmed to two values before the first commit: 12 points, certified to a coarser tolerance
+(tests/helpers/dvc.py). The experiment changes one of them.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from irs_lib.analysis.claims import fig3_claims
 from irs_lib.analysis.vocabulary import METRIC, VERDICTS, G, M, W
 from irs_lib.io.results import lower_bound_column, read_summary
 from irs_lib.pipeline.sweep_metrics import POINT_METRICS
-from tests.helpers.dvc import run, smoke_repository, stages_run
+from tests.helpers.dvc import coarser_certification, run, smoke_repository, stages_run
 
 pytestmark = [pytest.mark.pipeline, pytest.mark.slow]
 AXIS = "  jammer_power_dbm: [-60.0, -40.0, -20.0, 0.0, 10.0, 20.0, 30.0, 40.0]\n"
@@ -33,6 +34,7 @@ def _trim_fig3(repo: Path) -> None:
     text = f.read_text()
     assert text.count(AXIS) == 1, "params/fig3.yaml's p_m axis moved: update AXIS"
     f.write_text(text.replace(AXIS, f"  jammer_power_dbm: {TRIMMED}\n"))
+    coarser_certification(repo)
 
 
 def _first_json(text: str):
