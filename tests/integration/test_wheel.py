@@ -50,11 +50,14 @@ def test_the_wheel_installs_into_a_fresh_environment_and_solves_outside_the_repo
     assert re.search(r"^irs-lib = irs_lib\.cli:main$", entry_points, flags=re.M)
     assert not [n for n in names if n.startswith(("tests/", "benchmarks/", "notebooks/"))]
 
+    # this environment's pip installs into the new one (--python; the new one needs no pip of its own), without
+    # compiling the dependencies' bytecode: that took half the install's time (34 s of CPU against 15 s), and
+    # Python compiles what `irs-lib solve` imports when it imports it
     venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", str(venv)], tmp_path, env)
+    _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], tmp_path, env)
     py, cli = venv / "bin" / "python", venv / "bin" / "irs-lib"
-    _run([str(py), "-m", "pip", "install", "--quiet", "-c", _lock_constraints(tmp_path / "constraints.txt"),
-          str(wheel)], tmp_path, env)
+    _run([sys.executable, "-m", "pip", "--python", str(py), "install", "--quiet", "--no-compile", "-c",
+          _lock_constraints(tmp_path / "constraints.txt"), str(wheel)], tmp_path, env)
 
     work = tmp_path / "work"          # outside the repository: nothing of it on the path
     work.mkdir()
