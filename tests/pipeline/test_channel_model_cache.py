@@ -53,9 +53,11 @@ def test_channel_models_of_a_saved_design(tmp_path):
 def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(tmp_path):
     """IRS-M lies inside the hemisphere: the far-field region admits positions on the far elements,
     the comparison region none within r_min of any element; its certified worst cases and Monte Carlo
-    mean are for another region, so they are not shown."""
+    mean are for another region, so they are not shown. (Certified to 1e-2 bit/s/Hz, not the profile's 1e-3: the
+    static worst cases of this 4 x 4 IRS-M design are most of the test's time, and their precision is not what
+    it checks.)"""
     params, s = sp = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20",
-                                "scenario.irs.lx=4", "scenario.irs.lz=4")
+                                "scenario.irs.lx=4", "scenario.irs.lz=4", "evaluation.certify_tolerance_bps_hz=0.01")
     r_min = s.jammer_irs_min_distance_m
     assert closest_element_distances_m(s).min() < r_min         # the designs' region: an element is reachable
     compared = comparison_system(s)
@@ -72,8 +74,9 @@ def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(t
 @pytest.mark.slow
 def test_channel_model_sweep_reuses_a_point_until_its_key_changes(tmp_path, monkeypatch):
     res = tmp_path / "results"
-    sps = {"irs_g": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20"),
-           "irs_m": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20")}
+    coarse = "evaluation.certify_tolerance_bps_hz=0.01"         # the reuse is checked, not the brackets
+    sps = {"irs_g": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20", coarse),
+           "irs_m": system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20", coarse)}
     rows = []
     for dep, sp in sps.items():
         row = summary_row(f"proposed@{dep}", dep, 20.0, 30.0, 1.0)
