@@ -301,7 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--summary", required=True, help="summary CSV to write")
     p.add_argument("--base", default=None, help="profile that takes the place of the root of the sweep file's extends "
                                                 "chain, normally paper.yaml (e.g. params/smoke.yaml)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: IRS_LIB_WORKERS, else all cores)")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address (tcp://host:port); default from $IRS_LIB_DASK_SCHEDULER, "
                         "else local processes")
@@ -321,7 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweeps", nargs="+", default=list(CHANNEL_MODEL_SWEEPS),
                    help="sweeps whose designs are re-evaluated")
     p.add_argument("--cache", default=None, help="per-point cache folder (default: RESULTS/channel_models)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: IRS_LIB_WORKERS, else all cores)")
     p.add_argument("--out", required=True, help="CSV to write (one row per design and rate)")
     p.set_defaults(func=cmd_channel_models)
 

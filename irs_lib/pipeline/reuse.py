@@ -17,6 +17,9 @@ from pathlib import Path
 from irs_lib.core.errors import ClusterError, IrsLibError
 
 SCHEDULER_ENV = "IRS_LIB_DASK_SCHEDULER"
+# the number of local worker processes when a command does not give --workers (default: every core), e.g. to
+# leave cores to other work on a shared machine
+WORKERS_ENV = "IRS_LIB_WORKERS"
 KEY_FILE = "key.json"
 LOCK_FILE = "environment.lock"
 # Code that changes no number of a design run (orchestration, reading result files, analysis, figures,
@@ -118,7 +121,8 @@ class _DaskExecutor:
 
 def make_executor(workers: int | None, scheduler: str | None):
     """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
-    (default: all cores) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER), that cluster.
+    (default: :func:`default_workers`) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER),
+    that cluster.
 
     With Dask, ``result`` raises ClusterError naming the scheduler when the scheduler is lost (and
     ``make_executor`` when it cannot be reached), and PointLost for a point whose workers kept dying."""
@@ -127,9 +131,20 @@ def make_executor(workers: int | None, scheduler: str | None):
         ex = _DaskExecutor(scheduler)
         return ex, ex.submit, ex.result
 
-    n = workers or os.cpu_count() or 1
+    n = workers or default_workers()
     pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
     return pool, pool.submit, lambda fut: fut.result()
+
+
+def default_workers() -> int:
+    """Local worker processes without ``--workers``: IRS_LIB_WORKERS (a whole number >= 1) or every core."""
+    value = os.environ.get(WORKERS_ENV, "").strip()
+    if not value:
+        return os.cpu_count() or 1
+    if not value.isdigit() or int(value) < 1:
+        raise IrsLibError(f"{WORKERS_ENV}={value!r}: the number of local worker processes must be a whole number "
+                          ">= 1 (or unset for every core)")
+    return int(value)
 
 
 def close_executor(ex, cancel: bool = False) -> None:

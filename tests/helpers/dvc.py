@@ -24,7 +24,9 @@ def dvc_env(repo: Path) -> dict:
                OMP_NUM_THREADS="1", XDG_CACHE_HOME=str(repo / ".cache"),
                XDG_CONFIG_HOME=str(repo / ".cache" / "config"), MPLCONFIGDIR=str(repo / ".cache" / "mpl"),
                GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@localhost", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@localhost")
+               GIT_COMMITTER_EMAIL="t@localhost",
+               # one sweep worker: the suite keeps every core busy already, and each worker process costs its imports
+               IRS_LIB_WORKERS="1")
     # papermill runs the kernel the notebooks name; outside `make test` this environment may not have it
     return provide_kernel(env, repo / ".cache" / "jupyter")
 

@@ -1,6 +1,13 @@
 """Per-point reuse: the code fingerprint covers exactly the code that computes designs and rates."""
 
+import os
+import re
+
+import pytest
+
+from irs_lib.core.errors import IrsLibError
 from irs_lib.pipeline import reuse
+from irs_lib.pipeline.reuse import WORKERS_ENV, default_workers
 
 
 def test_the_fingerprint_covers_every_computing_module_recursively():
@@ -31,3 +38,14 @@ def test_the_fingerprint_moves_with_the_code(tmp_path, monkeypatch):
     assert reuse.code_fingerprint() == base
     (pkg / "model" / "a.py").write_text("x = 2\n")
     assert reuse.code_fingerprint() != base
+
+
+def test_the_default_number_of_workers_comes_from_irs_lib_workers(monkeypatch):
+    monkeypatch.delenv(WORKERS_ENV, raising=False)
+    assert default_workers() == (os.cpu_count() or 1)
+    monkeypatch.setenv(WORKERS_ENV, "3")
+    assert default_workers() == 3
+    for bad in ("0", "-1", "two", "1.5"):
+        monkeypatch.setenv(WORKERS_ENV, bad)
+        with pytest.raises(IrsLibError, match=f"{WORKERS_ENV}='{re.escape(bad)}'.*whole number >= 1"):
+            default_workers()
