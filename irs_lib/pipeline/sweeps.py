@@ -468,11 +468,12 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
     memory of a computed point (:class:`SweepRun`).
 
     Directories of points no longer in the sweep are removed. ``workers`` local processes (default:
-    IRS_LIB_WORKERS, else all cores) or, when ``scheduler`` (or the environment variable
-    IRS_LIB_DASK_SCHEDULER) names a Dask scheduler address, that cluster's workers (they must see the same
-    file system). ``max_memory_gb`` caps each point's memory
-    (:func:`irs_lib.pipeline.resources.memory_limit`; a point past it fails with its name). The directory
-    is locked for the whole sweep (:func:`irs_lib.pipeline.locks.sweep_lock`: a second sweep of it is refused); ``announce`` prints the lines about damaged points and a stale lock.
+    IRS_LIB_WORKERS, else all cores) or, when ``scheduler`` (or the environment variable IRS_LIB_DASK_SCHEDULER)
+    names a Dask scheduler address, that cluster's workers (they must see the same file system).
+    ``max_memory_gb`` caps each point's memory (:func:`irs_lib.pipeline.resources.memory_limit`; a point past it
+    fails with its name). The directory is locked for the whole sweep
+    (:func:`irs_lib.pipeline.locks.sweep_lock`: a second sweep of it is refused); ``announce`` prints the lines
+    about damaged points and a stale lock.
 
     A full disk (DiskFullError) or a lost Dask scheduler (ClusterError) stops the sweep with one error
     that says how many points are complete: those are kept, with their keys, and a rerun computes only the
