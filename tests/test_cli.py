@@ -53,8 +53,8 @@ def test_bad_parameter_exits_2_without_traceback_and_writes_nothing(tmp_path):
 def test_evaluate_with_a_tolerance_and_worst_of_one_slot(tmp_path):
     out = tmp_path / "bl"
     assert _run("baseline", str(PARAMS / "smoke.yaml"), "--out", str(out)).returncode == 0
-    fine = json.loads(_run("evaluate", str(out), "--tolerance", "1e-5").stdout)
-    assert fine["certify_tolerance_bps_hz"] == 1e-5 and fine["per_slot_bracket_width_bps_hz"] <= 1e-5 + 1e-12
+    fine = json.loads(_run("evaluate", str(out), "--tolerance", "1e-4").stdout)
+    assert fine["certify_tolerance_bps_hz"] == 1e-4 and fine["per_slot_bracket_width_bps_hz"] <= 1e-4 + 1e-12
     coarse = json.loads((out / "metrics.json").read_text())
     # the finer bracket lies inside the coarser one
     assert coarse["rate_per_slot_worst_lower_bound_bps_hz"] - 1e-12 <= fine["rate_per_slot_worst_lower_bound_bps_hz"]

@@ -293,6 +293,20 @@ PROBE = """<script>window.addEventListener('load', function () {
 });</script>"""
 
 
+# every link of the report read by the browser in one page: a <base> at the report's folder resolves each href as
+# the report does, and a synchronous XMLHttpRequest (file:// with --allow-file-access-from-files) reads its file
+LINKS_PAGE = """<!doctype html><html><head><base href="%s/"></head><body><script>
+var out = [];
+%s.forEach(function (h) {
+  var x = new XMLHttpRequest(), n = -1, err = '';
+  try { x.open('GET', h, false); x.send(); n = x.responseText.length; } catch (e) { err = String(e); }
+  out.push({href: h, url: new URL(h, document.baseURI).href, length: n, error: err});
+});
+var pre = document.createElement('pre'); pre.id = 'links'; pre.textContent = JSON.stringify(out);
+document.body.appendChild(pre);
+</script></body></html>"""
+
+
 def _chromium_flags(profile: Path) -> list[str]:
     return ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
             "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -330,20 +344,25 @@ def test_report_renders_in_a_browser_with_every_figure(repo, tmp_path):
         assert a["found"], a
         assert 0 <= a["top"] < probe["innerHeight"] and a["bottom"] > 0, a
         assert a["top"] < 50 or a["at_end"], a     # at the top of the window, unless the page ends first
-    # every link of the report resolves to a file that the browser opens (a summary CSV, which a browser
-    # downloads, holds the point named on the line the report gives)
+    # every link of the report resolves to a file that the browser reads (a summary CSV holds the point named
+    # on the line the report gives: below), all in one page (LINKS_PAGE)
     links = sorted(set(re.findall(r'href="([^"#]+)"', html)))
     assert len(links) >= len(FIGS)
     assert any(h.endswith("/metrics.json") for h in links) and any(h.endswith(".pdf") for h in links)
-    for href in links:
-        target = (reports / href).resolve()
-        assert target.is_file(), href
-        if target.suffix == ".csv":
-            pd.read_csv(target)
-            continue
-        shown = subprocess.run([chromium, *flags, "--dump-dom", target.as_uri()], capture_output=True, text=True,
-                               timeout=120).stdout
-        assert len(shown) > 100, href
+    assert all((reports / href).resolve().is_file() for href in links), links
+    probe_links = tmp_path / "links.html"
+    probe_links.write_text(LINKS_PAGE % (reports.as_uri(), json.dumps(links)))
+    dom = subprocess.run([chromium, *flags, "--allow-file-access-from-files", "--dump-dom", probe_links.as_uri()],
+                         capture_output=True, text=True, timeout=120).stdout
+    m = re.search(r'<pre id="links">(.*?)</pre>', dom, re.S)
+    assert m, dom[:500]
+    read = json.loads(unescape(m.group(1)))
+    assert [r["href"] for r in read] == links
+    for r, href in zip(read, links):
+        assert r["error"] == "" and r["length"] > 100, r
+        assert r["url"] == (reports / href).resolve().as_uri(), r
+        if href.endswith(".csv"):
+            pd.read_csv(reports / href)
     rows = re.findall(r'<tr id="claim-.*?</tr>(?=<tr id="claim-|</tbody></table></div>)', html, re.S)
     assert len(rows) == len(claims)
     for row in rows:            # every claim links its deciding points and names their lines in the summary
