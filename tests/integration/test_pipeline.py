@@ -213,11 +213,18 @@ def test_results_are_shared_through_a_dvc_remote(repo, tmp_path):
     assert _stages_run(_run(["dvc", "repro"], clone)) == set()
 
 
-def test_damaged_points_are_named_and_recomputed(repo):
-    """A truncated solution.npz and one changed digit in another point's metrics.json: exactly those two
-    points are recomputed, by name, every notebook succeeds, and dvc.lock ends up recording good files."""
+def test_a_changed_value_and_damaged_points_rerun_only_what_they_touch(repo):
+    """One `dvc repro` after two changes (one run for both: each reruns the same stages):
+    - one value of Fig. 3's p_m axis changed (40 -> 35 dBm): only that figure's stages, the ablations and the
+      exact-channel sweep that extend its file, and what reads them, run, and only their new points are computed;
+    - a truncated solution.npz and one changed digit in another Fig. 3 point's metrics.json (points the change
+      keeps): exactly those two points are recomputed, by name, and dvc.lock ends up recording good files."""
     dst, _ = repo
-    points = sorted(p for p in (dst / "results" / "fig3").iterdir() if p.is_dir())
+    f = dst / "params" / "fig3.yaml"
+    text = f.read_text()
+    assert "40.0]" in text
+    f.write_text(text.replace("40.0]", "35.0]"))
+    points = sorted(p for p in (dst / "results" / "fig3").iterdir() if p.is_dir() and "_pm40_" not in p.name)
     truncated, edited = points[0], points[1]
     npz = truncated / "solution.npz"
     npz.write_bytes(npz.read_bytes()[:100])
@@ -229,8 +236,20 @@ def test_damaged_points_are_named_and_recomputed(repo):
     log = _run(["dvc", "repro"], dst)
     assert f"point {truncated.name}: damaged (solution.npz" in log, log
     assert f"point {edited.name}: damaged (metrics.json" in log, log
-    assert re.search(r"fig3: \d+ points \(2 computed, \d+ reused; 2 damaged", log), log
-    assert "notebook@fig3_rate_vs_pm" in _stages_run(log)
+    # the figure, the ablations and the exact-channel sweep that extend its file, and what reads them
+    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report",
+                                "sweep@ablation_maxmin_pm", "sweep@exact_fig3",
+                                "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
+    # six new points (3 schemes x 2 radii at the new p_m) and, in Fig. 3, the two damaged ones; the others
+    # reused, on either channel model; two in each ablation (2 deployments at D_m = 20); the spherical-wave
+    # evaluation only of the four new IRS designs (a recomputed point has its old key)
+    for name, new, damaged in (("fig3", 6 + 2, 2), ("exact_fig3", 6, 0), ("ablation_maxmin_pm", 2, 0),
+                               ("ablation_non_robust_pm", 2, 0)):
+        m = re.search(r"(?<!\w)" + name + r": (\d+) points \((\d+) computed, (\d+) reused; (\d+) damaged", log)
+        assert m and int(m.group(2)) == new and int(m.group(3)) == int(m.group(1)) - new, (name, log)
+        assert int(m.group(4)) == damaged, (name, log)
+    m = re.search(r"channel models: (\d+) designs \((\d+) computed, (\d+) reused\)", log)
+    assert m and int(m.group(2)) == 4 and int(m.group(3)) == int(m.group(1)) - 4, log
     assert _stages_run(_run(["dvc", "repro"], dst)) == set()
     assert damaged_files(truncated) == [] and damaged_files(edited) == []
 
@@ -246,26 +265,6 @@ def test_a_damaged_summary_is_named_by_the_notebook(repo, tmp_path):
     r = subprocess.run(cmd, cwd=dst, env=_env(dst), capture_output=True, text=True, timeout=300)
     assert r.returncode != 0
     assert "ResultFileError" in r.stdout + r.stderr and "dvc repro sweep@fig3" in r.stdout + r.stderr
-
-
-def test_changing_one_sweep_value_reruns_only_its_figure(repo):
-    dst, _ = repo
-    f = dst / "params" / "fig3.yaml"
-    text = f.read_text()
-    assert "40.0]" in text
-    f.write_text(text.replace("40.0]", "35.0]"))
-    log = _run(["dvc", "repro"], dst)
-    # the figure, the ablations and the exact-channel sweep that extend its file, and what reads them
-    assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report",
-                                "sweep@ablation_maxmin_pm", "sweep@exact_fig3",
-                                "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
-    # six new points (3 schemes x 2 radii at the new p_m), the others reused, on either channel model; two in
-    # each ablation (2 deployments at D_m = 20); the spherical-wave evaluation only of the four new IRS designs
-    for name, new in (("fig3", 6), ("exact_fig3", 6), ("ablation_maxmin_pm", 2), ("ablation_non_robust_pm", 2)):
-        m = re.search(name + r": (\d+) points .*?(\d+) computed, (\d+) reused", log)
-        assert m and int(m.group(2)) == new and int(m.group(3)) == int(m.group(1)) - new, (name, log)
-    m = re.search(r"channel models: (\d+) designs \((\d+) computed, (\d+) reused\)", log)
-    assert m and int(m.group(2)) == 4 and int(m.group(3)) == int(m.group(1)) - 4, log
 
 
 # Runs in the report once it has loaded: counts the images that did not load; then, for every anchor of the
