@@ -37,20 +37,6 @@ from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
 
 
-def offset_moments(offsets_m: np.ndarray, axes: tuple) -> np.ndarray:
-    """m_k(o_l) = (1, o_a for a in axes, o_a o_b for a <= b in axes): (L, K) with K = 1 + A + A (A + 1) / 2."""
-    cols = [np.ones(len(offsets_m))] + [offsets_m[:, a] for a in axes]
-    cols += [offsets_m[:, a] * offsets_m[:, b] for i, a in enumerate(axes) for b in axes[i:]]
-    return np.stack(cols, axis=-1)
-
-
-def _vector(moments: np.ndarray, axes: tuple) -> np.ndarray:
-    """The first-order moments (P, A) as 3-vectors (P, 3) (zero on the other axes)."""
-    out = np.zeros(moments.shape[:1] + (3,), dtype=moments.dtype)
-    out[:, list(axes)] = moments
-    return out
-
-
 @dataclass(frozen=True)
 class ExactGain:
     """What the exact gains and bounds read, precomputed once per design; per-slot arrays have a leading N axis.
@@ -58,7 +44,8 @@ class ExactGain:
     centre_m (3,): the array centre p_c; offsets_m (L, 3): o_l = p_l - p_c (l = ix * Lz + iz);
     element_floor_m (L,): a lower bound on d_l over the admissible region (> 0: no element is admissible);
     weights (N, L): w_l = sqrt(rho) h_ru,l[n] e^{j theta_l[n]} with the exact UAV-element channel, and
-    weight_max (N,) = max_l |w_l|, which scales the element sums of the jets (section 10.3).
+    weight_max (N,) = max_l |w_l|, which scales the element sums of the jets (section 10.2); weight_columns
+    (L, N) the weights transposed, the right factor of the per-element sums of every box's centre.
     """
 
     region: JammerRegion
@@ -74,12 +61,10 @@ class ExactGain:
     element_floor_m: np.ndarray          # (L,)
     weights: np.ndarray                  # (N, L) complex
     weight_max: np.ndarray               # (N,)
-    axes: tuple                          # the coordinates a in which some o_l,a != 0 (x and z for the planar array)
-    weight_moments: np.ndarray           # (N, L, K) complex: w_l m_k(o_l), m = (1, o_a, o_a o_b (a <= b))
-    moment_columns: tuple                # the first 1, 1 + A, 1 + A and K moments of every slot, (L, N c) each
+    weight_columns: np.ndarray           # (L, N) complex
 
     rows_per_pair = 8                    # length-L rows a (slot, box) pair may hold: sizes the chunks
-    shares_boxes = True                  # the per-slot search bounds each box once for all its open slots
+    shares_boxes = True                  # a box is bounded once for all its open slots (tiled_bounds: rows reused)
 
     @property
     def n_elements(self) -> int:
@@ -104,8 +89,6 @@ class ExactGain:
         weights = sqrt_rho * np.exp(1j * theta) * exact_irs_channel(uav, system)
         offsets = pos - centre
         norm = np.sqrt(np.einsum("lk,lk->l", offsets, offsets))
-        axes = tuple(a for a in range(3) if np.any(offsets[:, a] != 0.0))
-        moments = weights[:, :, None] * offset_moments(offsets, axes)[None]              # (N, L, K)
         return cls(
             region=region,
             sqrt_rho=sqrt_rho,
@@ -120,20 +103,14 @@ class ExactGain:
             element_floor_m=floor,
             weights=weights,
             weight_max=np.max(np.abs(weights), axis=1),
-            axes=axes,
-            weight_moments=moments,
-            moment_columns=tuple(np.ascontiguousarray(moments[:, :, :c].transpose(1, 0, 2).reshape(len(pos), -1))
-                                 for c in (1, 1 + len(axes), 1 + len(axes), moments.shape[2])),
+            weight_columns=np.ascontiguousarray(weights.T),
         )
 
     def for_slots(self, idx: np.ndarray) -> "ExactGain":
         """The same design restricted to the slots idx (their order), for bounds on a subset of slots."""
-        moments = self.weight_moments[idx]
         return replace(self, uav_m=self.uav_m[idx], uav_hemisphere_near_m=self.uav_hemisphere_near_m[idx],
                        uav_hemisphere_far_m=self.uav_hemisphere_far_m[idx], weights=self.weights[idx],
-                       weight_max=self.weight_max[idx], weight_moments=moments,
-                       moment_columns=tuple(c.reshape(c.shape[0], len(self.weights), -1)[:, idx].reshape(c.shape[0], -1)
-                                            for c in self.moment_columns))
+                       weight_max=self.weight_max[idx], weight_columns=np.ascontiguousarray(self.weights[idx].T))
 
     def gain(self, slot: np.ndarray, x_m: np.ndarray) -> np.ndarray:
         """g_slot[p](x_m[p]), (P,) linear; slot (P,) int, x_m (P, 3) metres."""
@@ -147,6 +124,15 @@ class ExactGain:
     def box_bounds(self, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray, slots_tiled: bool = False) -> BoxBounds:
         """Certified bounds on g_slot(x) over each box [lo, hi], and an incumbent (:func:`exact_box_bounds`)."""
         return exact_box_bounds(self, slot, lo_m, hi_m, slots_tiled)
+
+    def tiled_bounds(self, lo_m: np.ndarray, hi_m: np.ndarray, rows: "BoxRows | None" = None):
+        """The bounds of every (box, slot) pair of the boxes (B, 3), box-major, and the boxes' :class:`BoxRows`
+        (which depend on the boxes alone, so that a design restricted to other slots, :meth:`for_slots`, reuses
+        them: rows, the :class:`BoxRows` of these boxes, if known). Returns (BoxBounds, BoxRows)."""
+        n = len(self.weights)
+        br = box_rows(self, lo_m, hi_m) if rows is None else rows
+        return pair_bounds(self, np.tile(np.arange(n), len(lo_m)), np.repeat(np.arange(len(lo_m)), n), lo_m, hi_m,
+                           tiled=True, rows=br), br
 
     def box_bounds_shared(self, lo_m: np.ndarray, hi_m: np.ndarray, active: np.ndarray):
         """The bounds of the boxes (B, 3) for the slots that are active on each, active (B, N) bool: each box's
@@ -187,11 +173,12 @@ def element_geometry(model: ExactGain, x_m: np.ndarray, out: np.ndarray | None =
 
 @dataclass
 class BoxRows:
-    """What a box contributes whatever the slot (one row per box), section 10.3: the geometry at its centre
-    x0 (R, 3), its half-widths (R, 3) and half-diagonal (R,), the complex element rows (4, R, L)
-    (e, e / d, e / d^2, e c_alpha with c_alpha = -kappa^2 / d^2 - 3 j sigma kappa / d^3 + 3 / d^4), the distance
-    of the box to the array centre (R,), and the element sums of the jets (14, R) (unit weights; a slot's sums
-    are at most these times its largest |w_l|)."""
+    """What a box contributes whatever the slot (one row per box), section 10.2: the geometry at its centre
+    x0 (R, 3), its half-widths (R, 3) and half-diagonal (R,), the complex element rows (10, R, L) of B's value,
+    gradient and Hessian at x0 (f_l, d f_l / d x_i for i = x, y, z and d^2 f_l / d x_i d x_j for the pairs
+    HESSIAN_PAIRS: B0, grad B and Hess B of a slot are these rows times its weights), the distance of the box
+    to the array centre (R,), and the element sums of the jets (JETS, R) (unit weights; a slot's sums are at
+    most these times its largest |w_l|)."""
 
     x0: np.ndarray
     half: np.ndarray
@@ -201,32 +188,95 @@ class BoxRows:
     d_c_box: np.ndarray
     sums: np.ndarray
 
+    def take(self, idx: np.ndarray) -> "BoxRows":
+        """The rows of the boxes idx (their order)."""
+        g = self.geometry
+        return BoxRows(self.x0[idx], self.half[idx], self.radius[idx],
+                       ElementGeometry(g.d_c[idx], g.u_c[idx], g.d[idx], g.e[idx]), self.rows[:, idx],
+                       self.d_c_box[idx], self.sums[:, idx])
+
+
+HESSIAN_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))   # rows 4..9 of BoxRows.rows
+(_ADM, _V, _D1, _D2, _D3) = range(5)    # BoxRows.sums: sum 1 / max(d_l,B, floor_l), then V_B .. D3_B per unit weight
+
+
+def _times(e: np.ndarray, re: np.ndarray, im: np.ndarray, out: np.ndarray) -> None:
+    """out = e (re + j im), e complex and re, im real arrays of one shape."""
+    np.multiply(e.real, re, out=out.real)
+    out.real -= e.imag * im
+    np.multiply(e.real, im, out=out.imag)
+    out.imag += e.imag * re
+
+
+BOX_BLOCK = 128                  # boxes whose element rows are formed at once (their temporaries stay in the cache)
+
 
 def box_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray) -> BoxRows:
-    """:class:`BoxRows` of the boxes [lo, hi] (R, 3)."""
-    kappa, jsk = model.wavenumber_rad_per_m, 1j * model.sign * model.wavenumber_rad_per_m
+    """:class:`BoxRows` of the boxes [lo, hi] (R, 3), BOX_BLOCK boxes at a time (:func:`_block_rows`)."""
+    rows = np.empty((10, len(lo_m), model.n_elements), dtype=complex)
+    parts = [_block_rows(model, lo_m[a:a + BOX_BLOCK], hi_m[a:a + BOX_BLOCK], rows[:, a:a + BOX_BLOCK])
+             for a in range(0, max(len(lo_m), 1), BOX_BLOCK)]
+    if len(parts) == 1:
+        return parts[0]
+    def joined(get, axis=0):
+        return np.concatenate([get(p) for p in parts], axis=axis)
+
+    geo = ElementGeometry(joined(lambda p: p.geometry.d_c), joined(lambda p: p.geometry.u_c),
+                          joined(lambda p: p.geometry.d), rows[0])
+    return BoxRows(joined(lambda p: p.x0), joined(lambda p: p.half), joined(lambda p: p.radius), geo, rows,
+                   joined(lambda p: p.d_c_box), joined(lambda p: p.sums, axis=1))
+
+
+def _block_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray, rows: np.ndarray) -> BoxRows:
+    """:class:`BoxRows` of the boxes [lo, hi] (R, 3), its element rows written into rows (10, R, L).
+
+    With f_l = e^{j sigma kappa delta_l} / d_l, u_l the unit vector from p_l, v_l = u_l - u_c = -(delta_l u_c + o_l)
+    / d_l: grad f_l = f_l (j sigma kappa v_l - u_l / d_l) and Hess f_l = f_l [-kappa^2 v_l v_l^T - (j sigma kappa
+    / d_l) (v_l u_l^T + u_l v_l^T) + (3 / d_l^2 - j sigma kappa / d_l) u_l u_l^T + (j sigma kappa / d_c) u_c u_c^T
+    + (j sigma kappa (1 / d_l - 1 / d_c) - 1 / d_l^2) I] (docs/certified_worst_case.md, section 10.2)."""
+    kappa, sk = model.wavenumber_rad_per_m, model.sign * model.wavenumber_rad_per_m
     x0 = 0.5 * (lo_m + hi_m)
     half = 0.5 * (hi_m - lo_m)
     radius = np.sqrt(np.einsum("pk,pk->p", half, half))
-    rows = np.empty((4, len(x0), model.n_elements), dtype=complex)
+    n_box, n_el = len(x0), model.n_elements
     geo = element_geometry(model, x0, out=rows[0])
+    e = rows[0]
+    y = x0 - model.centre_m
     with np.errstate(divide="ignore", invalid="ignore"):
         inv_d = 1.0 / geo.d
-    np.multiply(rows[0], inv_d, out=rows[1])
-    np.multiply(rows[1], inv_d, out=rows[2])
-    inv2 = inv_d * inv_d
-    np.multiply(rows[2], (3.0 * inv2 - kappa**2) - (3.0 * jsk) * inv_d, out=rows[3])
+        inv_c = (1.0 / geo.d_c)[:, None]
+        delta = geo.d - geo.d_c[:, None]
+        u = np.empty((3, n_box, n_el))
+        v = np.empty((3, n_box, n_el))
+        for i in range(3):
+            u[i] = (y[:, i, None] - model.offsets_m[None, :, i]) * inv_d
+            v[i] = -(delta * geo.u_c[:, i, None] + model.offsets_m[None, :, i]) * inv_d
+            _times(e, -u[i] * inv_d, sk * v[i], rows[1 + i])
+        inv2 = inv_d * inv_d
+        diag_re, diag_im = -inv2, sk * (inv_d - inv_c)
+        for k, (i, j) in enumerate(HESSIAN_PAIRS):
+            uu = u[i] * u[j]
+            re = (3.0 * inv2) * uu - kappa**2 * (v[i] * v[j])
+            im = (geo.u_c[:, i, None] * geo.u_c[:, j, None]) * inv_c - (v[i] * u[j] + u[i] * v[j] + uu) * inv_d
+            im *= sk
+            if i == j:
+                re += diag_re
+                im += diag_im
+            _times(e, re, im, rows[4 + k])
     # element distances over the box (d_l(x0) - R, and the admissible floor) and the jets' element sums
     d_c_box = box_nearest_m(model.centre_m, lo_m, hi_m)
     d_box = np.maximum(geo.d - radius[:, None], 0.0)
     mx, eps = phase_derivative_bounds(model, x0, radius, geo, d_box, d_c_box)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         inv = 1.0 / d_box
-        i2 = inv * inv
-        i3 = i2 * inv
-        rows_s = (1.0 / np.maximum(d_box, model.element_floor_m), inv, i2, i3, i2 * i2, mx * inv, mx * i2,
-                  eps * inv, eps * i2, eps * i3, eps * mx * inv, eps * eps * inv, eps * eps * i2, eps**3 * inv)
-        sums = np.stack([r.sum(axis=1) for r in rows_s])                                 # (14, R)
+        k2, ke = kappa * kappa, kappa * eps
+        d1 = inv * (ke + inv)
+        d2 = inv * (ke * ke + kappa * mx + 2.0 * ke * inv + 2.0 * inv * inv)
+        third = (2.0 / SQRT3) * (inv * inv + 1.0 / d_c_box[:, None] ** 2)                 # >= |delta_l'''|
+        d3 = inv * (ke**3 + 3.0 * k2 * eps * mx + kappa * third + 3.0 * ke * ke * inv + 3.0 * kappa * mx * inv
+                    + 6.0 * ke * inv * inv + 6.0 * inv**3)
+        sums = np.stack([(1.0 / np.maximum(d_box, model.element_floor_m)).sum(axis=1), inv.sum(axis=1),
+                         d1.sum(axis=1), d2.sum(axis=1), d3.sum(axis=1)])                  # (JETS, R)
     return BoxRows(x0, half, radius, geo, rows, d_c_box, np.where(np.isnan(sums), np.inf, sums))
 
 
@@ -257,32 +307,24 @@ def phase_derivative_bounds(model: ExactGain, x0: np.ndarray, radius: np.ndarray
     return m, np.where(np.isnan(eps), np.inf, eps)
 
 
-# the element sums of BoxRows.sums (d = d_l,B; _ADM: 1 / max(d, floor_l)) -> index
-(_ADM, _I1, _I2, _I3, _I4, _MI1, _MI2, _E_I1, _E_I2, _E_I3, _EM_I1, _E2_I1, _E2_I2, _E3_I1) = range(14)
+DENSE_FRACTION = 0.2     # the share of a chunk's (box, slot) pairs above which one product over every pair is cheaper
 
 
-def _moments(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray, tiled: bool = False):
-    """The weighted element sums of the pairs (slot (P,), box (P,), sorted by slot): B0 = sum_l w_l e_l (P,),
-    M1 = sum_l w_l m_k e_l / d_l and M2 = sum_l w_l m_k e_l / d_l^2 (P, 1 + A), and the alpha moments
-    Ma = sum_l w_l m_k e_l c_alpha,l (P, K). One product per slot over its boxes' rows (gathered), or, when
-    most (box, slot) pairs are wanted, one product over every slot (tiled: the pairs are every (box, slot) in
-    box-major order)."""
-    n_ax = len(model.axes)
-    n, k = model.weight_moments.shape[0], model.weight_moments.shape[2]
-    cols = (1, 1 + n_ax, 1 + n_ax, k)
-    out = [np.empty((len(slot), c), dtype=complex) for c in cols]
-    if tiled or len(slot) >= 0.5 * rows.shape[1] * n:
-        for i, c in enumerate(cols):
-            full = rows[i] @ model.moment_columns[i]                                      # (R, N c)
-            out[i] = full.reshape(-1, c) if tiled else full.reshape(-1, n, c)[box, slot]
-        return out[0][:, 0], out[1], out[2], out[3]
+def _centre_sums(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray, tiled: bool = False):
+    """B0, grad B and Hess B at the box centres for the pairs (slot (P,), box (P,), sorted by slot): the rows
+    (10, R, L) of :class:`BoxRows` times the slots' weights, (10, P) complex. One matrix product over every
+    (box, slot) pair when a good share of them is wanted (tiled: the pairs are every (box, slot) in box-major
+    order), else one product per slot over its boxes' rows (gathered)."""
+    n, n_box = model.weights.shape[0], rows.shape[1]
+    if tiled or len(slot) >= DENSE_FRACTION * n_box * n:
+        full = (rows.reshape(-1, rows.shape[2]) @ model.weight_columns).reshape(len(rows), n_box, n)
+        return full.reshape(len(rows), -1) if tiled else full[:, box, slot]
+    out = np.empty((len(rows), len(slot)), dtype=complex)
     cut = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1], True])
     for a, b in zip(cut[:-1], cut[1:]):
-        wm = model.weight_moments[slot[a]]
-        r = rows[:, box[a:b]] if b - a < rows.shape[1] or np.any(box[a:b] != np.arange(rows.shape[1])) else rows
-        for i, c in enumerate(cols):
-            out[i][a:b] = r[i] @ wm[:, :c]
-    return out[0][:, 0], out[1], out[2], out[3]
+        r = rows[:, box[a:b]] if b - a < n_box or np.any(box[a:b] != np.arange(n_box)) else rows
+        out[:, a:b] = r @ model.weights[slot[a]]
+    return out
 
 
 def _gain_at_rows(model: ExactGain, slot: np.ndarray, row: np.ndarray, x_m: np.ndarray) -> np.ndarray:
@@ -303,9 +345,9 @@ def exact_box_bounds(model: ExactGain, slot: np.ndarray, lo_m: np.ndarray, hi_m:
     every slot once, slot = tile(arange(N), B)); ub = min(envelope bound, second-order Taylor bound),
     docs/certified_worst_case.md, section 10.
     """
-    n = len(model.weights)
     if slots_tiled:
-        return pair_bounds(model, slot, np.repeat(np.arange(len(slot) // n), n), lo_m[::n], hi_m[::n], tiled=True)
+        n = len(model.weights)
+        return model.tiled_bounds(lo_m[::n], hi_m[::n])[0]
     _, first, box = np.unique(np.concatenate([lo_m, hi_m], axis=1), axis=0, return_index=True, return_inverse=True)
     box = box.ravel()
     lo_r, hi_r = lo_m[first], hi_m[first]
@@ -321,14 +363,14 @@ PAIR_SLICE = 2**13               # pairs whose per-pair arrays are formed at onc
 
 
 def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
-                tiled: bool = False) -> BoxBounds:
+                tiled: bool = False, rows: BoxRows | None = None) -> BoxBounds:
     """The bounds of the pairs (slot[p], box[p]) over the boxes [lo, hi] (R, 3): sorted by slot, or (tiled)
-    every (box, slot) in box-major order. The boxes' rows and the pairs' moments are formed once, the
-    per-pair bounds in slices of PAIR_SLICE pairs."""
-    br = box_rows(model, lo_m, hi_m)
-    b0, m1, m2, ma = _moments(model, br.rows, slot, box, tiled)
+    every (box, slot) in box-major order. The boxes' rows (rows, if already formed) and the pairs' sums at the
+    centres are formed once, the per-pair bounds in slices of PAIR_SLICE pairs."""
+    br = box_rows(model, lo_m, hi_m) if rows is None else rows
+    centre = _centre_sums(model, br.rows, slot, box, tiled)
     parts = [_slice_bounds(model, br, slot[a:a + PAIR_SLICE], box[a:a + PAIR_SLICE], lo_m, hi_m,
-                           b0[a:a + PAIR_SLICE], m1[a:a + PAIR_SLICE], m2[a:a + PAIR_SLICE], ma[a:a + PAIR_SLICE])
+                           centre[:, a:a + PAIR_SLICE])
              for a in range(0, len(slot), PAIR_SLICE)]
     if parts:
         ub, ub_env, ub_taylor, g_centre, grad_g, hess_g = (np.concatenate(c) for c in zip(*parts))
@@ -349,10 +391,10 @@ def pair_bounds(model: ExactGain, slot: np.ndarray, box: np.ndarray, lo_m: np.nd
     return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)
 
 
-def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, b0, m1, m2, ma):
-    """The bounds of one slice of pairs: (ub, ub_envelope, ub_taylor, g_centre, grad_g, hess_g)."""
-    sr, kappa, sigma, axes = model.sqrt_rho, model.wavenumber_rad_per_m, model.sign, model.axes
-    jsk = 1j * sigma * kappa
+def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, centre):
+    """The bounds of one slice of pairs: (ub, ub_envelope, ub_taylor, g_centre, grad_g, hess_g); centre (10, P)
+    holds B0, grad B and Hess B at the pairs' box centres (:func:`_centre_sums`)."""
+    sr, kappa, sigma = model.sqrt_rho, model.wavenumber_rad_per_m, model.sign
     x0, half, radius = br.x0[box], br.half[box], br.radius[box]
     r2 = radius * radius
     q = model.uav_m[slot]
@@ -367,36 +409,27 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, b0, m1, 
     grad_a = -sr * u_mu / d_mu[:, None] ** 2
     jet_a = inverse_distance_jet(sr, d_mu_box)
 
-    # B, its gradient and its Hessian at x0 (section 10.3)
-    y = x0 - model.centre_m
+    # B, its gradient and its Hessian at x0 (section 10.2)
     d_c, u_c = br.geometry.d_c[box], br.geometry.u_c[box]
-    s1, t1 = m1[:, 0], _vector(m1[:, 1:], axes)
-    s2, t2 = m2[:, 0], _vector(m2[:, 1:], axes)
-    # grad B = sum_l w_l e_l [j sigma kappa (u_l - u_c) - u_l / d_l], u_l = (y - o_l) / d_l
-    grad_b = jsk * (y * s1[:, None] - t1 - u_c * b0[:, None]) - (y * s2[:, None] - t2)
-    hess_b_norm, hess_b_box = _hessian_b_norms(model, y, u_c, d_c, b0, s1, s2, m1, m2, ma, half)
+    b0, grad_b = centre[0], centre[1:4].T
+    hess_b_norm, hess_b_box = _hessian_norms(centre[4:], half)
 
-    # the jets of B over the box: element sums times the slot's largest |w_l| (section 10.3)
+    # the jets of B over the box: element sums times the slot's largest |w_l| (section 10.2)
     sums = br.sums[:, box] * model.weight_max[slot]
     d_c_box = br.d_c_box[box]
-    grad_b_norm = np.sqrt(np.sum(np.abs(grad_b) ** 2, axis=-1))
+    grad_abs = np.abs(grad_b)
+    grad_b_norm = np.sqrt(np.einsum("pk,pk->p", grad_abs, grad_abs))
     b0_abs = np.abs(b0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k2, k3 = kappa * kappa, kappa**3
-        jb1 = kappa * sums[_E_I1] + sums[_I2]
-        jb2 = k2 * sums[_E2_I1] + kappa * sums[_MI1] + 2.0 * kappa * sums[_E_I2] + 2.0 * sums[_I3]
-        jb3 = (k3 * sums[_E3_I1] + 3.0 * k2 * sums[_EM_I1]
-               + kappa * (2.0 / SQRT3) * (sums[_I3] + sums[_I1] / d_c_box**2) + 3.0 * k2 * sums[_E2_I2]
-               + 3.0 * kappa * sums[_MI2] + 6.0 * kappa * sums[_E_I3] + 6.0 * sums[_I4])
-        jb3 = np.where(np.isfinite(jb3), jb3, np.inf)
-        jb2 = np.where(np.isfinite(jb2), np.minimum(jb2, hess_b_norm + jb3 * radius), np.inf)
-        jb1 = np.minimum(jb1, grad_b_norm + hess_b_norm * radius + 0.5 * jb3 * r2)
+        jb3 = np.where(np.isfinite(sums[_D3]), sums[_D3], np.inf)
+        jb2 = np.where(np.isfinite(sums[_D2]), np.minimum(sums[_D2], hess_b_norm + jb3 * radius), np.inf)
+        jb1 = np.minimum(sums[_D1], grad_b_norm + hess_b_norm * radius + 0.5 * jb3 * r2)
         jb1 = np.where(np.isfinite(jb1), jb1, np.inf)
         # |B(x) - B(x0)| on the box: third-order Taylor with the exact gradient and Hessian at x0
-        lin_b = np.einsum("pk,pk->p", np.abs(grad_b), half)                              # max |grad B . Delta|
+        lin_b = np.einsum("pk,pk->p", grad_abs, half)                                     # max |grad B . Delta|
         dev_b = lin_b + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + jb3 * r2 * radius / 6.0
         dev_b = np.where(np.isfinite(dev_b), dev_b, np.inf)
-        jb0 = np.minimum(sums[_I1], b0_abs + dev_b)
+        jb0 = np.minimum(sums[_V], b0_abs + dev_b)
     jet_b = Jet(jb0, jb1, jb2)
 
     # envelope bound over the admissible points: |B| <= F, Re(E B) <= |B0| cos(range) + dev_b (section 10.4)
@@ -441,42 +474,15 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, b0, m1, 
     return ub, ub_env, ub_taylor, g_centre, grad_g, hess_g
 
 
-def _hessian_b_norms(model: ExactGain, y, u_c, d_c, b0, s1, s2, m1, m2, ma, half):
-    """Two bounds on |Delta^T H_B Delta| from the Hessian of B at the box centres (section 10.3):
-
-        H_B = sum_l w_l e_l [c1_l u_l u_l^T + c2_l (u_l u_c^T + u_c u_l^T) + c3 u_c u_c^T + c4_l I],
-        c1 = -kappa^2 - 3 j sigma kappa / d_l + 3 / d_l^2,  c2 = kappa^2 + j sigma kappa / d_l,
-        c3 = -kappa^2 + j sigma kappa / d_c,  c4 = j sigma kappa (1 / d_l - 1 / d_c) - 1 / d_l^2,
-
-    with u_l = (y - o_l) / d_l, from the moments M1, M2 (P, 1 + A) and Ma = sum_l w_l e_l c1_l m_k / d_l^2 (P, K).
-    Returns (|H_B|_F (P,), sum_ij |H_ij| w_i w_j (P,)), w the box's half-widths (P, 3): the first bounds it per
-    |Delta|^2, the second over the box."""
-    kappa, sigma, axes = model.wavenumber_rad_per_m, model.sign, model.axes
-    jsk = 1j * sigma * kappa
-    n_ax = len(axes)
-    a_vec = _vector(ma[:, 1:1 + n_ax], axes)                                              # sum alpha o
-    beta = kappa**2 * m1 + jsk * m2                                                       # (P, 1 + A): c2 / d
-    v = y * beta[:, :1] - _vector(beta[:, 1:], axes)                                      # sum_l w_l e_l c2_l u_l
-    c3 = (-kappa**2 + jsk / d_c) * b0
-    c4 = jsk * (s1 - b0 / d_c) - s2
-    second = {}
-    k = 1 + n_ax
-    for i, a in enumerate(axes):
-        for b in axes[i:]:
-            second[(a, b)] = ma[:, k]
-            k += 1
-    frob2 = np.zeros(len(y))
-    boxed = np.zeros(len(y))
-    for i in range(3):
-        for j in range(i, 3):
-            h = (ma[:, 0] * y[:, i] * y[:, j] - y[:, i] * a_vec[:, j] - a_vec[:, i] * y[:, j]
-                 + v[:, i] * u_c[:, j] + u_c[:, i] * v[:, j] + c3 * u_c[:, i] * u_c[:, j])
-            if (i, j) in second:
-                h = h + second[(i, j)]
-            if i == j:
-                h = h + c4
-            mag = np.abs(h)
-            twice = 1.0 if i == j else 2.0
-            frob2 += twice * mag * mag
-            boxed += twice * mag * half[:, i] * half[:, j]
+def _hessian_norms(hess: np.ndarray, half: np.ndarray):
+    """Two bounds on |Delta^T H Delta| from the entries (6, P) of symmetric Hessians H (HESSIAN_PAIRS): (|H|_F (P,),
+    sum_ij |H_ij| w_i w_j (P,)), w the box's half-widths (P, 3): the first bounds it per |Delta|^2, the second
+    over the box."""
+    frob2 = np.zeros(hess.shape[1])
+    boxed = np.zeros(hess.shape[1])
+    for h, (i, j) in zip(hess, HESSIAN_PAIRS):
+        mag = np.abs(h)
+        twice = 1.0 if i == j else 2.0
+        frob2 += twice * mag * mag
+        boxed += twice * mag * half[:, i] * half[:, j]
     return np.sqrt(frob2), boxed

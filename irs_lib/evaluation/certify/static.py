@@ -93,24 +93,29 @@ class SlotStages:
         self.rates = [SlotRates(rates.signal_w[i], rates.jammer_power_w, rates.noise_w)
                       for i in (self.first, self.rest)]
 
-    def _pairs(self, stage: int, lo_m, hi_m):
+    def _pairs(self, stage: int, lo_m, hi_m, rows=None):
+        """The bounds of every (box, slot) pair of the stage's slots, box-major, and what the model formed of the
+        boxes alone (a model that ``shares_boxes``: its ``tiled_bounds`` rows, passed back for a later stage on
+        some of the same boxes; None for the others)."""
+        model = self.models[stage]
+        if getattr(model, "shares_boxes", False):
+            return model.tiled_bounds(lo_m, hi_m, rows)
         m = len(self.rates[stage].signal_w)
         slot = np.tile(np.arange(m), len(lo_m))
-        return self.models[stage].box_bounds(slot, np.repeat(lo_m, m, axis=0), np.repeat(hi_m, m, axis=0),
-                                             slots_tiled=True)
+        return model.box_bounds(slot, np.repeat(lo_m, m, axis=0), np.repeat(hi_m, m, axis=0), slots_tiled=True), None
 
     def bound(self, lo_m, hi_m, settle_at: float) -> np.ndarray:
         """Lower bounds on the average rate over the boxes (B,); a box whose first-stage bound reaches settle_at
         keeps it (it is settled), the others get the full bound (and offer their admissible points)."""
         n, b = self.problem.n_slots, len(lo_m)
-        first = self._pairs(0, lo_m, hi_m)
+        first, box_rows = self._pairs(0, lo_m, hi_m)
         m = len(self.first)
         ub = np.minimum(first.ub, np.tile(self.cap[self.first], b))
         part = (self.rates[0].rate(np.tile(np.arange(m), b), ub).reshape(b, m).sum(axis=1) + self.floor_rest) / n
         todo = np.flatnonzero(part < settle_at)
         if len(todo) == 0:
             return part
-        rest = self._pairs(1, lo_m[todo], hi_m[todo])
+        rest, _ = self._pairs(1, lo_m[todo], hi_m[todo], None if box_rows is None else box_rows.take(todo))
         rows = (todo[:, None] * m + np.arange(m)[None]).ravel()
         picked = BoxBounds(*(getattr(first, f.name)[rows] for f in fields(BoxBounds)))
         full = merge_slots(picked, rest, self.first, self.rest)
