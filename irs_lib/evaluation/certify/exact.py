@@ -177,8 +177,8 @@ class BoxRows:
     x0 (R, 3), its half-widths (R, 3) and half-diagonal (R,), the complex element rows (10, R, L) of B's value,
     gradient and Hessian at x0 (f_l, d f_l / d x_i for i = x, y, z and d^2 f_l / d x_i d x_j for the pairs
     HESSIAN_PAIRS: B0, grad B and Hess B of a slot are these rows times its weights), the distance of the box
-    to the array centre (R,), and the element sums of the jets (JETS, R) (unit weights; a slot's sums are at
-    most these times its largest |w_l|)."""
+    to the array centre (R,), and the element sums of the jets and of B's third-order remainder (6, R) (unit
+    weights; a slot's sums are at most these times its largest |w_l|)."""
 
     x0: np.ndarray
     half: np.ndarray
@@ -197,7 +197,8 @@ class BoxRows:
 
 
 HESSIAN_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))   # rows 4..9 of BoxRows.rows
-(_ADM, _V, _D1, _D2, _D3) = range(5)    # BoxRows.sums: sum 1 / max(d_l,B, floor_l), then V_B .. D3_B per unit weight
+# BoxRows.sums per unit weight: sum 1 / max(d_l,B, floor_l), V_B .. D3_B, and the third-order remainder of B (10.2)
+(_ADM, _V, _D1, _D2, _D3, _R3) = range(6)
 
 
 def _times(e: np.ndarray, re: np.ndarray, im: np.ndarray, out: np.ndarray) -> None:
@@ -275,8 +276,15 @@ def _block_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray, rows: np.n
         third = (2.0 / SQRT3) * (inv * inv + 1.0 / d_c_box[:, None] ** 2)                 # >= |delta_l'''|
         d3 = inv * (ke**3 + 3.0 * k2 * eps * mx + kappa * third + 3.0 * ke * ke * inv + 3.0 * kappa * mx * inv
                     + 6.0 * ke * inv * inv + 6.0 * inv**3)
+        # the third-order remainder over the box: |grad delta_l . Delta| <= rho_l (box-aligned, section 10.2)
+        r_ = radius[:, None]
+        rnd = EPS_ROUNDING * model.offset_norm_m / geo.d * half.sum(axis=1)[:, None]
+        rho = np.minimum(eps * r_, sum(np.abs(v[i]) * half[:, i, None] for i in range(3)) + rnd + mx * r_ * r_)
+        kr, km = kappa * rho, kappa * mx * r_ * r_
+        t3 = (inv * (kr**3 + 3.0 * kr * km + kappa * third * r_**3) + 3.0 * inv * inv * (kr * kr + km) * r_
+              + 6.0 * kr * (inv * r_) ** 2 * inv + 6.0 * (inv * r_) ** 3 * inv)
         sums = np.stack([(1.0 / np.maximum(d_box, model.element_floor_m)).sum(axis=1), inv.sum(axis=1),
-                         d1.sum(axis=1), d2.sum(axis=1), d3.sum(axis=1)])                  # (JETS, R)
+                         d1.sum(axis=1), d2.sum(axis=1), d3.sum(axis=1), t3.sum(axis=1) / 6.0])  # (6, R)
     return BoxRows(x0, half, radius, geo, rows, d_c_box, np.where(np.isnan(sums), np.inf, sums))
 
 
@@ -427,7 +435,7 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, centre):
         jb1 = np.where(np.isfinite(jb1), jb1, np.inf)
         # |B(x) - B(x0)| on the box: third-order Taylor with the exact gradient and Hessian at x0
         lin_b = np.einsum("pk,pk->p", grad_abs, half)                                     # max |grad B . Delta|
-        dev_b = lin_b + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + jb3 * r2 * radius / 6.0
+        dev_b = lin_b + 0.5 * np.minimum(hess_b_norm * r2, hess_b_box) + sums[_R3]
         dev_b = np.where(np.isfinite(dev_b), dev_b, np.inf)
         jb0 = np.minimum(sums[_V], b0_abs + dev_b)
     jet_b = Jet(jb0, jb1, jb2)

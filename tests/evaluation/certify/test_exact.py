@@ -12,7 +12,7 @@ import pytest
 
 from irs_lib.core.errors import ConfigError
 from irs_lib.evaluation.certify.boxes import box_nearest_m
-from irs_lib.evaluation.certify.exact import ExactGain, element_geometry, phase_derivative_bounds
+from irs_lib.evaluation.certify.exact import _R3, ExactGain, box_rows, element_geometry, phase_derivative_bounds
 from irs_lib.evaluation.certify.gain_bound import ROUNDING_ALLOWANCE
 from irs_lib.model.gains import channel_gain
 from irs_lib.model.jammer import JammerRegion
@@ -153,6 +153,43 @@ def test_phase_derivative_bounds_hold_on_random_boxes(irs, rng):
                               - (x - model.centre_m) / np.linalg.norm(x - model.centre_m), axis=1)
         _, eps = _phase_bounds(model, x - 1e-6, x + 1e-6)
         assert np.all(eps >= dev0) and np.all(eps <= dev0 * (1.0 + 1e-4) + 1e-9)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("irs", [IRS_G, IRS_M])
+def test_b_second_order_expansion_and_its_remainder(irs, convention, rng):
+    """B's value, gradient and Hessian at a box centre (the box rows times a slot's weights) leave a remainder
+    |B(x) - B0 - grad B . Delta - Delta^T Hess B Delta / 2| within the third-order bound of section 10.2 (the
+    slot's largest |w_l| times the box's element sum) at uniform points and the corners of boxes near single
+    elements, across the base plane and around the region's samples (half-widths 10^-3.5 to 3 m), L = 16 to 100;
+    B(x) from the element geometry at x itself. (Measured: the largest remainder found is 0.14 of the bound.)"""
+    for _ in range(3):
+        lx, lz = rng.integers(4, 11, 2)
+        system = exact_deployment(irs, lx, lz, convention)
+        region = JammerRegion.from_system(system)
+        uav, theta, _, _ = random_design(system, rng, 2)
+        model = ExactGain.from_design(system, uav, theta)
+        for k in range(12):
+            s = int(rng.integers(2))
+            if k % 3 == 0:
+                lo, hi = element_box(system, rng)
+            else:
+                lo, hi = random_box(region, rng, uav[s], cut_at_base=k % 3 == 1)
+            br = box_rows(model, lo[None], hi[None])
+            centre = br.rows[:, 0] @ model.weights[s]
+            hess = np.empty((3, 3), dtype=complex)
+            for v, (i, j) in zip(centre[4:], ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+                hess[i, j] = hess[j, i] = v
+            corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)], dtype=float)
+            x = np.concatenate([rng.uniform(lo, hi, (500, 3)), lo + corners * (hi - lo)])
+            delta = x - br.x0[0]
+            b_x = element_geometry(model, x).e @ model.weights[s]
+            taylor = centre[0] + delta @ centre[1:4] + 0.5 * np.einsum("pi,ij,pj->p", delta, hess, delta)
+            bound = model.weight_max[s] * br.sums[_R3, 0]
+            scale = model.weight_max[s] * br.sums[1, 0]                                    # sum |w_l| / d_l,B
+            if not np.isfinite(bound):
+                continue
+            assert np.all(np.abs(b_x - taylor) <= bound * (1.0 + 1e-9) + 1e-12 * scale)
 
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
