@@ -315,23 +315,33 @@ def phase_derivative_bounds(model: ExactGain, x0: np.ndarray, radius: np.ndarray
     return m, np.where(np.isnan(eps), np.inf, eps)
 
 
-DENSE_FRACTION = 0.2     # the share of a chunk's (box, slot) pairs above which one product over every pair is cheaper
+DENSE_FRACTION = 0.2     # a box with this share of the slots active takes one product over all of them
 
 
 def _centre_sums(model: ExactGain, rows: np.ndarray, slot: np.ndarray, box: np.ndarray, tiled: bool = False):
     """B0, grad B and Hess B at the box centres for the pairs (slot (P,), box (P,), sorted by slot): the rows
-    (10, R, L) of :class:`BoxRows` times the slots' weights, (10, P) complex. One matrix product over every
-    (box, slot) pair when a good share of them is wanted (tiled: the pairs are every (box, slot) in box-major
-    order), else one product per slot over its boxes' rows (gathered)."""
-    n, n_box = model.weights.shape[0], rows.shape[1]
-    if tiled or len(slot) >= DENSE_FRACTION * n_box * n:
-        full = (rows.reshape(-1, rows.shape[2]) @ model.weight_columns).reshape(len(rows), n_box, n)
-        return full.reshape(len(rows), -1) if tiled else full[:, box, slot]
+    (10, R, L) of :class:`BoxRows` times the slots' weights, (10, P) complex. tiled: the pairs are every
+    (box, slot) in box-major order, one matrix product over them all; else the boxes active for at least
+    DENSE_FRACTION of the slots take one product over every slot (the pairs picked from it), the other pairs one
+    product per slot over its boxes' rows (gathered)."""
+    n, n_box, n_el = model.weights.shape[0], rows.shape[1], rows.shape[2]
+    if tiled:
+        return (rows.reshape(-1, n_el) @ model.weight_columns).reshape(len(rows), -1)
     out = np.empty((len(rows), len(slot)), dtype=complex)
-    cut = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1], True])
-    for a, b in zip(cut[:-1], cut[1:]):
-        r = rows[:, box[a:b]] if b - a < n_box or np.any(box[a:b] != np.arange(n_box)) else rows
-        out[:, a:b] = r @ model.weights[slot[a]]
+    dense = np.bincount(box, minlength=n_box) >= DENSE_FRACTION * n
+    picked = dense[box]
+    if np.any(dense):
+        idx = np.flatnonzero(dense)
+        r = rows if len(idx) == n_box else rows[:, idx]
+        full = (r.reshape(-1, n_el) @ model.weight_columns).reshape(len(rows), len(idx), n)
+        where = np.cumsum(dense) - 1
+        out[:, picked] = full[:, where[box[picked]], slot[picked]]
+    rest = np.flatnonzero(~picked)
+    if len(rest):
+        s_rest = slot[rest]
+        cut = np.flatnonzero(np.r_[True, s_rest[1:] != s_rest[:-1], True])
+        for a, b in zip(cut[:-1], cut[1:]):
+            out[:, rest[a:b]] = rows[:, box[rest[a:b]]] @ model.weights[s_rest[a]]
     return out
 
 

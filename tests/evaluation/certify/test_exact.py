@@ -50,19 +50,22 @@ def test_point_gain_matches_the_channel_model(irs, convention, rng):
 
 
 def test_tiled_sums_match_the_gathered_ones(rng):
-    """The static search's matrix-product path gives the same bounds and gradient as the per-pair one."""
+    """The static search's matrix-product path gives the same bounds and gradient as the per-pair one, both where
+    a box holds most slots (one product over every slot) and where it holds one (a product per slot)."""
     system = exact_deployment(IRS_M, 6, 3)
-    uav, theta, _, _ = random_design(system, rng, 5)
+    n = 8
+    uav, theta, _, _ = random_design(system, rng, n)
     model = ExactGain.from_design(system, uav, theta)
     region = JammerRegion.from_system(system)
-    lo = np.repeat(region.sample_volume(7, rng), 5, axis=0) - 0.05
+    lo = np.repeat(region.sample_volume(7, rng), n, axis=0) - 0.05
     hi = lo + 0.1
-    slot = np.tile(np.arange(5), 7)
-    a = model.box_bounds(slot, lo, hi)
+    slot = np.tile(np.arange(n), 7)
     b = model.box_bounds(slot, lo, hi, slots_tiled=True)
-    for name in ("ub", "ub_envelope", "ub_taylor", "g_centre", "hess_g"):
-        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, err_msg=name)
-    np.testing.assert_allclose(b.grad_g, a.grad_g, rtol=1e-10, atol=1e-12 * np.abs(a.grad_g).max())
+    for pairs in (np.arange(7 * n), np.r_[np.arange(3 * n), 3 * n + 7 * np.arange(4) % n + n * np.arange(4)]):
+        a = model.box_bounds(slot[pairs], lo[pairs], hi[pairs])
+        for name in ("ub", "ub_envelope", "ub_taylor", "g_centre", "hess_g"):
+            np.testing.assert_allclose(getattr(b, name)[pairs], getattr(a, name), rtol=1e-12, err_msg=name)
+        np.testing.assert_allclose(b.grad_g[pairs], a.grad_g, rtol=1e-10, atol=1e-12 * np.abs(a.grad_g).max())
 
 
 def _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng):
