@@ -274,15 +274,16 @@ def _block_rows(model: ExactGain, lo_m: np.ndarray, hi_m: np.ndarray, rows: np.n
         d1 = inv * (ke + inv)
         d2 = inv * (ke * ke + kappa * mx + 2.0 * ke * inv + 2.0 * inv * inv)
         third = (2.0 / SQRT3) * (inv * inv + 1.0 / d_c_box[:, None] ** 2)                 # >= |delta_l'''|
-        d3 = inv * (ke**3 + 3.0 * k2 * eps * mx + kappa * third + 3.0 * ke * ke * inv + 3.0 * kappa * mx * inv
-                    + 6.0 * ke * inv * inv + 6.0 * inv**3)
+        d3 = inv * (ke * ke * ke + 3.0 * k2 * eps * mx + kappa * third + 3.0 * ke * ke * inv + 3.0 * kappa * mx * inv
+                    + 6.0 * ke * inv * inv + 6.0 * inv * inv * inv)                        # (x * x * x: no pow)
         # the third-order remainder over the box: |grad delta_l . Delta| <= rho_l (box-aligned, section 10.2)
         r_ = radius[:, None]
         rnd = EPS_ROUNDING * model.offset_norm_m / geo.d * half.sum(axis=1)[:, None]
         rho = np.minimum(eps * r_, sum(np.abs(v[i]) * half[:, i, None] for i in range(3)) + rnd + mx * r_ * r_)
         kr, km = kappa * rho, kappa * mx * r_ * r_
-        t3 = (inv * (kr**3 + 3.0 * kr * km + kappa * third * r_**3) + 3.0 * inv * inv * (kr * kr + km) * r_
-              + 6.0 * kr * (inv * r_) ** 2 * inv + 6.0 * (inv * r_) ** 3 * inv)
+        ir = inv * r_
+        t3 = (inv * (kr * kr * kr + 3.0 * kr * km + kappa * third * r_**3) + 3.0 * inv * ir * (kr * kr + km)
+              + 6.0 * kr * ir * ir * inv + 6.0 * ir * ir * ir * inv)
         sums = np.stack([(1.0 / np.maximum(d_box, model.element_floor_m)).sum(axis=1), inv.sum(axis=1),
                          d1.sum(axis=1), d2.sum(axis=1), d3.sum(axis=1), t3.sum(axis=1) / 6.0])  # (6, R)
     return BoxRows(x0, half, radius, geo, rows, d_c_box, np.where(np.isnan(sums), np.inf, sums))
