@@ -451,7 +451,7 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, centre):
         jb0 = np.minimum(sums[_V], b0_abs + dev_b)
     jet_b = Jet(jb0, jb1, jb2)
 
-    # envelope bound over the admissible points: |B| <= F, Re(E B) <= |B0| cos(range) + dev_b (section 10.4)
+    # envelope bound over the admissible points: |B| <= F, Re(E B) <= |B0| cos(range) + dev_b (section 10.3)
     f_max = np.minimum(sums[_ADM], b0_abs + dev_b)
     grad_s = u_mu + sigma * u_c
     lin = np.einsum("pk,pk->p", np.abs(grad_s), half)
@@ -469,7 +469,7 @@ def _slice_bounds(model: ExactGain, br: BoxRows, slot, box, lo_m, hi_m, centre):
     ub_env = a_max * a_max + f_max * f_max + 2.0 * a_ext * cross
     scale = (a_max + f_max) ** 2
 
-    # exact gradient at x0 of g = |a + E B|^2 (section 10.5)
+    # exact gradient at x0 of g = |a + E B|^2 (section 10.4)
     e0 = np.exp(1j * kappa * path)
     h0 = a0 + e0 * b0
     grad_h = grad_a + e0[:, None] * (1j * kappa * b0[:, None] * grad_s + grad_b)

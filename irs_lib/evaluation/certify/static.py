@@ -108,14 +108,14 @@ class SlotStages:
         """Lower bounds on the average rate over the boxes (B,); a box whose first-stage bound reaches settle_at
         keeps it (it is settled), the others get the full bound (and offer their admissible points)."""
         n, b = self.problem.n_slots, len(lo_m)
-        first, box_rows = self._pairs(0, lo_m, hi_m)
+        first, shared = self._pairs(0, lo_m, hi_m)
         m = len(self.first)
         ub = np.minimum(first.ub, np.tile(self.cap[self.first], b))
         part = (self.rates[0].rate(np.tile(np.arange(m), b), ub).reshape(b, m).sum(axis=1) + self.floor_rest) / n
         todo = np.flatnonzero(part < settle_at)
         if len(todo) == 0:
             return part
-        rest, _ = self._pairs(1, lo_m[todo], hi_m[todo], None if box_rows is None else box_rows.take(todo))
+        rest, _ = self._pairs(1, lo_m[todo], hi_m[todo], None if shared is None else shared.take(todo))
         rows = (todo[:, None] * m + np.arange(m)[None]).ravel()
         picked = BoxBounds(*(getattr(first, f.name)[rows] for f in fields(BoxBounds)))
         full = merge_slots(picked, rest, self.first, self.rest)
