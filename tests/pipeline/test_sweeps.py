@@ -151,13 +151,13 @@ def test_bad_sweeps_are_rejected(override, word):
         load_params(PARAMS / "fig3.yaml", [override])
 
 
-def _tiny(tmp_path, pm_values):
+def _tiny(tmp_path, pm_values, radius_m: float = 20.0):
     yaml_text = (PARAMS / "fig2.yaml").read_text().replace("extends: paper.yaml", f"extends: {PARAMS / 'smoke.yaml'}")
     yaml_text += f"  jammer_power_dbm: {pm_values}\n"
     f = tmp_path / "tiny.yaml"
     f.write_text(yaml_text.replace("schemes: [proposed@irs_g, proposed@irs_m, no_irs]",
                                    "schemes: [proposed@irs_g, no_irs]")
-                 .replace("jammer_radius_m: [0.0, 20.0]", "jammer_radius_m: [20.0]"))
+                 .replace("jammer_radius_m: [0.0, 20.0]", f"jammer_radius_m: [{radius_m}]"))
     return load_params(f, ["design.max_ao_iterations=2"])
 
 
@@ -351,7 +351,7 @@ def test_an_exact_sweep_starts_from_its_far_field_sweeps_designs_to_the_same_byt
     that sweep's point instead of designing it again: every result file is byte-identical to the exact sweep run
     alone, and timing.json names where the design came from. A twin with other parameters (another assumption
     text is not one) or a damaged file is not used."""
-    far = _tiny(tmp_path, "[30.0]")
+    far = _tiny(tmp_path, "[30.0]", radius_m=0.0)      # D_m = 0: a twin is one at any radius, and one position is quick
     d = far.model_dump(mode="json")
     d["scenario"]["channel_model"], d["design"]["warm_start"], d["name"] = "exact", "far_field", "exact_tiny"
     d["assumptions"]["scenario.channel_model"] = "another text: changes no number"
@@ -360,9 +360,9 @@ def test_an_exact_sweep_starts_from_its_far_field_sweeps_designs_to_the_same_byt
     run_sweep(far, tmp_path / "res" / "far", workers=1, rrd=False, progress=False)
     beside = run_sweep(exact, tmp_path / "res" / "exact", workers=1, rrd=False, progress=False)
     assert [r["status"] for r in beside.rows] == ["ok", "ok"] and beside.rows == alone.rows
-    irs = "proposed-irs_g_D20_pm30_L2x2"
+    irs = "proposed-irs_g_D0_pm30_L2x2"
     for name in ("solution.npz", "config.json", "history.csv", "metrics.json"):
-        for pid in (irs, "no_irs_D20_pm30_L0"):
+        for pid in (irs, "no_irs_D0_pm30_L0"):
             assert (tmp_path / "res" / "exact" / pid / name).read_bytes() == \
                 (tmp_path / "alone" / "exact" / pid / name).read_bytes(), (pid, name)
     timing = json.loads((tmp_path / "res" / "exact" / irs / "timing.json").read_text())
@@ -374,5 +374,5 @@ def test_an_exact_sweep_starts_from_its_far_field_sweeps_designs_to_the_same_byt
     assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, "another lock") is None
     (tmp_path / "res" / "far" / irs / "history.csv").write_text("damaged\n")
     assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, env) is None
-    no_irs = next(p for p in sweep_points(exact) if p.point_id == "no_irs_D20_pm30_L0")
+    no_irs = next(p for p in sweep_points(exact) if p.point_id == "no_irs_D0_pm30_L0")
     assert sweeps.far_field_twin(tmp_path / "res" / "exact", no_irs, fp, env) is None     # no warm start
