@@ -86,6 +86,25 @@ def _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng):
 
 
 @pytest.mark.slow
+def _random_boxes(irs, convention, rng, n_systems: int, n_boxes: int, n_slots: int):
+    """(system, region, uav, theta, model, slot, lo, hi) over n_systems random arrays of L = 16 to 100 elements with
+    random designs of n_slots slots, n_boxes boxes each: in turn around a single element, a random box cut at the
+    hemisphere's base plane, and one across it."""
+    for _ in range(n_systems):
+        lx, lz = rng.integers(4, 11, 2)
+        system = exact_deployment(irs, lx, lz, convention)
+        region = JammerRegion.from_system(system)
+        uav, theta, _, _ = random_design(system, rng, n_slots)
+        model = ExactGain.from_design(system, uav, theta)
+        for k in range(n_boxes):
+            s = int(rng.integers(n_slots))
+            if k % 3 == 0:
+                lo, hi = element_box(system, rng)
+            else:
+                lo, hi = random_box(region, rng, uav[s], cut_at_base=k % 3 == 1)
+            yield system, region, uav, theta, model, s, lo, hi
+
+
 @pytest.mark.parametrize("convention", CONVENTIONS)
 @pytest.mark.parametrize("irs", [IRS_G, IRS_M])
 def test_box_bounds_hold_on_random_boxes(irs, convention):
@@ -94,21 +113,8 @@ def test_box_bounds_hold_on_random_boxes(irs, convention):
     boxes across the hemisphere's base plane."""
     rng = np.random.default_rng([17, int(irs == IRS_M), CONVENTIONS.index(convention)])
     checked = 0
-    for _ in range(4):
-        lx, lz = rng.integers(4, 11, 2)
-        system = exact_deployment(irs, lx, lz, convention)
-        region = JammerRegion.from_system(system)
-        uav, theta, _, _ = random_design(system, rng, 3)
-        model = ExactGain.from_design(system, uav, theta)
-        for k in range(15):
-            s = int(rng.integers(3))
-            if k % 3 == 0:
-                lo, hi = element_box(system, rng)
-            elif k % 3 == 1:
-                lo, hi = random_box(region, rng, uav[s])
-            else:
-                lo, hi = random_box(region, rng, uav[s], cut_at_base=False)
-            checked += _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng)
+    for system, region, uav, theta, model, s, lo, hi in _random_boxes(irs, convention, rng, 4, 15, 3):
+        checked += _assert_bound_holds(system, model, uav, theta, region, s, lo, hi, rng)
     assert checked >= 35          # IRS-G lies outside the hemisphere: its element boxes hold no admissible point
 
 
@@ -166,33 +172,22 @@ def test_b_second_order_expansion_and_its_remainder(irs, convention, rng):
     slot's largest |w_l| times the box's element sum) at uniform points and the corners of boxes near single
     elements, across the base plane and around the region's samples (half-widths 10^-3.5 to 3 m), L = 16 to 100;
     B(x) from the element geometry at x itself. (Measured: the largest remainder found is 0.14 of the bound.)"""
-    for _ in range(3):
-        lx, lz = rng.integers(4, 11, 2)
-        system = exact_deployment(irs, lx, lz, convention)
-        region = JammerRegion.from_system(system)
-        uav, theta, _, _ = random_design(system, rng, 2)
-        model = ExactGain.from_design(system, uav, theta)
-        for k in range(12):
-            s = int(rng.integers(2))
-            if k % 3 == 0:
-                lo, hi = element_box(system, rng)
-            else:
-                lo, hi = random_box(region, rng, uav[s], cut_at_base=k % 3 == 1)
-            br = box_rows(model, lo[None], hi[None])
-            centre = br.rows[:, 0] @ model.weights[s]
-            hess = np.empty((3, 3), dtype=complex)
-            for v, (i, j) in zip(centre[4:], ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
-                hess[i, j] = hess[j, i] = v
-            corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)], dtype=float)
-            x = np.concatenate([rng.uniform(lo, hi, (500, 3)), lo + corners * (hi - lo)])
-            delta = x - br.x0[0]
-            b_x = element_geometry(model, x).e @ model.weights[s]
-            taylor = centre[0] + delta @ centre[1:4] + 0.5 * np.einsum("pi,ij,pj->p", delta, hess, delta)
-            bound = model.weight_max[s] * br.sums[_R3, 0]
-            scale = model.weight_max[s] * br.sums[1, 0]                                    # sum |w_l| / d_l,B
-            if not np.isfinite(bound):
-                continue
-            assert np.all(np.abs(b_x - taylor) <= bound * (1.0 + 1e-9) + 1e-12 * scale)
+    for _, _, _, _, model, s, lo, hi in _random_boxes(irs, convention, rng, 3, 12, 2):
+        br = box_rows(model, lo[None], hi[None])
+        centre = br.rows[:, 0] @ model.weights[s]
+        hess = np.empty((3, 3), dtype=complex)
+        for v, (i, j) in zip(centre[4:], ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+            hess[i, j] = hess[j, i] = v
+        corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)], dtype=float)
+        x = np.concatenate([rng.uniform(lo, hi, (500, 3)), lo + corners * (hi - lo)])
+        delta = x - br.x0[0]
+        b_x = element_geometry(model, x).e @ model.weights[s]
+        taylor = centre[0] + delta @ centre[1:4] + 0.5 * np.einsum("pi,ij,pj->p", delta, hess, delta)
+        bound = model.weight_max[s] * br.sums[_R3, 0]
+        scale = model.weight_max[s] * br.sums[1, 0]                                    # sum |w_l| / d_l,B
+        if not np.isfinite(bound):
+            continue
+        assert np.all(np.abs(b_x - taylor) <= bound * (1.0 + 1e-9) + 1e-12 * scale)
 
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
