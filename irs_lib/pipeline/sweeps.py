@@ -231,12 +231,15 @@ def design_key(point_params: dict, fingerprint: str, environment: str) -> str:
 
 def far_field_params(point_params: dict) -> dict | None:
     """The parameters of the far-field design that a ``design.warm_start: far_field`` point starts from: its own
-    with ``scenario.channel_model: far_field`` and no warm start (what :func:`irs_lib.design.schemes.run_scheme`
-    designs first); None for a point without a warm start."""
+    with ``scenario.channel_model: far_field``, the far-field model's own admissible region
+    (``evaluation.jammer_exclusion: null``, whatever the point's: the warm start designs on
+    ``with_channel_model(system, "far_field")``) and no warm start, what :func:`irs_lib.design.schemes.run_scheme`
+    designs first; None for a point without a warm start."""
     if point_params["design"].get("warm_start") != "far_field":
         return None
     d = json.loads(json.dumps(point_params))
     d["scenario"]["channel_model"] = "far_field"
+    d["evaluation"]["jammer_exclusion"] = None
     d["design"]["warm_start"] = "none"
     return d
 

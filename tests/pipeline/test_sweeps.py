@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from irs_lib.config.loading import load_params, params_from_dict
+from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError, SweepLockedError
+from irs_lib.model.channel_model import with_channel_model
 from irs_lib.pipeline import sweeps
 from irs_lib.pipeline.locks import SWEEP_LOCK_FILE, sweep_lock
 from irs_lib.pipeline.resources import PeakMemory
@@ -376,3 +378,18 @@ def test_an_exact_sweep_starts_from_its_far_field_sweeps_designs_to_the_same_byt
     assert sweeps.far_field_twin(tmp_path / "res" / "exact", point, fp, env) is None
     no_irs = next(p for p in sweep_points(exact) if p.point_id == "no_irs_D0_pm30_L0")
     assert sweeps.far_field_twin(tmp_path / "res" / "exact", no_irs, fp, env) is None     # no warm start
+
+
+@pytest.mark.parametrize("exclusion", [None, "every_element"])
+def test_the_far_field_twins_parameters_resolve_to_the_warm_starts_own_system(exclusion):
+    """The far-field design a warm-started point starts from is designed on with_channel_model(system,
+    "far_field") (run_scheme): the twin's parameters resolve to exactly that system, also where the point names
+    its own admissible region (the warm start then still uses the far-field model's)."""
+    overrides = [] if exclusion is None else [f"evaluation.jammer_exclusion={exclusion}"]
+    for p in sweep_points(load_params(PARAMS / "exact_fig3.yaml", overrides, base=PARAMS / "smoke.yaml")):
+        twin = sweeps.far_field_params(p.params)
+        if p.scheme == "no_irs":
+            assert twin is None
+            continue
+        warm_start_system = with_channel_model(resolve(params_from_dict(p.params)), "far_field")
+        assert resolve(params_from_dict(twin)).resolved_dict() == warm_start_system.resolved_dict(), p.point_id
