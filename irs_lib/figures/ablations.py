@@ -43,7 +43,7 @@ def plot_ablations(results_dir: str | Path, ab: AblationResults | None = None):
     minus robust along p_m, each with the interval the true difference lies in and filled marks where
     the comparison is certified; (d, e) the Fig. 2 trajectories under both cascade
     conventions at D_m = 0 and 20; (f) each final design's per-slot worst rate under the far-field
-    against the spherical-wave channel (same sampled search), with the +-5 % band."""
+    against the spherical-wave channel (both certified, on one region), with the +-5 % band."""
     r = Path(results_dir)
     ab = ablations_from_results(r) if ab is None else ab
     fig, axes = plt.subplots(2, 3, figsize=(17.0, 10.0))
@@ -94,7 +94,7 @@ def plot_ablations(results_dir: str | Path, ab: AblationResults | None = None):
         ax.plot(xs, xs, color="black", linewidth=0.8)
         ax.fill_between(xs, xs * (1 - DIFFERENCE_THRESHOLD), xs * (1 + DIFFERENCE_THRESHOLD), color="gray", alpha=0.2,
                         label="+-5 %")
-        label_axis(ax, "far-field channel, sampled search (bit/s/Hz)", "spherical-wave channel, same search (bit/s/Hz)",
+        label_axis(ax, "far-field channel, certified (bit/s/Hz)", "exact spherical-wave channel, certified (bit/s/Hz)",
                    "(f) every final design (Figs. 2-4): per-slot worst rate", legend_size=6)
     else:
         ax.text(0.5, 0.5, f"no {CHANNEL_MODEL_CSV}", ha="center", transform=ax.transAxes)
