@@ -30,8 +30,9 @@ def _draw_trajectories(ax, rows: pd.DataFrame, results_dir: Path, deployments: d
             centre = hover.mean(axis=0)
             ax.plot(centre[0], centre[1], marker="o", markersize=11, markerfacecolor="none", markeredgewidth=2,
                     color=st["color"], linestyle="none")
-            ax.annotate(f"{st['name']} hovers {len(hover)} slots", centre[:2], textcoords="offset points",
-                        xytext=(25, -20 - 11 * k), color=st["color"], fontsize=7,
+            # the labels in one column of the panel (offsets from the hover points overlapped where they lie close)
+            ax.annotate(f"{st['name']} hovers {len(hover)} slots", centre[:2], textcoords="axes fraction",
+                        xytext=(0.56, 0.58 - 0.05 * k), color=st["color"], fontsize=7,
                         arrowprops={"arrowstyle": "-", "color": st["color"], "lw": 0.5})
     if system is not None:
         draw_scene(ax, system, deployments)
