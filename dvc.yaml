@@ -68,7 +68,7 @@ stages:
       deps:                     # the code `python -m irs_lib` imports (tests/pipeline/test_stage_deps.py)
         - irs_lib/__init__.py
         - irs_lib/__main__.py
-        - irs_lib/cli.py
+        - irs_lib/cli
         - irs_lib/core
         - irs_lib/model
         - irs_lib/solvers
@@ -195,15 +195,13 @@ stages:
     deps:
       - irs_lib/__init__.py
       - irs_lib/__main__.py
-      - irs_lib/cli.py
+      - irs_lib/cli
       - irs_lib/core
       - irs_lib/model
       - irs_lib/solvers
       - irs_lib/config
       - irs_lib/evaluation
-      - irs_lib/design
       - irs_lib/io
-      - irs_lib/analysis
       - irs_lib/pipeline
       - results/fig2
       - results/fig2.csv
@@ -253,13 +251,12 @@ stages:
     deps:
       - irs_lib/__init__.py
       - irs_lib/__main__.py
-      - irs_lib/cli.py
+      - irs_lib/cli
       - irs_lib/core
       - irs_lib/model
       - irs_lib/solvers
       - irs_lib/config
       - irs_lib/evaluation
-      - irs_lib/design
       - irs_lib/io
       - irs_lib/analysis
       - irs_lib/pipeline

@@ -1,3 +1,4 @@
+import importlib
 import ipaddress
 import json
 import os
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 import irs_lib.cli as cli
+from irs_lib.cli import view
 from irs_lib.io.atomic import write_npz
 from tests.conftest import PARAMS
 
@@ -83,24 +85,24 @@ def test_view_command_lines(tmp_path, monkeypatch, capsys):
     --web serves it (flags the installed rerun has) and prints the URL."""
     (tmp_path / "run.rrd").write_bytes(b"")
     rerun = str(Path(sys.executable).parent / "rerun")
-    assert cli.viewer_argv(tmp_path) == [rerun, str(tmp_path / "run.rrd"), "--bind", "127.0.0.1"]
-    web = cli.viewer_argv(tmp_path, web=True, web_port=9100, grpc_port=9200)
+    assert view.viewer_argv(tmp_path) == [rerun, str(tmp_path / "run.rrd"), "--bind", "127.0.0.1"]
+    web = view.viewer_argv(tmp_path, web=True, web_port=9100, grpc_port=9200)
     assert web == [rerun, str(tmp_path / "run.rrd"), "--bind", "127.0.0.1", "--serve-web", "--web-viewer-port", "9100",
                    "--port", "9200"]
-    assert cli.viewer_argv(tmp_path, bind="0.0.0.0")[2:4] == ["--bind", "0.0.0.0"]
+    assert view.viewer_argv(tmp_path, bind="0.0.0.0")[2:4] == ["--bind", "0.0.0.0"]
     help_text = subprocess.run([rerun, "--help"], capture_output=True, text=True).stdout
     assert all(flag in help_text for flag in ("--serve-web", "--web-viewer-port", "--port", "--bind"))
-    assert cli.web_viewer_url(9100, 9200) == "http://localhost:9100/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9200%2Fproxy"
+    assert view.web_viewer_url(9100, 9200) == "http://localhost:9100/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9200%2Fproxy"
     # the command runs exactly that command line (here recorded instead of launched)
     launched = []
-    monkeypatch.setattr(cli.subprocess, "run",
+    monkeypatch.setattr(view.subprocess, "run",
                         lambda argv: launched.append(argv) or subprocess.CompletedProcess(argv, 0))
     assert cli.main(["view", str(tmp_path), "--web", "--web-port", "9100", "--grpc-port", "9200"]) == 0
     assert launched == [web]
-    assert cli.web_viewer_url(9100, 9200, "127.0.0.1") in capsys.readouterr().out
-    assert cli.main(["view", str(tmp_path)]) == 0 and launched[-1] == cli.viewer_argv(tmp_path)
+    assert view.web_viewer_url(9100, 9200, "127.0.0.1") in capsys.readouterr().out
+    assert cli.main(["view", str(tmp_path)]) == 0 and launched[-1] == view.viewer_argv(tmp_path)
     assert cli.main(["view", str(tmp_path), "--bind", "0.0.0.0"]) == 0
-    assert launched[-1] == cli.viewer_argv(tmp_path, bind="0.0.0.0")
+    assert launched[-1] == view.viewer_argv(tmp_path, bind="0.0.0.0")
 
 
 def test_channel_models_without_results_exits_2_naming_the_file(tmp_path):
@@ -164,3 +166,20 @@ def test_solve_past_its_memory_limit_exits_2_naming_the_run_and_writes_nothing(t
              "--connect", "rerun+http://127.0.0.1:9/proxy")
     assert r.returncode == 2 and "--max-memory-gb" in r.stderr and "streaming" not in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_every_command_has_its_module_and_the_light_ones_load_no_solver_or_viewer():
+    """The parser's commands are the table's, each module runs one; evaluate, worst, check and report load
+    neither cvxpy nor rerun (read from the import graph: the closure of each command's module)."""
+    from tests.helpers.imports import all_imports, closure, import_graph
+
+    assert set(cli.build_parser()._subparsers._group_actions[0].choices) == set(cli.COMMANDS)
+    assert all(callable(importlib.import_module(m).run) for m in cli.COMMANDS.values())
+    graph, _ = import_graph(commands=False)
+    names = all_imports()
+    for command in ("evaluate", "worst", "check", "report", "channel-models"):
+        loaded = {n.split(".")[0] for m in closure(graph, ["irs_lib.__main__", cli.COMMANDS[command]])
+                  for n in names.get(m, ())}
+        assert not loaded & {"cvxpy", "rerun"}, (command, loaded & {"cvxpy", "rerun"})
+    sweep = {n.split(".")[0] for m in closure(graph, ["irs_lib.__main__", cli.COMMANDS["sweep"]]) for n in names[m]}
+    assert "cvxpy" in sweep        # the check sees a heavy import where there is one

@@ -48,13 +48,11 @@ same run (in another order: ``rerun rrd compare --unordered`` finds them equal).
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-from urllib.parse import urlsplit
 
 import numpy as np
 import rerun as rr
@@ -63,6 +61,7 @@ import rerun.blueprint as rrb
 from irs_lib.config.schema import Params
 from irs_lib.core.errors import IrsLibError
 from irs_lib.core.units import linear_to_db
+from irs_lib.io.viewer_address import DEFAULT_VIEWER_URL, VIEWER_BIND, viewer_address, viewer_listening
 from irs_lib.model.rate import sinr_from_rate
 from irs_lib.model.system import System
 
@@ -70,8 +69,6 @@ APP_ID = "irs_uav_jamming"
 AO_TIMELINE = "ao_iteration"
 FLIGHT_TIMELINE = "flight_time"
 GRID_STEP_M = 50.0
-DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"      # rerun's default (rr.connect_grpc, rerun --connect)
-VIEWER_BIND = "127.0.0.1"   # rerun's own default is 0.0.0.0, every interface: here loopback unless asked
 SPAWN_WAIT_S = 10.0         # how long --spawn waits for the viewer it started to listen
 FLUSH_TIMEOUT_S = 5.0
 """How long a live stream waits for the viewer to take one iteration's data before it goes on without it."""
@@ -424,32 +421,6 @@ def _log_flight(rec, system, sol, ev) -> None:
         for path, v in values.items():
             rec.log(path, rr.Scalars([v[n]]))
     rec.reset_time()
-
-
-def viewer_address(url: str) -> tuple[str, int]:
-    """(host, port) of a viewer's gRPC address ``rerun+http://HOST:PORT/proxy`` (also ``rerun://``,
-    ``rerun+https://``; the port defaults to rerun's 9876). Raises IrsLibError naming the address when it
-    is not one."""
-    parts = urlsplit(url)
-    try:
-        port = parts.port or 9876
-    except ValueError:
-        port = None
-    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or parts.path != "/proxy" or not parts.hostname \
-            or port is None:
-        raise IrsLibError(f"viewer address {url!r}: expected rerun+http://HOST:PORT/proxy "
-                          f"(rerun's default is {DEFAULT_VIEWER_URL})")
-    return parts.hostname, port
-
-
-def viewer_listening(url: str, timeout_s: float = 2.0) -> bool:
-    """Whether something accepts connections at the viewer address ``url`` (a TCP connect, nothing sent)."""
-    host, port = viewer_address(url)
-    try:
-        with socket.create_connection((host, port), timeout=timeout_s):
-            return True
-    except OSError:
-        return False
 
 
 def spawn_argv(port: int, bind: str = VIEWER_BIND) -> list[str]:

@@ -26,23 +26,18 @@ import ctypes
 import ctypes.util
 import errno
 import gc
-import multiprocessing as mp
 import re
 import resource
 import threading
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg.blas
-from threadpoolctl import threadpool_limits
 
-from irs_lib.config.schema import Params
-from irs_lib.core.errors import ConfigError, MemoryLimitError
-from irs_lib.design.schemes import SchemeRun, run_scheme
+from irs_lib.core.errors import ConfigError
+from irs_lib.pipeline.limits import check_memory_limit
 
 GIB = 2**30
 _STATUS = Path("/proc/self/status")
@@ -109,15 +104,6 @@ class PeakMemory:
         return {"peak_rss_gb": self.gb(), "peak_rss_scope": self.scope}
 
 
-def check_memory_limit(gb: float | None, field: str = "--max-memory-gb") -> float | None:
-    """A memory limit as given (GiB, > 0) or None; anything else is a ConfigError naming the field."""
-    if gb is None:
-        return None
-    if not (isinstance(gb, (int, float)) and np.isfinite(gb) and gb > 0):
-        raise ConfigError(f"{field}: {gb!r} is not a positive number of GB")
-    return float(gb)
-
-
 def _warm_blas() -> None:
     """Allocate numpy's and scipy's OpenBLAS work buffers now, before a cap (they are kept for reuse)."""
     a = np.ones((256, 256))
@@ -177,36 +163,3 @@ def memory_event(events: list[str]) -> str | None:
     """The first event of Algorithm 2 that is a refused allocation: a failed sub-problem keeps the previous
     iterate (docs/algorithm2.md), so under a cap such a design would depend on the cap; None if none."""
     return next((e for e in events if _refused(e)), None)
-
-
-def _capped_child(params: Params, gb: float) -> tuple[SchemeRun, dict]:
-    threadpool_limits(1)
-    peak = PeakMemory().start()
-    with memory_limit(gb):
-        run = run_scheme(params, progress=False)
-    return run, peak.record()
-
-
-def run_scheme_capped(params: Params, gb: float) -> tuple[SchemeRun, dict]:
-    """``run_scheme(params)`` in a fresh spawned process capped at ``gb`` GiB (:func:`memory_limit`), and its
-    peak memory (:meth:`PeakMemory.record`); the caller's process is never capped.
-
-    Raises MemoryLimitError naming the run when it needs more: a MemoryError, a refused allocation
-    Algorithm 2 absorbed (:func:`memory_event`) or the process ended by a library that could not allocate
-    (measured at a 0.01 GB cap on the smoke profile: a segmentation fault)."""
-    def too_small(detail: str) -> MemoryLimitError:
-        return MemoryLimitError(f"{params.name}: needs more memory than --max-memory-gb {gb:g} allows ({detail})")
-
-    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
-        try:
-            run, peak = pool.submit(_capped_child, params, gb).result()
-        except BrokenProcessPool:
-            raise too_small("its process was ended by a library that could not allocate") from None
-        except Exception as exc:
-            if hit_memory_limit(exc):
-                raise too_small(f"{type(exc).__name__}: {exc}") from None
-            raise
-    event = memory_event(run.result.events)
-    if event:
-        raise too_small(event)
-    return run, peak

@@ -26,8 +26,8 @@ LOCK_FILE = "environment.lock"
 # the command line), named by path relative to the package: a folder excludes everything under it.
 # Every other module of the package, in any subpackage, is in the fingerprint, so a moved or new file
 # can never be left out.
-FINGERPRINT_EXCLUDED = ("pipeline/", "analysis/", "figures/", "io/recording.py", "io/results.py", "cli.py",
-                        "__main__.py")
+FINGERPRINT_EXCLUDED = ("pipeline/", "analysis/", "figures/", "io/recording.py", "io/results.py",
+                        "io/viewer_address.py", "cli/", "__main__.py")
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 

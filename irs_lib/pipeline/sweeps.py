@@ -40,8 +40,9 @@ from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
 from irs_lib.io.run import HISTORY_FILE, write_run
 from irs_lib.io.solution import METRICS_FILE, load_solution
 from irs_lib.model.jammer import same_admissible_region
+from irs_lib.pipeline.limits import check_memory_limit
 from irs_lib.pipeline.locks import sweep_lock
-from irs_lib.pipeline.resources import PeakMemory, check_memory_limit, hit_memory_limit, memory_event, memory_limit
+from irs_lib.pipeline.resources import PeakMemory, hit_memory_limit, memory_event, memory_limit
 from irs_lib.pipeline.reuse import (
     KEY_FILE,
     SCHEDULER_ENV,

@@ -1,7 +1,11 @@
 """The package's import graph, read from the source with ast (nothing is imported): which irs_lib
 modules each module imports, which imports sit inside functions, and the transitive closure of a
 set of modules. Used by the layer tests and by the check that every DVC stage depends on exactly
-the code it imports."""
+the code it imports.
+
+The command line imports each command's module when that command runs, by name from its table
+``irs_lib.cli.COMMANDS`` (:func:`command_modules`, read from the source too): the graph has an edge from
+``irs_lib.cli`` to every command module (``commands=False`` leaves them out, for the code of one command)."""
 
 from __future__ import annotations
 
@@ -12,6 +16,18 @@ import irs_lib
 
 PACKAGE = Path(irs_lib.__file__).resolve().parent
 OPTIONAL_IMPORTS = {"distributed"}        # Dask, only with a scheduler address
+CLI = "irs_lib.cli"
+COMMAND_TABLE = "COMMANDS"                 # irs_lib.cli's command -> module table
+
+
+def command_modules(package: Path = PACKAGE) -> dict[str, str]:
+    """``irs_lib.cli.COMMANDS`` (command name -> the module that runs it), read from the source; {} without one."""
+    tree = ast.parse((package / "cli" / "__init__.py").read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == COMMAND_TABLE
+                                                for t in node.targets):
+            return dict(ast.literal_eval(node.value))
+    return {}
 
 
 def module_name(path: Path, package: Path = PACKAGE) -> str:
@@ -39,8 +55,9 @@ def imported_names(tree: ast.AST) -> list[tuple[ast.stmt, list[str]]]:
     return out
 
 
-def import_graph(package: Path = PACKAGE) -> tuple[dict[str, set[str]], list[str]]:
-    """(module -> irs_lib modules it imports, list of deferred non-optional imports 'module: name')."""
+def import_graph(package: Path = PACKAGE, commands: bool = True) -> tuple[dict[str, set[str]], list[str]]:
+    """(module -> irs_lib modules it imports, list of deferred non-optional imports 'module: name');
+    ``commands``: with the edges from irs_lib.cli to the command modules of its table."""
     graph, deferred = {}, []
     for path in sorted(package.rglob("*.py")):
         mod = module_name(path, package)
@@ -53,6 +70,8 @@ def import_graph(package: Path = PACKAGE) -> tuple[dict[str, set[str]], list[str
                 deferred.append(f"{mod}: {names[0]}")
             edges |= {n for n in names if n.startswith("irs_lib") and n != mod}
         graph[mod] = edges
+    if commands and CLI in graph:
+        graph[CLI] |= set(command_modules(package).values())
     known = set(graph)
     return {m: {e for e in edges if e in known} for m, edges in graph.items()}, deferred
 

@@ -26,8 +26,9 @@ from rerun.experimental import ViewerClient
 
 from irs_lib.core.errors import IrsLibError
 from irs_lib.design.schemes import run_scheme
-from irs_lib.io.recording import spawn_viewer, viewer_listening
+from irs_lib.io.recording import spawn_viewer
 from irs_lib.io.run import RECORDING_FILE
+from irs_lib.io.viewer_address import viewer_listening
 from tests.conftest import PARAMS, ROOT, system_for
 
 RERUN_BINARY = Path(rerun_cli.__file__).parent / "rerun"     # the executable itself (.venv/bin/rerun wraps it)
@@ -308,7 +309,8 @@ def test_a_viewer_that_cannot_start_is_named(monkeypatch):
 
 def test_the_spawned_viewer_listens_on_loopback_unless_asked():
     """--spawn starts rerun with --bind: 127.0.0.1 by default (rerun's and rr.spawn's own default is 0.0.0.0)."""
-    from irs_lib.io.recording import VIEWER_BIND, spawn_argv
+    from irs_lib.io.recording import spawn_argv
+    from irs_lib.io.viewer_address import VIEWER_BIND
     argv = spawn_argv(9877)
     assert VIEWER_BIND == "127.0.0.1" and argv[argv.index("--bind") + 1] == "127.0.0.1"
     assert argv[argv.index("--port") + 1] == "9877" and Path(argv[0]) == Path(sys.executable).parent / "rerun"

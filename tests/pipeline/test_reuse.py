@@ -16,8 +16,8 @@ def test_the_fingerprint_covers_every_computing_module_recursively():
     rel = {f.relative_to(reuse.PACKAGE_DIR).as_posix() for f in reuse.fingerprinted_modules()}
     every = {f.relative_to(reuse.PACKAGE_DIR).as_posix() for f in reuse.PACKAGE_DIR.rglob("*.py")}
     excluded = every - rel
-    assert {"cli.py", "io/recording.py", "io/results.py", "__main__.py", "pipeline/sweeps.py", "analysis/claims.py",
-            "figures/style.py"} <= excluded
+    assert {"cli/__init__.py", "cli/sweep.py", "io/viewer_address.py", "io/recording.py", "io/results.py",
+            "__main__.py", "pipeline/sweeps.py", "analysis/claims.py", "figures/style.py"} <= excluded
     folders = [ex for ex in reuse.FINGERPRINT_EXCLUDED if ex.endswith("/")]
     assert all(x in reuse.FINGERPRINT_EXCLUDED or x.startswith(tuple(folders)) for x in excluded)
     for needed in ("model/channels.py", "solvers/trajectory/p34.py", "solvers/phases/bcd.py", "evaluation/evaluate.py",
@@ -28,12 +28,12 @@ def test_the_fingerprint_covers_every_computing_module_recursively():
 def test_the_fingerprint_moves_with_the_code(tmp_path, monkeypatch):
     pkg = tmp_path / "irs_lib"
     for f in ("model/a.py", "pipeline/p.py", "analysis/t.py", "figures/f.py", "io/recording.py", "io/results.py",
-              "cli.py"):
+              "cli/c.py"):
         (pkg / f).parent.mkdir(parents=True, exist_ok=True)
         (pkg / f).write_text("x = 1\n")
     monkeypatch.setattr(reuse, "PACKAGE_DIR", pkg)
     base = reuse.code_fingerprint()
-    for f in ("pipeline/p.py", "analysis/t.py", "figures/f.py", "io/results.py", "cli.py"):
+    for f in ("pipeline/p.py", "analysis/t.py", "figures/f.py", "io/results.py", "cli/c.py"):
         (pkg / f).write_text("x = 2\n")
     assert reuse.code_fingerprint() == base
     (pkg / "model" / "a.py").write_text("x = 2\n")
