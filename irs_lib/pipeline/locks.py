@@ -9,7 +9,10 @@ lock is as good as its ``flock`` (NFS v4 and Lustre forward it to the server); w
 refuses locks the sweep stops and says so rather than run unguarded.
 
 Only the sweep's own process holds the lock; its workers (local processes or a Dask cluster) write the
-points under it.
+points under it. Local workers are forked from the sweep's process (:func:`irs_lib.pipeline.reuse.make_executor`)
+and would inherit the lock's descriptor, and with it the lock, past the sweep's own end: a forked child
+closes every lock descriptor this process holds (``os.register_at_fork``), so the lock still ends with
+the sweep's process.
 """
 
 from __future__ import annotations
@@ -27,6 +30,20 @@ from pathlib import Path
 from irs_lib.core.errors import DiskFullError, SweepLockedError
 
 SWEEP_LOCK_FILE = ".sweep.lock"
+_held: set[int] = set()          # descriptors of the locks this process holds
+
+
+def _close_in_child() -> None:
+    """In a forked child: close the inherited lock descriptors (the parent's stay open and locked)."""
+    for fd in _held:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _held.clear()
+
+
+os.register_at_fork(after_in_child=_close_in_child)
 
 
 def _holder_text(fd: int) -> str:
@@ -80,6 +97,7 @@ def sweep_lock(folder: str | Path, *, announce=print) -> Iterator[Path]:
     with one line naming that holder. The file is removed when the block ends."""
     path = Path(folder) / SWEEP_LOCK_FILE
     fd, previous = _open_locked(path)
+    _held.add(fd)
     try:
         if previous:
             announce(f"{path}: taking over the lock of a sweep that is gone ({previous})")
@@ -98,4 +116,5 @@ def sweep_lock(folder: str | Path, *, announce=print) -> Iterator[Path]:
         try:
             path.unlink(missing_ok=True)     # while still locked: a waiting sweep then finds no holder
         finally:
+            _held.discard(fd)
             os.close(fd)

@@ -1,7 +1,7 @@
 """What per-point reuse rests on, shared by the sweeps (:mod:`irs_lib.pipeline.sweeps`) and the
 channel-model cache (:mod:`irs_lib.pipeline.channel_model_cache`): the fingerprint of the code that
 computes designs and rates, the fingerprint of the environment, the name of a point's key file, and the
-executor that runs the points (local spawned processes, or a Dask distributed cluster).
+executor that runs the points (local worker processes, or a Dask distributed cluster).
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import hashlib
 import logging
 import multiprocessing as mp
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from importlib import metadata
 from pathlib import Path
@@ -29,6 +30,15 @@ LOCK_FILE = "environment.lock"
 FINGERPRINT_EXCLUDED = ("pipeline/", "analysis/", "figures/", "io/recording.py", "io/results.py",
                         "io/viewer_address.py", "cli/", "__main__.py")
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
+# How local worker processes start. Forked on Linux: a worker inherits the code its parent imported (a
+# spawned one imports numpy, cvxpy, rerun, pandas and the package again, about 2.5 s of CPU per worker per
+# sweep, measured) and nothing a point reads: each point takes its parameters, seeds and output folder as
+# arguments, and the sweep lock's descriptor is closed in the child (irs_lib.pipeline.locks). Spawned
+# elsewhere (macOS's system libraries are not safe to use after a fork), and under a memory cap: a forked
+# worker shares its parent's heap, where a point's allocations can land without growing the address space
+# that the cap counts (measured: the smoke IRS-G point at D_m = 20 m met a 1 MB cap in a forked worker; it
+# needs 30-50 MB more than a fresh worker holds), so a capped point runs in a fresh, spawned worker.
+LOCAL_START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
 
 
 def fingerprinted_modules() -> list[Path]:
@@ -119,10 +129,11 @@ class _DaskExecutor:
             self._restore_logging()
 
 
-def make_executor(workers: int | None, scheduler: str | None):
-    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local spawned processes
-    (default: :func:`default_workers`) or, with a Dask scheduler address (argument or IRS_LIB_DASK_SCHEDULER),
-    that cluster.
+def make_executor(workers: int | None, scheduler: str | None, fresh: bool = False):
+    """(executor, submit(fn, *args) -> future, result(future)): ``workers`` local processes
+    (default: :func:`default_workers`; started by :data:`LOCAL_START_METHOD`, spawned with ``fresh``: each
+    worker begins with nothing of its parent's, as a memory cap needs) or, with a Dask scheduler address
+    (argument or IRS_LIB_DASK_SCHEDULER), that cluster.
 
     With Dask, ``result`` raises ClusterError naming the scheduler when the scheduler is lost (and
     ``make_executor`` when it cannot be reached), and PointLost for a point whose workers kept dying."""
@@ -132,7 +143,7 @@ def make_executor(workers: int | None, scheduler: str | None):
         return ex, ex.submit, ex.result
 
     n = workers or default_workers()
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn" if fresh else LOCAL_START_METHOD))
     return pool, pool.submit, lambda fut: fut.result()
 
 

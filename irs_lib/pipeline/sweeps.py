@@ -438,7 +438,8 @@ def _compute(todo: list[tuple[Point, str, str | None]], out: Path, rrd: bool, ma
     while len(done) < len(todo):
         # the longest first (a stable sort: equal costs keep the file order)
         pending = sorted((t for t in todo if t[0].point_id not in done), key=lambda t: -expected_cost(t[0]))
-        ex, submit, result = make_executor(workers, scheduler)
+        # under a memory cap each worker starts fresh (irs_lib.pipeline.reuse.LOCAL_START_METHOD)
+        ex, submit, result = make_executor(workers, scheduler, fresh=max_memory_gb is not None)
         cancel, futs = True, {}
         try:
             futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb,

@@ -177,6 +177,50 @@ def test_two_sweeps_of_one_directory_the_second_is_refused_and_a_dead_ones_lock_
     assert_same_points(pts, reference)
 
 
+# a sweep's process that holds the lock with a forked local worker busy, then waits to be killed
+_HOLDER = """
+import sys, time
+from pathlib import Path
+from irs_lib.pipeline.locks import sweep_lock
+from irs_lib.pipeline.reuse import make_executor
+with sweep_lock(sys.argv[1]):
+    ex, submit, _ = make_executor(1, None)
+    fut = submit(time.sleep, 60)
+    while not fut.running():
+        time.sleep(0.05)
+    Path(sys.argv[2]).write_text(str([p.pid for p in ex._processes.values()][0]))
+    time.sleep(120)
+"""
+
+
+def test_a_killed_sweeps_lock_is_free_while_its_forked_worker_still_runs(tmp_path, procs):
+    """Local workers are forked from the sweep's process and inherit its lock's descriptor; they close it, so
+    SIGKILLing the sweep alone (its worker still busy) frees the lock at once (irs_lib.pipeline.locks)."""
+    import sys
+
+    from irs_lib.core.errors import SweepLockedError
+    from irs_lib.pipeline.locks import sweep_lock
+
+    folder, ready = tmp_path / "pts", tmp_path / "worker.pid"
+    folder.mkdir()
+    holder = procs.start("holder", [sys.executable, "-c", _HOLDER, str(folder), str(ready)])
+    wait_for(ready.is_file, 60, "the holder's busy worker")
+    worker = int(ready.read_text())
+    with pytest.raises(SweepLockedError):                 # held by the sweep's process
+        with sweep_lock(folder):
+            pass
+    os.kill(holder.pid, signal.SIGKILL)                   # the sweep only; its worker sleeps on
+    holder.wait(timeout=30)
+    try:
+        os.kill(worker, 0)                                 # the worker is alive ...
+        taken = []
+        with sweep_lock(folder, announce=taken.append):    # ... and the lock is free
+            pass
+        assert taken and f"pid {holder.pid} on " in taken[0]
+    finally:
+        os.kill(worker, signal.SIGKILL)
+
+
 def test_two_dvc_repro_on_one_checkout_the_second_is_refused_and_the_first_completes(tmp_path):
     repo = tmp_path / "repo"
     repo.mkdir()
