@@ -35,6 +35,11 @@ def config_dict(params: Params, system: System) -> dict:
     return {"params": params.model_dump(mode="json"), "resolved": system.resolved_dict()}
 
 
+def save_config(out_dir: str | Path, params: Params, system: System) -> Path:
+    """Write config.json (:func:`config_dict`) into out_dir."""
+    return atomic.write_json(Path(out_dir) / CONFIG_FILE, config_dict(params, system))
+
+
 def save_solution(out_dir: str | Path, solution: Solution, params: Params, system: System,
                   metrics: dict | None = None) -> Path:
     """Write solution.npz and config.json (and metrics.json, last, when given) into out_dir."""
@@ -42,7 +47,7 @@ def save_solution(out_dir: str | Path, solution: Solution, params: Params, syste
     out.mkdir(parents=True, exist_ok=True)
     solution.validate(system)
     atomic.write_npz(out / SOLUTION_FILE, {k: np.asarray(v, dtype=np.float64) for k, v in solution.arrays().items()})
-    atomic.write_json(out / CONFIG_FILE, config_dict(params, system))
+    save_config(out, params, system)
     if metrics is not None:
         atomic.write_json(out / METRICS_FILE, metrics)
     return out
