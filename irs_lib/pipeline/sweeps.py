@@ -244,16 +244,11 @@ def far_field_params(point_params: dict) -> dict | None:
     return d
 
 
-def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) -> Path | None:
-    """A complete, intact point of another sweep beside ``out`` (``out/../*/<point id>``) that computed the
-    far-field design ``point`` starts from: its key.json's design key is that of :func:`far_field_params`
-    (same parameters up to their assumptions, same code, same environment) and no file is damaged. None
-    when there is none (or the point has no warm start); the point then designs it itself, to the same bytes."""
-    twin_params = far_field_params(point.params)
-    if twin_params is None:
-        return None
-    want = design_key(twin_params, fingerprint, environment)
-    for candidate in sorted(out.parent.glob(f"*/{point.point_id}")):
+def _sibling_point(out: Path, point_id: str, want: str) -> Path | None:
+    """The first (in sorted order) complete, intact point ``<point_id>`` of another sweep beside ``out``
+    (``out/../*/<point_id>``, ``out``'s own excepted) whose key.json's design key is ``want``; candidates that
+    cannot be read or have a damaged file are skipped."""
+    for candidate in sorted(out.parent.glob(f"*/{point_id}")):
         if candidate.parent == out:
             continue
         try:
@@ -264,6 +259,17 @@ def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) 
         if not damaged_files(candidate):
             return candidate
     return None
+
+
+def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) -> Path | None:
+    """A complete, intact point of another sweep beside ``out`` (``out/../*/<point id>``) that computed the
+    far-field design ``point`` starts from: its key.json's design key is that of :func:`far_field_params`
+    (same parameters up to their assumptions, same code, same environment) and no file is damaged. None
+    when there is none (or the point has no warm start); the point then designs it itself, to the same bytes."""
+    twin_params = far_field_params(point.params)
+    if twin_params is None:
+        return None
+    return _sibling_point(out, point.point_id, design_key(twin_params, fingerprint, environment))
 
 
 def _far_field_design(twin: Path) -> FarFieldDesign | None:
