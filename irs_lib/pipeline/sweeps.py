@@ -5,8 +5,10 @@ distributed cluster when a scheduler address is given), and reuses a point whose
 holds a result for exactly the same resolved parameters, algorithm code and environment (its
 ``key.json``; the fingerprints and the executor are :mod:`irs_lib.pipeline.reuse`'s). DVC decides
 when a figure's sweep stage must run; the key decides which of its points must be recomputed, so
-adding or changing one axis value computes only the new points. A point that fails is recorded with
-status ``failed`` and its reason; the others complete.
+adding or changing one axis value computes only the new points. A point that another sweep beside it
+has computed already (same parameters up to their assumptions, same code and environment:
+:func:`point_twin`) is copied from there instead of computed again. A point that fails is recorded
+with status ``failed`` and its reason; the others complete.
 
 Each point runs single-threaded (BLAS threads pinned to 1), so its numbers do not depend on where it runs.
 """
@@ -31,14 +33,15 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from irs_lib.config.loading import params_from_dict
+from irs_lib.config.resolve import resolve
 from irs_lib.config.schema import Params, near_jammer_position
 from irs_lib.core.errors import ClusterError, ConfigError, DiskFullError, IrsLibError, MemoryLimitError
 from irs_lib.design.schemes import FarFieldDesign, run_scheme
 from irs_lib.evaluation.evaluate import evaluate
 from irs_lib.io import atomic
 from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
-from irs_lib.io.run import HISTORY_FILE, write_run
-from irs_lib.io.solution import METRICS_FILE, load_solution
+from irs_lib.io.run import HISTORY_FILE, RECORDING_FILE, TIMING_FILE, write_run
+from irs_lib.io.solution import METRICS_FILE, SOLUTION_FILE, load_solution, save_config
 from irs_lib.model.jammer import same_admissible_region
 from irs_lib.pipeline.locks import sweep_lock
 from irs_lib.pipeline.resources import PeakMemory, check_memory_limit, hit_memory_limit, memory_event, memory_limit
@@ -61,7 +64,9 @@ MAX_ATTEMPTS = 3                 # attempts at a point whose worker process dies
 class SweepRun:
     """What :func:`run_sweep` did: the summary rows in point order, how many points it computed and
     reused, the ids of the points it found damaged (and recomputed) and of those it computed again
-    after their worker died, and the largest peak resident memory of a computed point (GiB)."""
+    after their worker died, the largest peak resident memory of a computed point (GiB) and the ids of
+    the computed points whose files it copied from another sweep's point (:func:`point_twin`; they count
+    as computed: they are this sweep's new points, with their own keys)."""
 
     rows: list[dict]
     computed: int
@@ -69,6 +74,7 @@ class SweepRun:
     damaged: list[str]
     retried: list[str] = field(default_factory=list)
     peak_rss_gb: float | None = None
+    from_twins: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -223,7 +229,7 @@ def point_key(point: Point, fingerprint: str, environment: str | None = None) ->
 def design_key(point_params: dict, fingerprint: str, environment: str) -> str:
     """The key of what a point computes: its parameters without ``assumptions`` (their prose changes no number),
     the algorithm code and the environment. Recorded in every point's key.json, so that another sweep can find
-    the same computation (:func:`far_field_twin`)."""
+    the same computation (:func:`point_twin`, :func:`far_field_twin`)."""
     params = {k: v for k, v in point_params.items() if k != "assumptions"}
     blob = json.dumps({"params": params, "code": fingerprint, "environment": environment}, sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()
@@ -244,17 +250,18 @@ def far_field_params(point_params: dict) -> dict | None:
     return d
 
 
-def _sibling_point(out: Path, point_id: str, want: str) -> Path | None:
+def _sibling_point(out: Path, point_id: str, want: str, needs: tuple[str, ...] = ()) -> Path | None:
     """The first (in sorted order) complete, intact point ``<point_id>`` of another sweep beside ``out``
-    (``out/../*/<point_id>``, ``out``'s own excepted) whose key.json's design key is ``want``; candidates that
-    cannot be read or have a damaged file are skipped."""
+    (``out/../*/<point_id>``, ``out``'s own excepted) whose key.json's design key is ``want`` and whose
+    recorded files include ``needs``; candidates that cannot be read or have a damaged file are skipped."""
     for candidate in sorted(out.parent.glob(f"*/{point_id}")):
         if candidate.parent == out:
             continue
         try:
-            if json.loads((candidate / KEY_FILE).read_text()).get("design_key") != want:
+            recorded = json.loads((candidate / KEY_FILE).read_text())
+            if recorded.get("design_key") != want or not set(needs) <= set(recorded["files"]):
                 continue
-        except (OSError, ValueError, AttributeError):
+        except (OSError, ValueError, AttributeError, KeyError, TypeError):
             continue
         if not damaged_files(candidate):
             return candidate
@@ -270,6 +277,20 @@ def far_field_twin(out: Path, point: Point, fingerprint: str, environment: str) 
     if twin_params is None:
         return None
     return _sibling_point(out, point.point_id, design_key(twin_params, fingerprint, environment))
+
+
+def point_twin(out: Path, point: Point, fingerprint: str, environment: str, rrd: bool = False) -> Path | None:
+    """A complete, intact point of another sweep beside ``out`` (``out/../*/<point id>``) that computed ``point``
+    itself: its key.json's design key is the point's own (same parameters up to their assumptions, same code,
+    same environment) and no file is damaged; with ``rrd`` (the point writes a recording) only one that holds
+    run.rrd. The first in sorted order; None when there is none: the point is then computed.
+
+    Its files are the point's (:func:`run_point` copies them): Algorithm 2 and the evaluator are deterministic
+    and seeded by the parameters, so equal design keys give the same bytes (a test compares them with the
+    point computed alone). The reuse is content-addressed, not ordered: it is correct whatever order DVC runs
+    the sweep stages in, and a twin that does not exist yet (or is damaged) only means the point is computed."""
+    return _sibling_point(out, point.point_id, design_key(point.params, fingerprint, environment),
+                          (RECORDING_FILE,) if rrd else ())
 
 
 def _far_field_design(twin: Path) -> FarFieldDesign | None:
@@ -309,11 +330,13 @@ def damaged_files(folder: Path) -> list[str]:
 @dataclass(frozen=True)
 class PointResult:
     """What :func:`run_point` returns: the point's summary row, which attempt wrote it (1 = the first; more
-    when a worker died while computing it) and its peak resident memory (GiB, :mod:`irs_lib.pipeline.resources`)."""
+    when a worker died while computing it), its peak resident memory (GiB, :mod:`irs_lib.pipeline.resources`;
+    None for a point copied from its twin) and whether its files were copied from its twin (:func:`point_twin`)."""
 
     row: dict
     attempt: int
     peak_rss_gb: float | None
+    from_twin: bool = False
 
 
 def _start_attempt(out: Path) -> int:
@@ -335,14 +358,49 @@ def _record_failure(out: Path, attempt: int, reason: str, trace: str, peak_gb: f
     return PointResult({"status": "failed", "failure": reason}, attempt, peak_gb)
 
 
+def _copy_twin(out: Path, twin: Path, point_params: dict, want: str, rrd: bool) -> dict | None:
+    """Write the point from its twin (:func:`point_twin`): the twin's solution.npz, history.csv, metrics.json
+    (last, as :func:`irs_lib.io.run.write_run` writes it) and, with ``rrd``, run.rrd, copied; its own config.json
+    (its own parameters, assumptions included: :func:`irs_lib.io.solution.save_config`, as computing it writes
+    it); the twin's timing.json with ``computed_in``, the twin's directory relative to the point. Returns the
+    metrics; None, with nothing written, when this process cannot read the twin (e.g. a cluster worker that does
+    not see it) or the twin no longer holds the point's design (design key ``want``) with the files its key.json
+    recorded (every copied byte is checked against them): the point is then computed."""
+    copied = [SOLUTION_FILE, HISTORY_FILE, *([RECORDING_FILE] if rrd else [])]
+    try:
+        recorded = json.loads((twin / KEY_FILE).read_text())
+        data = {name: (twin / name).read_bytes() for name in [*copied, TIMING_FILE, METRICS_FILE]}
+        if recorded["design_key"] != want or any(hashlib.sha256(b).hexdigest() != recorded["files"][name]
+                                                 for name, b in data.items()):
+            return None
+        timing = {**json.loads(data.pop(TIMING_FILE)), "computed_in": os.path.relpath(twin, out)}
+        metrics = json.loads(data[METRICS_FILE])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    params = params_from_dict(point_params)
+    for name in copied:
+        atomic.write_bytes(out / name, data[name])
+    save_config(out, params, resolve(params))
+    atomic.write_json(out / TIMING_FILE, timing)
+    atomic.write_bytes(out / METRICS_FILE, data[METRICS_FILE])         # last: the directory is complete
+    return metrics
+
+
 def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
               max_memory_gb: float | None = None, fingerprints: tuple[str, str] | None = None,
-              far_field_dir: str | None = None) -> PointResult:
+              far_field_dir: str | None = None, twin_dir: str | None = None) -> PointResult:
     """Design, evaluate and write one point (its row, attempt and peak memory: :class:`PointResult`).
 
     far_field_dir: a point of another sweep holding the far-field design this (warm-started) point starts
     from (:func:`far_field_twin`): read instead of designed again; the point's files are the same bytes
     either way, and its timing.json names the directory (``far_field_design_from``).
+
+    twin_dir: a point of another sweep that computed this very point (:func:`point_twin`): its files are
+    copied instead of computed again (:func:`_copy_twin`: the same bytes, its own config.json, the twin's
+    timing.json naming it, ``computed_in``), then key.json is written as for a computed point. The copy
+    happens here, in the worker, rather than in the sweep's own process, so that a copied point goes through
+    the same attempts, failure record, full-disk clean-up and key.json as a computed one; a worker that
+    cannot read the twin, or finds it changed since the sweep chose it, computes the point.
 
     A failure of the point is recorded (failure.json, status ``failed``) and returned, never raised; so
     is a point that needs more than ``max_memory_gb`` GiB (:func:`irs_lib.pipeline.resources.memory_limit`),
@@ -363,25 +421,31 @@ def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
                                                      "cannot allocate may abort its process")
             return _record_failure(out, attempt, f"WorkerLost: the worker process computing {out.name} died in "
                                    f"each of {MAX_ATTEMPTS} attempts (killed, or out of memory{cap})", "", None)
+        fp, env = fingerprints or (code_fingerprint(), environment_fingerprint())
+        own_design_key = design_key(point_params, fp, env)
         peak = PeakMemory().start()
         t0 = time.perf_counter()
         try:
-            with memory_limit(max_memory_gb):           # the design and its evaluation; the files are small
-                params = params_from_dict(point_params)
-                far_field = None if far_field_dir is None else _far_field_design(Path(far_field_dir))
-                if far_field is None:
-                    far_field_dir = None
-                run = run_scheme(params, far_field=far_field)
-            if max_memory_gb is not None and memory_event(run.result.events):
-                raise MemoryError(memory_event(run.result.events))
-            provenance = {} if far_field_dir is None else {"far_field_design_from": os.path.relpath(far_field_dir,
-                                                                                                    out)}
-            write_run(out, run, time.perf_counter() - t0, rrd=rrd, resources=lambda: {**peak.record(), **provenance})
-            fp, env = fingerprints or (code_fingerprint(), environment_fingerprint())
-            atomic.write_json(out / KEY_FILE, {"key": key, "design_key": design_key(point_params, fp, env),
+            metrics = None if twin_dir is None else _copy_twin(out, Path(twin_dir), point_params, own_design_key, rrd)
+            copied = metrics is not None
+            if not copied:
+                with memory_limit(max_memory_gb):           # the design and its evaluation; the files are small
+                    params = params_from_dict(point_params)
+                    far_field = None if far_field_dir is None else _far_field_design(Path(far_field_dir))
+                    if far_field is None:
+                        far_field_dir = None
+                    run = run_scheme(params, far_field=far_field)
+                if max_memory_gb is not None and memory_event(run.result.events):
+                    raise MemoryError(memory_event(run.result.events))
+                provenance = {} if far_field_dir is None else {
+                    "far_field_design_from": os.path.relpath(far_field_dir, out)}
+                write_run(out, run, time.perf_counter() - t0, rrd=rrd,
+                          resources=lambda: {**peak.record(), **provenance})
+                metrics = run.metrics()
+            atomic.write_json(out / KEY_FILE, {"key": key, "design_key": own_design_key,
                                                "files": _file_hashes(out)})   # last: the point is complete
             (out / ATTEMPTS_FILE).unlink(missing_ok=True)
-            return PointResult({"status": run.result.status, **_metric_columns(run.metrics())}, attempt, peak.gb())
+            return PointResult(_metrics_row(metrics), attempt, None if copied else peak.gb(), from_twin=copied)
         except DiskFullError:
             raise
         except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
@@ -407,6 +471,11 @@ def _metric_columns(m: dict) -> dict:
     return out
 
 
+def _metrics_row(m: dict) -> dict:
+    """A point's summary row from its metrics (metrics.json): its status and scalar entries."""
+    return {"status": m.get("status", "ok"), **_metric_columns(m)}
+
+
 def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
     """(summary row, []) of a point that can be reused: same key and every file intact; else
     (None, the damaged files by name; empty when the point is simply absent or stale)."""
@@ -418,8 +487,7 @@ def _cached_row(out: Path, key: str) -> tuple[dict | None, list[str]]:
     damaged = damaged_files(out)
     if damaged:
         return None, damaged
-    m = json.loads((out / METRICS_FILE).read_text())
-    return {"status": m.get("status", "ok"), **_metric_columns(m)}, []
+    return _metrics_row(json.loads((out / METRICS_FILE).read_text())), []
 
 
 def _lost_point(out: Path, reason: str) -> PointResult:
@@ -430,7 +498,7 @@ def _lost_point(out: Path, reason: str) -> PointResult:
     return _record_failure(out, attempts, reason, "", None)
 
 
-def _compute(todo: list[tuple[Point, str, str | None]], out: Path, rrd: bool, max_memory_gb: float | None,
+def _compute(todo: list[tuple[Point, str, str | None, str | None]], out: Path, rrd: bool, max_memory_gb: float | None,
              workers: int | None, scheduler: str | None, bar, fingerprints: tuple[str, str]) -> dict[str, PointResult]:
     """Run every point of ``todo`` on the executor; returns their results by point id.
 
@@ -441,13 +509,14 @@ def _compute(todo: list[tuple[Point, str, str | None]], out: Path, rrd: bool, ma
     done: dict[str, PointResult] = {}
     restarts = 0
     while len(done) < len(todo):
-        # the longest first (a stable sort: equal costs keep the file order)
-        pending = sorted((t for t in todo if t[0].point_id not in done), key=lambda t: -expected_cost(t[0]))
+        # the longest first, the points copied from a twin last (a stable sort: equal costs keep the file order)
+        pending = sorted((t for t in todo if t[0].point_id not in done),
+                         key=lambda t: (t[3] is not None, -expected_cost(t[0])))
         ex, submit, result = make_executor(workers, scheduler)
         cancel, futs = True, {}
         try:
             futs = {p.point_id: submit(run_point, p.params, str(out / p.point_id), key, rrd, max_memory_gb,
-                                       fingerprints, twin) for p, key, twin in pending}
+                                       fingerprints, far, twin) for p, key, far, twin in pending}
             for pid, fut in futs.items():
                 try:
                     done[pid] = result(fut)
@@ -473,8 +542,12 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
               rrd: bool = True, progress: bool = True, max_memory_gb: float | None = None,
               announce=print) -> SweepRun:
     """Compute (or reuse) every point of the sweep under out_dir; returns the summary rows in point order
-    with the counts of computed, reused and damaged points, the retried points and the largest peak
-    memory of a computed point (:class:`SweepRun`).
+    with the counts of computed, reused and damaged points, the retried points, the largest peak
+    memory of a computed point and the points copied from their twins (:class:`SweepRun`).
+
+    A point to be computed that another sweep beside out_dir has computed already (:func:`point_twin`,
+    found here, in the sweep's own process) is copied from there by its worker (:func:`run_point`);
+    a warm-started one whose far-field design another sweep holds (:func:`far_field_twin`) starts from it.
 
     Directories of points no longer in the sweep are removed. ``workers`` local processes (default:
     IRS_LIB_WORKERS, else all cores) or, when ``scheduler`` (or the environment variable IRS_LIB_DASK_SCHEDULER)
@@ -517,8 +590,9 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
             else:
                 if (out / p.point_id).exists():
                     shutil.rmtree(out / p.point_id)
-                twin = far_field_twin(out, p, fp, env)
-                todo.append((p, key, None if twin is None else str(twin.resolve())))
+                far, twin = far_field_twin(out, p, fp, env), point_twin(out, p, fp, env, rrd)
+                todo.append((p, key, None if far is None else str(far.resolve()),
+                             None if twin is None else str(twin.resolve())))
         results: dict[str, PointResult] = {}
         if todo:
             os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -526,8 +600,9 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
             dask = scheduler or os.environ.get(SCHEDULER_ENV)
             try:
                 if len(todo) == 1 and not dask and max_memory_gb is None:
-                    p, key, twin = todo[0]
-                    results[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd, None, (fp, env), twin)
+                    p, key, far, twin = todo[0]
+                    results[p.point_id] = run_point(p.params, str(out / p.point_id), key, rrd, None, (fp, env),
+                                                    far, twin)
                 else:
                     with tqdm(total=len(todo), desc=f"sweep {params.name}", leave=False,
                               disable=None if progress else True) as bar:
@@ -538,10 +613,11 @@ def run_sweep(params: Params, out_dir: str | Path, *, workers: int | None = None
                                 "a rerun computes only the rest") from None
         rows.update({pid: r.row for pid, r in results.items()})
         summary = [{**p.row(), **rows[p.point_id]} for p in points]
-        retried = [p.point_id for p, _, _ in todo if results[p.point_id].attempt > 1]
+        retried = [p.point_id for p, *_ in todo if results[p.point_id].attempt > 1]
         peaks = [r.peak_rss_gb for r in results.values() if r.peak_rss_gb is not None]
+        from_twins = [p.point_id for p, *_ in todo if results[p.point_id].from_twin]
         return SweepRun(summary, len(todo), len(points) - len(todo), damaged_points, retried,
-                        max(peaks) if peaks else None)
+                        max(peaks) if peaks else None, from_twins)
 
 
 def write_summary(rows: list[dict], path: str | Path) -> Path:

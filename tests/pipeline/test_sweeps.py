@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -17,7 +18,7 @@ from irs_lib.pipeline import sweeps
 from irs_lib.pipeline.locks import SWEEP_LOCK_FILE, sweep_lock
 from irs_lib.pipeline.resources import PeakMemory
 from irs_lib.pipeline.reuse import code_fingerprint
-from irs_lib.pipeline.sweeps import damaged_files, point_key, run_sweep, sweep_points
+from irs_lib.pipeline.sweeps import damaged_files, point_key, run_sweep, sweep_points, write_summary
 from tests.conftest import PARAMS
 
 
@@ -117,7 +118,8 @@ def test_bad_n_jammers_axes_are_rejected(override, word):
 
 def test_the_longest_points_are_submitted_first(monkeypatch):
     """Every point of Fig. 2 goes to the pool once, ordered by expected_cost (IRS points with a jammer region
-    first, the one-position no-IRS point last); the results come back under their own ids."""
+    first, the one-position no-IRS point last), a point copied from its twin after them all; the results come
+    back under their own ids."""
     points = sweep_points(load_params(PARAMS / "fig2.yaml"))
     order, by_dir = [], {}
 
@@ -134,12 +136,13 @@ def test_the_longest_points_are_submitted_first(monkeypatch):
         def update(self, n):
             pass
 
-    done = sweeps._compute([(p, "k", None) for p in points], Path("/nonexistent"), False, None, 1,
-                           None, Bar(), ("f", "e"))
+    twinned = max(points, key=sweeps.expected_cost).point_id          # the longest, but copied from its twin
+    done = sweeps._compute([(p, "k", None, "/twin" if p.point_id == twinned else None) for p in points],
+                           Path("/nonexistent"), False, None, 1, None, Bar(), ("f", "e"))
     assert sorted(order) == sorted(p.point_id for p in points) and done == {pid: pid for pid in order}
-    costs = [sweeps.expected_cost(next(p for p in points if p.point_id == pid)) for pid in order]
-    assert costs == sorted(costs, reverse=True)
-    assert order[0].startswith("proposed-irs_") and "_D20_" in order[0] and order[-1] == "no_irs_D0_pm30_L0"
+    costs = [sweeps.expected_cost(next(p for p in points if p.point_id == pid)) for pid in order[:-1]]
+    assert costs == sorted(costs, reverse=True) and order[-1] == twinned
+    assert order[0].startswith("proposed-irs_") and "_D20_" in order[0] and order[-2] == "no_irs_D0_pm30_L0"
 
 
 @pytest.mark.parametrize("override, word", [
@@ -393,3 +396,109 @@ def test_the_far_field_twins_parameters_resolve_to_the_warm_starts_own_system(ex
             continue
         warm_start_system = with_channel_model(resolve(params_from_dict(p.params)), "far_field")
         assert resolve(params_from_dict(twin)).resolved_dict() == warm_start_system.resolved_dict(), p.point_id
+
+
+TWIN = "proposed-irs_g_D0_pm30_L2x2"
+
+
+def _edited(params, edit):
+    """``params`` after ``edit`` (a function of their JSON mapping) has changed them."""
+    d = params.model_dump(mode="json")
+    edit(d)
+    return params_from_dict(d)
+
+
+@pytest.fixture(scope="module")
+def twin_sweeps(tmp_path_factory):
+    """results/first: a one-point sweep (TWIN, with its recording), and the parameters of a second sweep of
+    two points, TWIN among them, whose assumption texts differ from the first's (they change no number)."""
+    tmp = tmp_path_factory.mktemp("twins")
+    second = _tiny(tmp, "[30.0]", radius_m=0.0)          # D_m = 0: one position, quick
+
+    def as_first(d):
+        d["name"], d["sweep"]["schemes"] = "first", ["proposed@irs_g"]
+        d["assumptions"]["scenario.channel_model"] = "another text: changes no number"
+
+    run_sweep(_edited(second, as_first), tmp / "results" / "first", workers=1, rrd=True, progress=False)
+    return tmp / "results", second
+
+
+def test_a_point_another_sweep_has_computed_is_copied_from_it_to_the_bytes_computed_alone(tmp_path, twin_sweeps):
+    """A point of a second sweep that a first sweep beside it has computed (the same design key; the assumption
+    texts differ) is copied from there: solution.npz, history.csv and metrics.json byte-identical to the point
+    computed alone, its own config.json (its own assumptions), the twin's timing.json naming the twin, no recording
+    in a --no-rrd point, the same summary row and a key that a rerun reuses. The sweep's other point is computed."""
+    shutil.copytree(twin_sweeps[0], tmp_path / "results")
+    second = twin_sweeps[1]
+    twin, copy = tmp_path / "results" / "first" / TWIN, tmp_path / "results" / "second" / TWIN
+    run = run_sweep(second, tmp_path / "results" / "second", workers=1, rrd=False, progress=False)
+    assert (run.computed, run.reused, run.from_twins) == (2, 0, [TWIN])
+    point = next(p for p in sweep_points(second) if p.point_id == TWIN)
+    fp = code_fingerprint()
+    alone = sweeps.run_point(point.params, str(tmp_path / "alone" / TWIN), point_key(point, fp), False)
+    assert not alone.from_twin
+    for name in ("solution.npz", "history.csv", "metrics.json", "config.json"):
+        assert (copy / name).read_bytes() == (tmp_path / "alone" / TWIN / name).read_bytes(), name
+    assert (copy / "config.json").read_bytes() != (twin / "config.json").read_bytes()      # its own assumptions
+    assert (twin / "run.rrd").is_file() and not (copy / "run.rrd").exists()
+    timing = json.loads((copy / "timing.json").read_text())
+    assert timing.pop("computed_in") == os.path.join("..", "..", "first", TWIN)
+    assert timing == json.loads((twin / "timing.json").read_text())
+    assert "computed_in" not in json.loads((tmp_path / "alone" / TWIN / "timing.json").read_text())
+    assert "computed_in" not in json.loads((copy.parent / "no_irs_D0_pm30_L0" / "timing.json").read_text())
+    row = next(r for r in run.rows if r["point"] == TWIN)
+    assert write_summary([row], tmp_path / "copy.csv").read_bytes() == \
+        write_summary([{**point.row(), **alone.row}], tmp_path / "alone.csv").read_bytes()
+    assert damaged_files(copy) == [] and json.loads((copy / "key.json").read_text())["key"] == point_key(point, fp)
+    again = run_sweep(second, tmp_path / "results" / "second", workers=1, rrd=False, progress=False)
+    assert (again.computed, again.reused, again.from_twins) == (0, 2, [])
+
+
+def test_a_damaged_twin_another_design_or_a_twin_without_the_recording_is_not_taken(tmp_path, twin_sweeps):
+    """The point is computed (no computed_in) beside a twin with an edited file, one of another design (another
+    parameter, another environment) and, for a --rrd point, one without run.rrd; a --rrd point takes the twin's
+    recording with its files when the twin has one."""
+    results, second = twin_sweeps
+    one = _edited(second, lambda d: d["sweep"].update(schemes=["proposed@irs_g"]))           # TWIN alone
+    point = sweep_points(one)[0]
+    fp, env = code_fingerprint(), sweeps.environment_fingerprint()
+
+    def beside(case: str, rrd: bool, edit=None):
+        shutil.copytree(results, tmp_path / case)
+        if edit is not None:
+            edit(tmp_path / case / "first" / TWIN)
+        out = tmp_path / case / "second"
+        found = sweeps.point_twin(out, point, fp, env, rrd)
+        run = run_sweep(one, out, workers=1, rrd=rrd, progress=False)
+        return found, run, json.loads((out / TWIN / "timing.json").read_text())
+
+    found, run, timing = beside("recorded", True)                # the twin's recording comes with its files
+    assert found == tmp_path / "recorded" / "first" / TWIN and run.from_twins == [TWIN] and "computed_in" in timing
+    assert (found / "run.rrd").read_bytes() == (tmp_path / "recorded" / "second" / TWIN / "run.rrd").read_bytes()
+
+    def edit_history(twin):
+        (twin / "history.csv").write_text((twin / "history.csv").read_text() + " ")
+
+    found, run, timing = beside("damaged", False, edit_history)
+    assert found is None and run.from_twins == [] and "computed_in" not in timing and run.rows[0]["status"] == "ok"
+    damaged = tmp_path / "damaged" / "first" / TWIN                         # nor does a worker handed it
+    own_key = sweeps.design_key(point.params, fp, env)
+    assert sweeps._copy_twin(tmp_path / "nowhere", damaged, point.params, own_key, False) is None
+    assert not (tmp_path / "nowhere").exists()
+
+    def drop_recording(twin):                    # what a --no-rrd point holds: no run.rrd, its key.json without it
+        (twin / "run.rrd").unlink()
+        key = json.loads((twin / "key.json").read_text())
+        (twin / "key.json").write_text(json.dumps({**key, "files": sweeps._file_hashes(twin)}))
+
+    found, run, timing = beside("unrecorded", True, drop_recording)
+    assert found is None and run.from_twins == [] and "computed_in" not in timing
+    assert (tmp_path / "unrecorded" / "second" / TWIN / "run.rrd").is_file()                   # its own
+    assert sweeps.point_twin(tmp_path / "unrecorded" / "other", point, fp, env) is not None    # --no-rrd: taken
+
+    other = sweep_points(_edited(one, lambda d: d["design"].update(max_ao_iterations=1)))[0]     # another design
+    assert other.point_id == TWIN and sweeps.point_twin(tmp_path / "recorded" / "other", other, fp, env) is None
+    assert sweeps.point_twin(tmp_path / "recorded" / "other", point, fp, "another lock") is None
+    twin = str(tmp_path / "recorded" / "first" / TWIN)                        # nor does a worker handed it
+    r = sweeps.run_point(other.params, str(tmp_path / "other" / TWIN), point_key(other, fp), False, twin_dir=twin)
+    assert not r.from_twin and "computed_in" not in json.loads((tmp_path / "other" / TWIN / "timing.json").read_text())
