@@ -28,9 +28,12 @@ def run(args) -> int:
     failed = [r["point"] for r in rows if r.get("status") == "failed"]
     damaged, retried = sweep.damaged, sweep.retried
     peak = "" if sweep.peak_rss_gb is None else f", peak memory {sweep.peak_rss_gb:.2f} GB"
+    # computed points whose files another sweep had computed (irs_lib.pipeline.sweeps.point_twin)
+    twins = sweep.from_twins
+    copied = f"; {len(twins)} copied from other sweeps: {', '.join(twins)}" if twins else ""
     print(f"{params.name}: {len(rows)} points ({sweep.computed} computed, {sweep.reused} reused; "
           f"{len(damaged)} damaged{': ' + ', '.join(damaged) if damaged else ''}; "
           f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}; "
-          f"{len(retried)} retried{': ' + ', '.join(retried) if retried else ''}){peak}, "
+          f"{len(retried)} retried{': ' + ', '.join(retried) if retried else ''}{copied}){peak}, "
           f"{time.perf_counter() - t0:.1f} s -> {args.summary}")
     return 0
