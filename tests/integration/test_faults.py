@@ -164,6 +164,7 @@ def test_two_sweeps_of_one_directory_the_second_is_refused_and_a_dead_ones_lock_
     first = procs.start("first", sweep_argv(tmp_path / "run", "--workers", "2"))
     lock = pts / SWEEP_LOCK_FILE
     wait_for(lambda: lock.is_file() and f'"pid": {first.pid}' in lock.read_text(), 120, "the first sweep's lock")
+    os.killpg(first.pid, signal.SIGSTOP)           # stopped, not ended: it holds its lock however fast its points are
     second = run_sweep_cli(tmp_path / "run", "--workers", "2", timeout=120)
     assert second.returncode == 2
     err = _one_error_line(second.stderr)

@@ -129,7 +129,8 @@ def test_the_longest_points_are_submitted_first(monkeypatch):
             by_dir[order[-1]] = params["name"]
             return order[-1]
 
-    monkeypatch.setattr(sweeps, "make_executor", lambda w, s: (Pool(), Pool().submit, lambda fut: by_dir[fut]))
+    monkeypatch.setattr(sweeps, "make_executor",
+                        lambda w, s, fresh=False: (Pool(), Pool().submit, lambda fut: by_dir[fut]))
     monkeypatch.setattr(sweeps, "close_executor", lambda ex, cancel=False: None)
 
     class Bar:
