@@ -4,9 +4,10 @@ Runs a command (default ``make reproduce``) in a checkout (``--repo``, default t
 measurement a fresh ``git clone`` without ``.venv``), reads its output as it comes and stamps each line DVC
 prints when a stage starts (``Running stage 'NAME':``). A stage's time runs from its line to the next one (the
 last stage's to the end of the command); the time before the first stage is the set-up (the ``.venv`` build of
-a fresh clone, DVC's start). For a sweep stage the table adds the points its directory holds and their summed
-wall time (``timing.json``'s ``wall_s``): the points run in parallel inside the stage, so that sum exceeds the
-stage's time by about the number of worker processes.
+a fresh clone, DVC's start). For a sweep stage the table adds the points its directory holds (with, in
+parentheses, how many of them were copied from another sweep's identical point: ``timing.json``'s
+``computed_in``) and the summed wall time of the ones it computed (``timing.json``'s ``wall_s``): the points run
+in parallel inside the stage, so that sum exceeds the stage's time by about the number of worker processes.
 
 The table (markdown) is printed and written to ``--out`` (default ``reports/reproduce.md``, atomically); the
 command's own output goes to ``--log`` (default ``reports/reproduce.log``). Exit status: the command's.
@@ -40,23 +41,25 @@ def stage_times(lines: list[tuple[float, str]], t_end: float) -> tuple[float, li
     return starts[0][0], [(name, end - t) for (t, name), end in zip(starts, ends)]
 
 
-def sweep_points(repo: Path, stage: str) -> tuple[int, float] | None:
-    """A sweep stage's points (directories with a timing.json) and their summed wall time (s); None otherwise."""
+def sweep_points(repo: Path, stage: str) -> tuple[int, int, float] | None:
+    """A sweep stage's points (directories with a timing.json), how many were copied from another sweep
+    (``computed_in``: their wall time is the other sweep's) and the summed wall time (s) of the others; None for
+    a stage that is not a sweep."""
     m = SWEEP.fullmatch(stage)
     if m is None:
         return None
-    files = (repo / "results" / m.group(1)).glob("*/timing.json")
-    walls = [json.loads(f.read_text()).get("wall_s", 0.0) for f in files]
-    return len(walls), float(sum(walls))
+    timings = [json.loads(f.read_text()) for f in (repo / "results" / m.group(1)).glob("*/timing.json")]
+    copied = sum("computed_in" in t for t in timings)
+    return len(timings), copied, float(sum(t.get("wall_s", 0.0) for t in timings if "computed_in" not in t))
 
 
 def table(repo: Path, setup_s: float, stages: list[tuple[str, float]], total_s: float, command: str) -> str:
     """The markdown table of one run: set-up, every stage with its share of the total, sweep points, total."""
-    rows = ["| stage | wall (s) | share | points | summed point wall (s) |", "|---|---|---|---|---|",
+    rows = ["| stage | wall (s) | share | points | summed wall of the computed points (s) |", "|---|---|---|---|---|",
             f"| set-up (before the first stage) | {setup_s:.0f} | {setup_s / total_s:.0%} | | |"]
     for name, wall in stages:
         pts = sweep_points(repo, name)
-        extra = f"{pts[0]} | {pts[1]:.0f}" if pts else " | "
+        extra = (f"{pts[0]}{f' ({pts[1]} copied)' if pts[1] else ''} | {pts[2]:.0f}" if pts else " | ")
         rows.append(f"| {name} | {wall:.0f} | {wall / total_s:.0%} | {extra} |")
     rows.append(f"| **total** | **{total_s:.0f}** ({total_s / 60:.1f} min) | | | |")
     head = (f"`{command}` in `{repo}`: {len(stages)} stages, {os.cpu_count()} cores, "

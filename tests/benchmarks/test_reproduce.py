@@ -15,10 +15,11 @@ def test_a_stage_runs_from_its_line_to_the_next_and_the_last_to_the_end():
 
 
 def test_the_table_gives_each_sweeps_points_and_their_summed_wall_time(tmp_path):
-    for pid, wall in (("a", 2.0), ("b", 3.5)):
+    """The computed points' wall times are summed; a point copied from another sweep is counted apart."""
+    for pid, timing in (("a", {"wall_s": 2.0}), ("b", {"wall_s": 3.5}), ("c", {"wall_s": 9.0, "computed_in": "../x"})):
         (tmp_path / "results" / "fig2" / pid).mkdir(parents=True)
-        (tmp_path / "results" / "fig2" / pid / "timing.json").write_text(json.dumps({"wall_s": wall}))
+        (tmp_path / "results" / "fig2" / pid / "timing.json").write_text(json.dumps(timing))
     text = table(tmp_path, 10.0, [("sweep@fig2", 30.0), ("report", 10.0)], 50.0, "make reproduce")
-    assert "| sweep@fig2 | 30 | 60% | 2 | 6 |" in text
+    assert "| sweep@fig2 | 30 | 60% | 3 (1 copied) | 6 |" in text
     assert "| report | 10 | 20% |  |  |" in text
     assert "| set-up (before the first stage) | 10 | 20% | | |" in text and "**50** (0.8 min)" in text
