@@ -26,6 +26,8 @@ from irs_lib.model.channels import element_indices, irs_channel
 from irs_lib.model.jammer import JammerRegion
 from irs_lib.model.system import System
 
+DENSE_PAIRS = 2          # the (slot, box) grid is formed whole where the pairs fill at least half of it
+
 
 @dataclass(frozen=True)
 class FarFieldGain:
@@ -131,6 +133,14 @@ class FarFieldGain:
         """Certified bounds on g_slot(x) over each box [lo, hi], and an incumbent: :func:`far_field_box_bounds`."""
         return far_field_box_bounds(self, slot, lo_m, hi_m, slots_tiled)
 
+    def box_bounds_shared(self, lo_m: np.ndarray, hi_m: np.ndarray, active: np.ndarray):
+        """The bounds of the boxes (B, 3) for the slots active on each, active (B, N) bool, each box's own terms
+        (its IRS geometry, the array factor's exponentials, its admissible point) once. Returns (BoxBounds of
+        the P active pairs, box (P,), slot (P,)), the pairs in slot-major order; the same bounds as
+        :meth:`box_bounds` of the pairs (to rounding)."""
+        slot, box = np.nonzero(active.T)
+        return far_field_box_bounds(self, slot, lo_m, hi_m, box=box), box, slot
+
 
 # ---------------------------------------------------------------------------------------------
 # the amplitude at points (value, and the array factor's gradient for the bounds)
@@ -146,6 +156,8 @@ class PointTerms:
     af: np.ndarray              # (P,) AF_c(u_x, u_z)
     af_grad: np.ndarray | None  # (P, 2) d AF_c / d(phi_x, phi_z)
     phase_rad: np.ndarray       # (P,) kappa (d_mu + sigma (d_mr + v.u_mr)) + arg AF_c: the relative phase of F and D
+    d_mr_points_m: np.ndarray | None = None     # (B,) d_mr at the points themselves (with box=: one per box)
+    u_mr_points: np.ndarray | None = None       # (B, 3) u_mr at the points themselves
 
     def gain(self, model: FarFieldGain) -> np.ndarray:
         """|D + F|^2 = a^2 + b^2 |AF_c|^2 + 2 a b |AF_c| cos(phase), (P,) (eq. 1 of the note)."""
@@ -156,12 +168,15 @@ class PointTerms:
         return a * a + b_af * b_af + 2.0 * a * b_af * np.cos(self.phase_rad)
 
 
-def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradient: bool, slots_tiled: bool):
+def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradient: bool, slots_tiled: bool,
+                 box: np.ndarray | None = None):
     """AF_c at the direction cosines of u_mr (P, 3) for slot[p], and its gradient (P, 2) if asked.
 
     slots_tiled: the pairs are box-major blocks holding every slot once (slot = tile(arange(N), B)) with
     one direction per block; then the weights multiply as one (N Lx, Lz) @ (Lz, B) product instead of
-    being gathered per pair.
+    being gathered per pair. box (P,): u_mr holds one direction per box (B, 3) and pair p is (slot[p], box[p]);
+    the exponentials are formed once per box, and where the pairs fill at least 1/DENSE_PAIRS of the
+    (slot, box) grid the weights multiply as that one product, from which the pairs are taken.
     """
     k, ixc, izc = model.element_wavenumber_rad, model.ixc, model.izc
     if model.sign < 0.0:
@@ -172,14 +187,21 @@ def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradie
     ex = np.exp(1j * k * rows[:, 0:1] * ixc)                                 # (R, Lx)
     ez = np.exp(1j * k * rows[:, 2:3] * izc)                                 # (R, Lz)
     ez_all = np.stack([ez, ez * izc], axis=-1) if gradient else ez[..., None]  # (R, Lz, c)
-    if slots_tiled:
+    if slots_tiled or (box is not None and DENSE_PAIRS * len(slot) >= n * len(rows)):
         b, c = len(rows), ez_all.shape[-1]
         t = (model.weights.reshape(n * lx, lz) @ ez_all.transpose(1, 0, 2).reshape(lz, b * c))
         t = t.reshape(n, lx, b, c)                                            # (N, Lx, B, c)
+    if slots_tiled:
         af = np.einsum("nibc,bi->bnc", t, ex).reshape(b * n, c)
         grad_x = np.einsum("nib,bi->bn", t[..., 0], ex * ixc).ravel() if gradient else None
     else:
-        t = _slot_products(model.weights.reshape(n, lx, lz), slot, ez_all)      # (P, Lx, c)
+        if box is None:
+            t = _slot_products(model.weights.reshape(n, lx, lz), slot, ez_all)      # (P, Lx, c)
+        elif DENSE_PAIRS * len(slot) >= n * len(rows):
+            t = t[slot, :, box, :]                                                 # (P, Lx, c)
+        else:
+            t = _slot_products(model.weights.reshape(n, lx, lz), slot, ez_all[box])
+        ex = ex if box is None else ex[box]
         af = np.einsum("pic,pi->pc", t, ex)
         grad_x = np.einsum("pi,pi->p", t[..., 0], ex * ixc) if gradient else None
     if not gradient:
@@ -201,20 +223,23 @@ def _slot_products(weights: np.ndarray, slot: np.ndarray, rows: np.ndarray) -> n
 
 
 def point_terms(model: FarFieldGain, slot: np.ndarray, x_m: np.ndarray, gradient: bool,
-                slots_tiled: bool = False) -> PointTerms:
+                slots_tiled: bool = False, box: np.ndarray | None = None) -> PointTerms:
     """Terms of the jamming amplitude for slot[p] at x_m[p]; slot (P,) int, x_m (P, 3).
-    slots_tiled: see :func:`array_factor` (x_m constant within each block of N pairs)."""
-    u_mu, d_mu = unit_and_distance(x_m, model.uav_m[slot])
+    slots_tiled: see :func:`array_factor` (x_m constant within each block of N pairs). box (P,): x_m holds one
+    point per box (B, 3) and pair p is (slot[p], x_m[box[p]]); the IRS geometry is formed once per point."""
+    pair_x = x_m if box is None else x_m[box]
+    u_mu, d_mu = unit_and_distance(pair_x, model.uav_m[slot])
     p = len(slot)
     if not model.has_irs:
         zeros = np.zeros(p)
         return PointTerms(d_mu, u_mu, np.full(p, np.inf), np.zeros((p, 3)), zeros.astype(complex),
                           np.zeros((p, 2), dtype=complex) if gradient else None, zeros)
-    u_mr, d_mr = unit_and_distance(x_m, model.irs_m)
-    af, af_grad = array_factor(model, slot, u_mr, gradient, slots_tiled)
+    u_mr_x, d_mr_x = unit_and_distance(x_m, model.irs_m)
+    af, af_grad = array_factor(model, slot, u_mr_x, gradient, slots_tiled, box)
+    u_mr, d_mr = (u_mr_x, d_mr_x) if box is None else (u_mr_x[box], d_mr_x[box])
     path = signed_path_m(model, d_mu, d_mr, u_mr @ model.centre_offset_m)
     phase = model.wavenumber_rad_per_m * path + np.angle(af)
-    return PointTerms(d_mu, u_mu, d_mr, u_mr, af, af_grad, phase)
+    return PointTerms(d_mu, u_mu, d_mr, u_mr, af, af_grad, phase, d_mr_x, u_mr_x)
 
 
 def signed_path_m(model: FarFieldGain, d_mu: np.ndarray, d_mr: np.ndarray, v_u: np.ndarray) -> np.ndarray:
@@ -229,23 +254,30 @@ def signed_path_m(model: FarFieldGain, d_mu: np.ndarray, d_mr: np.ndarray, v_u: 
 # the bound over a box
 # ---------------------------------------------------------------------------------------------
 def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray,
-                         slots_tiled: bool = False) -> BoxBounds:
+                         slots_tiled: bool = False, box: np.ndarray | None = None) -> BoxBounds:
     """Certified bounds on g_slot(x) over each box [lo, hi] (slot (P,) int, lo_m/hi_m (P, 3)), and an incumbent.
 
+    box (P,): lo_m/hi_m hold the boxes (B, 3) and pair p is (slot[p], box box[p]); what depends on the box
+    alone (its IRS distances and geometry, the array factor's exponentials, its admissible point) is formed
+    once per box (:meth:`FarFieldGain.box_bounds_shared`).
     ub = min(envelope bound (eq. 3), second-order Taylor bound (eq. 4)); both are derived in
     docs/certified_worst_case.md.
     """
-    x0 = 0.5 * (lo_m + hi_m)
-    half = 0.5 * (hi_m - lo_m)
-    radius = np.sqrt(np.einsum("pk,pk->p", half, half))
+    def at(a):          # a box's value at each pair
+        return a if box is None else a[box]
+
+    x0_box = 0.5 * (lo_m + hi_m)
+    half_box = 0.5 * (hi_m - lo_m)
+    radius_box = np.sqrt(np.einsum("pk,pk->p", half_box, half_box))
+    t = point_terms(model, slot, x0_box, gradient=True, slots_tiled=slots_tiled, box=box)
+    lo_p, hi_p, half, radius = at(lo_m), at(hi_m), at(half_box), at(radius_box)
     r2 = radius * radius
-    t = point_terms(model, slot, x0, gradient=True, slots_tiled=slots_tiled)
     q = model.uav_m[slot]
     sr, kappa = model.sqrt_rho, model.wavenumber_rad_per_m
 
-    d_mu_box = box_nearest_m(q, lo_m, hi_m)
+    d_mu_box = box_nearest_m(q, lo_p, hi_p)
     a_max = sr / np.maximum(np.maximum(d_mu_box, model.uav_hemisphere_near_m[slot]), 1e-300)
-    a_min = sr / np.minimum(box_farthest_m(q, lo_m, hi_m), model.uav_hemisphere_far_m[slot])
+    a_min = sr / np.minimum(box_farthest_m(q, lo_p, hi_p), model.uav_hemisphere_far_m[slot])
     a0 = sr / t.d_mu_m
     grad_a = -sr * t.u_mu / t.d_mu_m[:, None] ** 2
     jet_a = inverse_distance_jet(sr, d_mu_box)
@@ -257,20 +289,22 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         scale = a_max * a_max
     else:
         r = model.irs_m
-        d_mr_box = box_nearest_m(r, lo_m, hi_m)
-        d_mr_lo = np.maximum(np.maximum(d_mr_box, model.exclusion_m), model.irs_hemisphere_near_m)
+        d_mr_nearest = box_nearest_m(r, lo_m, hi_m)                                     # per box
+        d_mr_lo_box = np.maximum(np.maximum(d_mr_nearest, model.exclusion_m), model.irs_hemisphere_near_m)
+        d_mr_box, d_mr_lo = at(d_mr_nearest), at(d_mr_lo_box)
         b_max = sr / np.maximum(d_mr_lo, 1e-300)
-        b_min = sr / np.minimum(box_farthest_m(r, lo_m, hi_m), model.irs_hemisphere_far_m)
+        b_min = at(sr / np.minimum(box_farthest_m(r, lo_m, hi_m), model.irs_hemisphere_far_m))
         h_curv = model.af_curvature[slot]
         af_abs = np.abs(t.af)
         grad_af_norm = np.sqrt(np.sum(np.abs(t.af_grad) ** 2, axis=-1))
 
         # envelope bound: the array factor over the admissible points (value, gradient, curvature at u0);
         # its first-order change is bounded both in phi (|g_0| du) and along the box's axes (eq. 2b)
-        proj_x = (np.array([1.0, 0.0, 0.0]) - t.u_mr[:, 0:1] * t.u_mr) / t.d_mr_m[:, None]
-        proj_z = (np.array([0.0, 0.0, 1.0]) - t.u_mr[:, 2:3] * t.u_mr) / t.d_mr_m[:, None]
+        u_x, d_x = t.u_mr_points, t.d_mr_points_m                                      # per box
+        proj_x = at((np.array([1.0, 0.0, 0.0]) - u_x[:, 0:1] * u_x) / d_x[:, None])
+        proj_z = at((np.array([0.0, 0.0, 1.0]) - u_x[:, 2:3] * u_x) / d_x[:, None])
         grad_af = t.af_grad[:, 0:1] * proj_x + t.af_grad[:, 1:2] * proj_z             # (P, 3) complex
-        du = unit_deviation(radius, d_mr_lo, t.d_mr_m)
+        du = at(unit_deviation(radius_box, d_mr_lo_box, d_x))
         with np.errstate(divide="ignore", invalid="ignore"):
             lin_af = np.einsum("pk,pk->p", np.abs(grad_af), half) + grad_af_norm * r2 / (SQRT3 * d_mr_box**2)
         lin_af = np.where(d_mr_box > 0.0, np.minimum(lin_af, grad_af_norm * du), grad_af_norm * du)
@@ -279,7 +313,7 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
         # ... and the path length s = d_mu + d_mr + v.u_mr: linear part at x0 plus remainders
         v = model.centre_offset_m
         v_norm = float(np.sqrt(v @ v))
-        grad_mr = t.u_mr + (v[None, :] - (t.u_mr @ v)[:, None] * t.u_mr) / t.d_mr_m[:, None]
+        grad_mr = at(u_x + (v[None, :] - (u_x @ v)[:, None] * u_x) / d_x[:, None])
         grad_s = t.u_mu + grad_mr if model.sign > 0.0 else t.u_mu - grad_mr
         lin = np.einsum("pk,pk->p", np.abs(grad_s), half)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -313,7 +347,7 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
 
         # jets over the whole box (the Taylor segment x0 -> x may leave the admissible region)
         dub_mu = unit_deviation(radius, d_mu_box, t.d_mu_m)
-        dub_mr = unit_deviation(radius, d_mr_box, t.d_mr_m)
+        dub_mr = at(unit_deviation(radius_box, d_mr_nearest, d_x))
         with np.errstate(divide="ignore", invalid="ignore"):
             u_sum = t.u_mu + t.u_mr if model.sign > 0.0 else t.u_mu - t.u_mr
             s1 = np.minimum(2.0, np.linalg.norm(u_sum, axis=-1) + dub_mu + dub_mr) + v_norm / d_mr_box
@@ -335,9 +369,14 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
 
     # incumbent: the centre where it lies in the region, else its projection onto it (evaluated separately)
     g_point = t.gain(model)
-    point, ok = project_admissible(model.region, x0)
-    g_point[~ok] = -np.inf
-    sel = np.nonzero(ok & np.any(point != x0, axis=1))[0]
+    point_box, ok_box = project_admissible(model.region, x0_box)
+    moved_box = ok_box & np.any(point_box != x0_box, axis=1)
+    g_point[~at(ok_box)] = -np.inf
+    sel = np.nonzero(at(moved_box))[0]
     if len(sel):
-        g_point[sel] = point_terms(model, slot[sel], point[sel], gradient=False).gain(model)
-    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, point)
+        if box is None:
+            g_point[sel] = point_terms(model, slot[sel], point_box[sel], gradient=False).gain(model)
+        else:
+            need, inverse = np.unique(box[sel], return_inverse=True)
+            g_point[sel] = point_terms(model, slot[sel], point_box[need], gradient=False, box=inverse).gain(model)
+    return BoxBounds(ub, ub_env, ub_taylor, g_centre, grad_g, hess_g, g_point, at(point_box))

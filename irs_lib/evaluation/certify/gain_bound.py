@@ -59,7 +59,9 @@ class GainBound(Protocol):
     linear gains g_slot[p](x_m[p]); box_bounds(slot (P,), lo_m (P, 3), hi_m (P, 3), slots_tiled) ->
     :class:`BoxBounds`. slots_tiled: the pairs are box-major blocks holding every slot once
     (slot = tile(arange(N), B)), which a model may exploit. for_slots(idx) -> the same design restricted to
-    the slots idx (the static search bounds a subset of slots first).
+    the slots idx (the static search bounds a subset of slots first). Optional: box_bounds_shared(lo_m, hi_m
+    (B, 3), active (B, N) bool) -> (BoxBounds of the active pairs, box (P,), slot (P,)), each box's own terms
+    formed once; the per-slot search then shares its boxes between slots (branch_and_bound_shared).
     """
 
     region: JammerRegion

@@ -133,7 +133,7 @@ def per_slot_certificate(problem: Problem, seed_points_m=None) -> PerSlotCertifi
         seed_pts = seeds.reshape(-1, 3)
         inc.offer(seed_slot, gains_at(model, seed_slot, seed_pts, chunk), seed_pts)
         search = PerSlotSearch(problem, inc)
-        if getattr(model, "shares_boxes", False):
+        if callable(getattr(model, "box_bounds_shared", None)):     # each box bounded once for its open slots
             state = branch_and_bound_shared(search, settings.max_depth)
         else:
             state = branch_and_bound(search, settings.max_depth)

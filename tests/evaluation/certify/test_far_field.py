@@ -54,6 +54,30 @@ def test_tiled_array_factor_matches_the_gathered_one(rng):
     np.testing.assert_allclose(b.af_grad, a.af_grad, rtol=1e-12, atol=1e-15 * np.abs(a.af_grad).max())
 
 
+@pytest.mark.parametrize("fill", [0.9, 0.1])
+def test_shared_boxes_give_the_pairs_own_bounds(fill, rng):
+    """box_bounds_shared (each box's terms once, the pairs taken from the whole (slot, box) product where they
+    fill at least half of it, else slot by slot) equals box_bounds of the same pairs to rounding, far below
+    the bound's own allowance (ROUNDING_ALLOWANCE = 1e-11 relative)."""
+    system = deployment(IRS_M, 6, 4)
+    n = 12
+    uav, theta, _, _ = random_design(system, rng, n)
+    model = FarFieldGain.from_design(system, uav, theta)
+    region = JammerRegion.from_system(system)
+    boxes = [random_box(region, rng, uav[int(rng.integers(n))]) for _ in range(40)]
+    lo, hi = np.array([b[0] for b in boxes]), np.array([b[1] for b in boxes])
+    active = rng.random((40, n)) < fill
+    bb, box, slot = model.box_bounds_shared(lo, hi, active)
+    assert np.array_equal(np.sort(box * n + slot), np.flatnonzero(active.ravel()))      # every active pair once
+    ref = model.box_bounds(slot, lo[box], hi[box])
+    for name in ("ub", "ub_envelope", "ub_taylor", "g_centre", "hess_g", "g_point"):
+        a, b = getattr(bb, name), getattr(ref, name)
+        assert np.array_equal(np.isfinite(a), np.isfinite(b)), name
+        np.testing.assert_allclose(a[np.isfinite(b)], b[np.isfinite(b)], rtol=1e-12, err_msg=name)
+    np.testing.assert_allclose(bb.grad_g, ref.grad_g, rtol=1e-12, atol=1e-12 * np.abs(ref.grad_g).max())
+    np.testing.assert_array_equal(bb.point_m, ref.point_m)
+
+
 @pytest.mark.parametrize("irs", [IRS_G, IRS_M])
 def test_box_bounds_hold_on_random_boxes(irs):
     """Both the envelope and the Taylor bound (and so their minimum) exceed the gain at dense admissible
