@@ -5,14 +5,18 @@ killed) is in ``test_faults.py``."""
 
 from __future__ import annotations
 
+import subprocess
+
 import pytest
 
 from tests.helpers.cluster import (
     Cluster,
     assert_same_points,
+    env,
     free_port,
     run_sweep_cli,
     summary_line,
+    sweep_argv,
 )
 
 pytestmark = pytest.mark.slow
@@ -43,7 +47,9 @@ def test_a_sweep_on_a_real_cluster_gives_the_local_bytes(tmp_path, procs, refere
 
 def test_an_absent_scheduler_is_one_line_naming_it(tmp_path):
     address = f"tcp://127.0.0.1:{free_port()}"            # nothing listens there
-    r = run_sweep_cli(tmp_path, "--scheduler", address, timeout=120)
+    # the connection is refused at once; Dask retries it until its connect timeout, here 1 s
+    r = subprocess.run(sweep_argv(tmp_path, "--scheduler", address), capture_output=True, text=True, timeout=120,
+                       env={**env(), "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"})
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and address in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert not list((tmp_path / "pts").glob("*/key.json"))

@@ -229,15 +229,17 @@ def test_two_dvc_repro_on_one_checkout_the_second_is_refused_and_the_first_compl
          "PATH": f"{BIN}:{os.environ.get('PATH', '')}"}
     for cmd in (["git", "init", "-q"], [str(BIN / "dvc"), "init", "-q"]):
         subprocess.run(cmd, cwd=repo, env=e, check=True, capture_output=True, timeout=120)
-    (repo / "dvc.yaml").write_text("stages:\n  slow:\n    cmd: touch started && sleep 8 && echo done > out.txt\n"
+    (repo / "dvc.yaml").write_text("stages:\n  slow:\n    cmd: touch started && sleep 1 && echo done > out.txt\n"
                                    "    outs: [out.txt]\n")
     with open(tmp_path / "first.log", "w") as log:
         first = subprocess.Popen([str(BIN / "dvc"), "repro"], cwd=repo, env=e, stdout=log, stderr=subprocess.STDOUT,
                                  start_new_session=True)
     try:
         wait_for(lambda: (repo / "started").exists(), 120, "the first dvc repro's stage")
+        os.killpg(first.pid, signal.SIGSTOP)      # held mid-stage, with its locks, while the second one tries
         second = subprocess.run([str(BIN / "dvc"), "repro"], cwd=repo, env=e, capture_output=True, text=True,
                                 timeout=120)
+        os.killpg(first.pid, signal.SIGCONT)
         assert second.returncode != 0
         said = second.stdout + second.stderr
         # DVC's two lock messages: the repository's lock while a command collects its stages, then each
