@@ -183,7 +183,7 @@ def array_factor(model: FarFieldGain, slot: np.ndarray, u_mr: np.ndarray, gradie
         k = -k
     lx, lz = len(ixc), len(izc)
     n = len(model.weights)
-    rows = u_mr[::n] if slots_tiled else u_mr
+    rows = u_mr[::n] if slots_tiled and box is None else u_mr
     ex = np.exp(1j * k * rows[:, 0:1] * ixc)                                 # (R, Lx)
     ez = np.exp(1j * k * rows[:, 2:3] * izc)                                 # (R, Lz)
     ez_all = np.stack([ez, ez * izc], axis=-1) if gradient else ez[..., None]  # (R, Lz, c)
@@ -259,10 +259,16 @@ def far_field_box_bounds(model: FarFieldGain, slot: np.ndarray, lo_m: np.ndarray
 
     box (P,): lo_m/hi_m hold the boxes (B, 3) and pair p is (slot[p], box box[p]); what depends on the box
     alone (its IRS distances and geometry, the array factor's exponentials, its admissible point) is formed
-    once per box (:meth:`FarFieldGain.box_bounds_shared`).
+    once per box (:meth:`FarFieldGain.box_bounds_shared`). slots_tiled (the static search's pairs: box-major
+    blocks holding every slot once, each block one box repeated) is taken the same way, one box per block.
     ub = min(envelope bound (eq. 3), second-order Taylor bound (eq. 4)); both are derived in
     docs/certified_worst_case.md.
     """
+    if slots_tiled and box is None:      # one box per block of N pairs: its own terms once
+        n = len(model.weights)
+        lo_m, hi_m = lo_m[::n], hi_m[::n]
+        box = np.repeat(np.arange(len(lo_m)), n)
+
     def at(a):          # a box's value at each pair
         return a if box is None else a[box]
 

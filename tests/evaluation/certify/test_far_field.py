@@ -69,7 +69,26 @@ def test_shared_boxes_give_the_pairs_own_bounds(fill, rng):
     active = rng.random((40, n)) < fill
     bb, box, slot = model.box_bounds_shared(lo, hi, active)
     assert np.array_equal(np.sort(box * n + slot), np.flatnonzero(active.ravel()))      # every active pair once
-    ref = model.box_bounds(slot, lo[box], hi[box])
+    _assert_same_bounds(bb, model.box_bounds(slot, lo[box], hi[box]))
+
+
+def test_tiled_pairs_give_the_pairs_own_bounds(rng):
+    """box_bounds with slots_tiled (the static search's pairs: every slot of each box, box-major; each box's own
+    terms once) equals box_bounds of the same pairs one by one, to rounding (as above)."""
+    system = deployment(IRS_M, 6, 4)
+    n, b = 12, 30
+    uav, theta, _, _ = random_design(system, rng, n)
+    model = FarFieldGain.from_design(system, uav, theta)
+    region = JammerRegion.from_system(system)
+    boxes = [random_box(region, rng, uav[int(rng.integers(n))]) for _ in range(b)]
+    lo, hi = np.repeat([x[0] for x in boxes], n, axis=0), np.repeat([x[1] for x in boxes], n, axis=0)
+    slot = np.tile(np.arange(n), b)
+    _assert_same_bounds(model.box_bounds(slot, lo, hi, slots_tiled=True),
+                        model.box_bounds(slot, lo, hi, slots_tiled=False))
+
+
+def _assert_same_bounds(bb, ref):
+    """Two BoxBounds of the same pairs agree to 1e-12 relative (the same infinities, the same points)."""
     for name in ("ub", "ub_envelope", "ub_taylor", "g_centre", "hess_g", "g_point"):
         a, b = getattr(bb, name), getattr(ref, name)
         assert np.array_equal(np.isfinite(a), np.isfinite(b)), name
