@@ -3,9 +3,10 @@ certified to a coarser tolerance: see _trim).
 
 Runs every stage (sweeps, notebooks, report), then checks: every output exists; a second
 `dvc repro` runs nothing; the results can be pushed to a DVC remote and pulled into a fresh clone
-that then has nothing to run; damaged point files are found by name and recomputed; changing one
-sweep value reruns only that figure's stages and the ablations that extend it (and only their new
-points); the ablations run end to end; the report is a working web
+that then has nothing to run; DVC's own views (the sweep's metrics, `dvc metrics show/diff`, its rate plot,
+`dvc plots show/diff`, an experiment: `dvc exp run -S`, `dvc exp show`); changing one sweep value reruns only that
+figure's stages and the ablations that extend it (and only their new points); damaged point files are found by
+name and recomputed; the ablations run end to end; the report is a working web
 page (headless Chromium: every figure loaded, every link resolves, every anchor of the table of contents
 and every claim's anchor scrolls its element into view, and at a 1400 px window the page is no wider
 than the window).
@@ -27,11 +28,13 @@ import yaml
 from matplotlib.image import imread
 
 from irs_lib.analysis.ablations import ABLATIONS, ablations_from_results
-from irs_lib.analysis.claims import EXACT, FAR_FIELD, paper_claims
+from irs_lib.analysis.claims import EXACT, FAR_FIELD, fig3_claims, paper_claims
 from irs_lib.analysis.claims_map import claims_maps_by_model
-from irs_lib.analysis.vocabulary import VERDICTS
+from irs_lib.analysis.vocabulary import METRIC, VERDICTS, G, M, W
 from irs_lib.evaluation.channel_models import COMPARED_RATES
+from irs_lib.io.results import lower_bound_column, read_summary
 from irs_lib.pipeline.report import build_report
+from irs_lib.pipeline.sweep_metrics import POINT_METRICS
 from irs_lib.pipeline.sweeps import damaged_files
 from tests.helpers.dvc import coarser_certification, smoke_repository
 from tests.helpers.dvc import dvc_env as _env
@@ -67,11 +70,23 @@ BITS_AXIS_TRIMMED = "  phase_bits: [3, null]\n"
 # crossover between the lowest and the highest p_m) still has both. The sweep-value change below moves the top end.
 PM_AXIS = "  jammer_power_dbm: [-60.0, -40.0, -20.0, 0.0, 10.0, 20.0, 30.0, 40.0]\n"
 PM_AXIS_TRIMMED = "  jammer_power_dbm: [-60.0, 40.0]\n"
+PM_CHANGED = [-60.0, 35.0]       # the experiment below: the top end moved
+EXPERIMENT = "pm35"
+FIG3_METRICS = "results/fig3.metrics.json"
+FIG3_PLOT = "fig3_rate_vs_pm"
+
+
+# the robustness sweep's admissible jammer-IRS distances at their two ends in this copy: each distance that changes
+# a design's region is a certified re-evaluation of that design (most of the sweep's time); the figure's panel and
+# the report's table take any number of them
+DISTANCE_AXIS = "  min_irs_distance_m: [0.25, 0.5, 1.0, 2.0, 5.0]\n"
+DISTANCE_AXIS_TRIMMED = "  min_irs_distance_m: [0.25, 5.0]\n"
 
 
 def _trim(repo) -> None:
     for name, axis, trimmed in (("fig4", L_AXIS, L_AXIS_TRIMMED), ("phase_bits", BITS_AXIS, BITS_AXIS_TRIMMED),
-                                ("fig3", PM_AXIS, PM_AXIS_TRIMMED)):
+                                ("fig3", PM_AXIS, PM_AXIS_TRIMMED),
+                                ("robustness", DISTANCE_AXIS, DISTANCE_AXIS_TRIMMED)):
         f = repo / "params" / f"{name}.yaml"
         text = f.read_text()
         assert text.count(axis) == 1, f"params/{name}.yaml's axis moved: update {axis.strip()!r} here"
@@ -214,18 +229,89 @@ def test_results_are_shared_through_a_dvc_remote(repo, tmp_path):
     assert _stages_run(_run(["dvc", "repro"], clone)) == set()
 
 
-def test_a_changed_value_and_damaged_points_rerun_only_what_they_touch(repo):
-    """One `dvc repro` after two changes (one run for both: each reruns the same stages):
-    - one value of Fig. 3's p_m axis changed (40 -> 35 dBm): only that figure's stages, the ablations and the
-      exact-channel sweep that extend its file, and what reads them, run, and only their new points are computed;
-    - a truncated solution.npz and one changed digit in another Fig. 3 point's metrics.json (points the change
-      keeps): exactly those two points are recomputed, by name, and dvc.lock ends up recording good files."""
+def _first_json(text: str):
+    """The JSON document a ``dvc ... --json`` command prints (DVC may add a warning line after it)."""
+    start = min(i for i in (text.find("{"), text.find("[")) if i >= 0)
+    return json.JSONDecoder().raw_decode(text[start:])[0]
+
+
+def _metric_key(label: str, radius: float, pm: float, metric: str) -> str:
+    return f"{label}.D{radius:g}.pm{pm:g}.{metric}"
+
+
+@pytest.fixture(scope="module")
+def experiment(repo):
+    """DVC's views of the pipeline's results (committed first); then ``dvc exp run sweep@fig3`` with one value of
+    Fig. 3's p_m axis changed (40 -> 35 dBm, ``-S``), and DVC's views of that experiment; then an experiment that
+    changes only a value sweep@fig3 does not read (params/fig4.yaml, put back after it). The workspace is left
+    with the first experiment's parameters and Fig. 3 results, the stages that read them not yet run."""
     dst, _ = repo
-    f = dst / "params" / "fig3.yaml"
-    text = f.read_text()
-    assert "40.0]" in text
-    f.write_text(text.replace("40.0]", "35.0]"))
-    points = sorted(p for p in (dst / "results" / "fig3").iterdir() if p.is_dir() and "_pm40_" not in p.name)
+    _run("git add -A && git commit -q --allow-empty -m 'results of the smoke pipeline'", dst)
+    views = {"metrics": json.loads((dst / FIG3_METRICS).read_text()),
+             "summary": read_summary(dst / "results" / "fig3.csv"),
+             "show": _first_json(_run(["dvc", "metrics", "show", "--json"], dst)),     # every declared metric
+             "plot": _first_json(_run(["dvc", "plots", "show", "--json", FIG3_PLOT], dst))}
+    views["log"] = _run(["dvc", "exp", "run", "sweep@fig3", "-n", EXPERIMENT, "-S",
+                         f"params/fig3.yaml:sweep.jammer_power_dbm={json.dumps(PM_CHANGED)}"], dst)
+    views.update(
+        exp_show=_first_json(_run(["dvc", "exp", "show", "--json"], dst)),
+        metrics_diff=_first_json(_run(["dvc", "metrics", "diff", "--json", "HEAD", EXPERIMENT], dst)),
+        metrics_diff_text=_run(["dvc", "metrics", "diff", "HEAD", EXPERIMENT], dst),
+        plots_diff=_first_json(_run(["dvc", "plots", "diff", "--json", "HEAD", EXPERIMENT, "--targets", FIG3_PLOT],
+                                    dst)))
+    fig4 = dst / "params" / "fig4.yaml"
+    fig4_text = fig4.read_text()
+    views["unrelated_log"] = _run(["dvc", "exp", "run", "sweep@fig3", "-n", "fig4_only", "-S",
+                                   "params/fig4.yaml:radio.jammer_power_dbm=16.0"], dst)
+    fig4.write_text(fig4_text)
+    return views
+
+
+def test_the_sweep_writes_its_metrics_and_dvc_shows_them(experiment):
+    """One key per point and rate, equal to the summary's numbers; the verdicts of claims 3a-3e as
+    analysis.claims computes them from the same summary; `dvc metrics show` (no target: what dvc.yaml
+    declares) reads the same file."""
+    m, summary = experiment["metrics"], experiment["summary"]
+    assert len(summary) == 12 and set(m) == {G, M, W, "claims"}
+    for _, row in summary.iterrows():
+        point = m[row["label"]][f"D{row['jammer_radius_m']:g}"][f"pm{row['jammer_power_dbm']:g}"]
+        assert point == {name: float(row[name]) for name in POINT_METRICS}, row["point"]
+    assert m["claims"] == {c.claim_id: c.verdict for c in fig3_claims(summary)}
+    assert sorted(m["claims"]) == ["3a", "3b", "3c", "3d", "3e"] and set(m["claims"].values()) <= set(VERDICTS)
+    shown = experiment["show"][""]["data"][FIG3_METRICS]["data"]
+    assert shown == m
+    assert shown[G]["D20"]["pm40"][METRIC] >= shown[G]["D20"]["pm40"][lower_bound_column(METRIC)]
+
+
+def test_dvc_plots_the_rate_against_the_axis(experiment):
+    """The plot of Fig. 3: x the p_m column, y the per-slot worst rate, one mark per point of the summary."""
+    (plot,) = experiment["plot"]["data"][FIG3_PLOT]
+    enc = plot["content"]["encoding"]
+    assert enc["x"]["field"] == "jammer_power_dbm" and enc["y"]["field"] == METRIC
+    values = plot["content"]["data"]["values"]
+    summary = experiment["summary"]
+    assert len(values) == len(summary)
+    assert sorted((float(v["jammer_power_dbm"]), float(v[METRIC])) for v in values) == sorted(
+        zip(summary["jammer_power_dbm"], summary[METRIC]))
+
+
+def test_an_experiment_reruns_only_what_the_change_touches(experiment):
+    """The changed p_m reruns sweep@fig3, and inside it only its six new points (3 schemes x 2 radii); an
+    experiment that changes only params/fig4.yaml runs nothing for sweep@fig3."""
+    log = experiment["log"]
+    assert _stages_run(log) == {"sweep@fig3"}, log
+    assert re.search(r"fig3: 12 points \(6 computed, 6 reused; 0 damaged; 0 failed; 0 retried\)", log), log
+    assert _stages_run(experiment["unrelated_log"]) == set(), experiment["unrelated_log"]
+
+
+def test_a_changed_value_and_damaged_points_rerun_only_what_they_touch(experiment, repo):
+    """After the experiment (Fig. 3's p_m axis changed, its sweep rerun) a truncated solution.npz and one changed
+    digit in another Fig. 3 point's metrics.json (points the change kept), then one `dvc repro`: exactly those two
+    points are recomputed, by name; the stages that read Fig. 3's file run (the ablations and the exact-channel
+    sweep that extend it, and what reads them), and only their new points are computed; dvc.lock ends up
+    recording good files."""
+    dst, _ = repo
+    points = sorted(p for p in (dst / "results" / "fig3").iterdir() if p.is_dir() and "_pmm60_" in p.name)
     truncated, edited = points[0], points[1]
     npz = truncated / "solution.npz"
     npz.write_bytes(npz.read_bytes()[:100])
@@ -241,10 +327,10 @@ def test_a_changed_value_and_damaged_points_rerun_only_what_they_touch(repo):
     assert _stages_run(log) == {"sweep@fig3", "notebook@fig3_rate_vs_pm", "claims_map", "report",
                                 "sweep@ablation_maxmin_pm", "sweep@exact_fig3",
                                 "sweep@ablation_non_robust_pm", "channel_models", "ablations"}, log
-    # six new points (3 schemes x 2 radii at the new p_m) and, in Fig. 3, the two damaged ones; the others
-    # reused, on either channel model; two in each ablation (2 deployments at D_m = 20); the spherical-wave
-    # evaluation only of the four new IRS designs (a recomputed point has its old key)
-    for name, new, damaged in (("fig3", 6 + 2, 2), ("exact_fig3", 6, 0), ("ablation_maxmin_pm", 2, 0),
+    # in Fig. 3 the two damaged points (its new ones came with the experiment); six new points in the exact-channel
+    # sweep (3 schemes x 2 radii at the new p_m), the others reused; two in each ablation (2 deployments at
+    # D_m = 20); the spherical-wave evaluation only of the four new IRS designs (a recomputed point has its old key)
+    for name, new, damaged in (("fig3", 2, 2), ("exact_fig3", 6, 0), ("ablation_maxmin_pm", 2, 0),
                                ("ablation_non_robust_pm", 2, 0)):
         m = re.search(r"(?<!\w)" + name + r": (\d+) points \((\d+) computed, (\d+) reused; (\d+) damaged", log)
         assert m and int(m.group(2)) == new and int(m.group(3)) == int(m.group(1)) - new, (name, log)
@@ -253,6 +339,36 @@ def test_a_changed_value_and_damaged_points_rerun_only_what_they_touch(repo):
     assert m and int(m.group(2)) == 4 and int(m.group(3)) == int(m.group(1)) - 4, log
     assert _stages_run(_run(["dvc", "repro"], dst)) == set()
     assert damaged_files(truncated) == [] and damaged_files(edited) == []
+
+
+def test_dvc_exp_show_lists_the_experiment(experiment):
+    exps = [e for rev in experiment["exp_show"] for e in (rev.get("experiments") or [])]
+    (exp,) = [e for e in exps if e.get("name") == EXPERIMENT]
+    data = exp["revs"][0]["data"]
+    assert data["params"]["params/fig3.yaml"]["data"]["sweep"]["jammer_power_dbm"] == PM_CHANGED
+    points = data["metrics"][FIG3_METRICS]["data"][G]["D20"]
+    assert set(points) == {"pm-60", "pm35"} and METRIC in points["pm35"]
+
+
+def test_dvc_metrics_diff_names_the_changed_metrics(experiment):
+    """Between the commit and the experiment: the p_m = 40 points' metrics are gone, the p_m = 35 ones new,
+    the unchanged p_m = -60 points (reused, the same bytes) are not listed."""
+    diff = experiment["metrics_diff"][FIG3_METRICS]
+    for label in (G, M, W):
+        for radius in (0, 20):
+            for metric in POINT_METRICS:
+                old, new = _metric_key(label, radius, 40, metric), _metric_key(label, radius, 35, metric)
+                assert diff[old]["new"] is None and diff[old]["old"] is not None, old
+                assert diff[new]["old"] is None and diff[new]["new"] is not None, new
+    assert not [k for k in diff if ".pm-60." in k], diff
+    assert _metric_key(G, 20, 35, METRIC) in experiment["metrics_diff_text"]
+
+
+def test_dvc_plots_diff_overlays_both_revisions(experiment):
+    (plot,) = experiment["plots_diff"]["data"][FIG3_PLOT]
+    assert plot["revisions"] == ["HEAD", EXPERIMENT]
+    marks = {(v["rev"], float(v["jammer_power_dbm"])) for v in plot["content"]["data"]["values"]}
+    assert marks == {("HEAD", -60.0), ("HEAD", 40.0), (EXPERIMENT, -60.0), (EXPERIMENT, 35.0)}
 
 
 def test_a_damaged_summary_is_named_by_the_notebook(repo, tmp_path):
