@@ -1,5 +1,6 @@
 """A run killed with SIGKILL at a random moment leaves nothing half-written, and its rerun gives
-byte-identical solution files; two uninterrupted runs give identical bytes."""
+byte-identical solution files. `solve` keeps nothing of an earlier run in its folder, so each rerun is a whole
+second run with the same parameters: the same bytes as the first."""
 
 import json
 import os
@@ -23,13 +24,6 @@ def _cmd(out):
 
 def _env():
     return {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-
-
-def test_same_parameters_give_the_same_bytes(tmp_path):
-    for d in ("a", "b"):
-        subprocess.run(_cmd(tmp_path / d), check=True, env=_env(), capture_output=True)
-    for f in FILES:
-        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
 def test_killed_run_leaves_no_half_written_file_and_reruns_identically(tmp_path):

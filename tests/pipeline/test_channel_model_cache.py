@@ -53,16 +53,18 @@ def test_channel_models_of_a_saved_design(tmp_path):
 def test_irs_m_is_compared_on_a_region_that_keeps_the_jammer_off_every_element(tmp_path):
     """IRS-M lies inside the hemisphere: the far-field region admits positions on the far elements,
     the comparison region none within r_min of any element; its certified worst cases and Monte Carlo
-    mean are for another region, so they are not shown. (Certified to 1e-2 bit/s/Hz, not the profile's 1e-3: the
-    static worst cases of this 4 x 4 IRS-M design are most of the test's time, and their precision is not what
-    it checks.)"""
+    mean are for another region, so they are not shown. (A 3 x 3 array, whose far elements the far-field region
+    reaches already, certified to 1e-2 bit/s/Hz, not the profile's 1e-3: the static worst cases of the design are
+    most of the test's time, 14 s at 4 x 4 against 1.4 s, and their precision is not what it checks.)"""
+    lx = lz = 3
     params, s = sp = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.jammer_radius_m=20",
-                                "scenario.irs.lx=4", "scenario.irs.lz=4", "evaluation.certify_tolerance_bps_hz=0.01")
+                                f"scenario.irs.lx={lx}", f"scenario.irs.lz={lz}",
+                                "evaluation.certify_tolerance_bps_hz=0.01")
     r_min = s.jammer_irs_min_distance_m
     assert closest_element_distances_m(s).min() < r_min         # the designs' region: an element is reachable
     compared = comparison_system(s)
     assert closest_element_distances_m(compared).min() >= r_min - 1e-12
-    assert compared.jammer_irs_min_distance_m == pytest.approx(r_min + np.sqrt(2) * 3 * s.element_spacing_m)
+    assert compared.jammer_irs_min_distance_m == pytest.approx(r_min + np.hypot(lx - 1, lz - 1) * s.element_spacing_m)
     _saved_point(tmp_path / "pt", sp)
     rows = {r["rate"]: r for r in C.channel_model_point(tmp_path / "pt")}
     assert not any(r["region_as_designed"] for r in rows.values())

@@ -186,12 +186,12 @@ def _random_design_data(rng, n_slots=16, n_elements=6, n_samples=8):
     return a * 1e-5, b * 1e-5, np.full(n_slots, 1e-10)
 
 
-@pytest.mark.parametrize("method", ["bcd", pytest.param("sdr_fast", marks=pytest.mark.slow)])   # sdr_fast: 10.5 s
+@pytest.mark.parametrize("method", ["bcd", pytest.param("sdr_fast", marks=pytest.mark.slow)])   # sdr_fast: 4 s
 def test_design_phases_with_bits(method):
     """design_phases with phase_bits: theta exactly on the alphabet, the continuous design (same settings
     without bits) as its start, the same weights, never below that design rounded (same alpha), and the SDR
-    bound of the checked slots above both."""
-    a, b, noise = _random_design_data(np.random.default_rng(5))
+    bound of the checked slots (the first and the last of 8) above both."""
+    a, b, noise = _random_design_data(np.random.default_rng(5), n_slots=8)
     cont = design_phases(a, b, noise, P2Settings(method=method, sdr_slots=(0, 7)))
     disc = design_phases(a, b, noise, P2Settings(method=method, sdr_slots=(0, 7), phase_bits=2))
     assert cont.phase_bits is None and cont.continuous_objective_bps_hz is None
