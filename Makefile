@@ -28,9 +28,10 @@ export MKL_NUM_THREADS := 1
 
 .PHONY: reproduce test test-fast lint venv kernel lab bench clean-venv
 # pytest-xdist workers (auto: one per core); --dist loadscope keeps a module's tests, and so its
-# module-scoped fixtures (the pipeline run), on one worker
+# module-scoped fixtures (the pipeline run), on one worker; --no-loadscope-reorder hands the modules out
+# in the order tests/conftest.py sorts them (the longest first) instead of by their number of tests
 PYTEST_WORKERS ?= auto
-PYTEST_PARALLEL = -n $(PYTEST_WORKERS) --dist loadscope
+PYTEST_PARALLEL = -n $(PYTEST_WORKERS) --dist loadscope --no-loadscope-reorder
 
 $(VENV)/.installed: environment.lock pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run make PYTHON=/path/to/python3.11"; exit 1; }

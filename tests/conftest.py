@@ -37,6 +37,8 @@ def smoke():
 
 
 def pytest_collection_modifyitems(items):
-    """The pipeline tests first (a stable sort): their module is the longest, and with pytest-xdist
-    (``make test``) a worker that starts it first finishes with the others instead of after them."""
-    items.sort(key=lambda item: item.get_closest_marker("pipeline") is None)
+    """The pipeline tests first, then the other slow ones (a stable sort): the longest first. With pytest-xdist
+    (``make test``: ``--dist loadscope --no-loadscope-reorder``, which hands out the modules in this order) a
+    worker that starts the pipeline module first finishes with the other instead of after it, and the short
+    modules fill both workers at the end."""
+    items.sort(key=lambda item: (item.get_closest_marker("pipeline") is None, item.get_closest_marker("slow") is None))
