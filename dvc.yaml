@@ -104,6 +104,8 @@ stages:
       metrics:                  # certified rates per point and the claims this sweep decides (dvc metrics show/diff)
         - results/${key}.metrics.json
 
+  # papermill writes each executed notebook once, when it ends or a cell fails (--no-request-save-on-cell-execute:
+  # not after every cell as well, 0.3 s of a stage's 5 s)
   notebook:
     foreach:
       # exact: the sweep a figure draws beside its own on the exact channel; a notebook that draws none names
@@ -139,7 +141,8 @@ stages:
     do:
       cmd: >-
         mkdir -p reports/notebooks reports/figures &&
-        papermill --cwd . -k irs-lib --no-progress-bar notebooks/${key}.ipynb reports/notebooks/${key}.ipynb
+        papermill --cwd . -k irs-lib --no-progress-bar --no-request-save-on-cell-execute
+        notebooks/${key}.ipynb reports/notebooks/${key}.ipynb
         -p summary_csv results/${item.sweep}.csv -p figures_dir reports/figures ${item.args}
       deps:
         - notebooks/${key}.ipynb
@@ -165,7 +168,8 @@ stages:
   claims_map:                # every claim over every regime point, under each channel model: the Fig. 3 and Fig. 4 sweeps and their exact ones
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k irs-lib --no-progress-bar notebooks/claims_map.ipynb reports/notebooks/claims_map.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar --no-request-save-on-cell-execute
+      notebooks/claims_map.ipynb reports/notebooks/claims_map.ipynb
       -p results_dir results -p figures_dir reports/figures
     deps:
       - notebooks/claims_map.ipynb
@@ -217,7 +221,8 @@ stages:
   ablations:                # the ablations against the designs they change: reads the figures' and the ablations' sweeps
     cmd: >-
       mkdir -p reports/notebooks reports/figures &&
-      papermill --cwd . -k irs-lib --no-progress-bar notebooks/ablations.ipynb reports/notebooks/ablations.ipynb
+      papermill --cwd . -k irs-lib --no-progress-bar --no-request-save-on-cell-execute
+      notebooks/ablations.ipynb reports/notebooks/ablations.ipynb
       -p results_dir results -p figures_dir reports/figures
     deps:
       - notebooks/ablations.ipynb

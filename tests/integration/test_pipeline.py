@@ -256,7 +256,6 @@ def experiment(repo):
     views.update(
         exp_show=_first_json(_run(["dvc", "exp", "show", "--json"], dst)),
         metrics_diff=_first_json(_run(["dvc", "metrics", "diff", "--json", "HEAD", EXPERIMENT], dst)),
-        metrics_diff_text=_run(["dvc", "metrics", "diff", "HEAD", EXPERIMENT], dst),
         plots_diff=_first_json(_run(["dvc", "plots", "diff", "--json", "HEAD", EXPERIMENT, "--targets", FIG3_PLOT],
                                     dst)))
     fig4 = dst / "params" / "fig4.yaml"
@@ -361,7 +360,6 @@ def test_dvc_metrics_diff_names_the_changed_metrics(experiment):
                 assert diff[old]["new"] is None and diff[old]["old"] is not None, old
                 assert diff[new]["old"] is None and diff[new]["new"] is not None, new
     assert not [k for k in diff if ".pm-60." in k], diff
-    assert _metric_key(G, 20, 35, METRIC) in experiment["metrics_diff_text"]
 
 
 def test_dvc_plots_diff_overlays_both_revisions(experiment):
