@@ -66,12 +66,24 @@ def _glibc_malloc_trim():
 _MALLOC_TRIM = _glibc_malloc_trim()
 
 
+_frozen = False                     # this process has moved its start-up objects out of the collections
+
+
 def release_heap() -> None:
     """Collect Python's garbage and return the C heap's free pages to the system (glibc ``malloc_trim(0)``;
     elsewhere only the collection). The branch-and-bound searches allocate and free hundreds of MB of box
     arrays per run; glibc keeps most of it resident, so without this a worker's resident size ratchets up
-    with the largest run it has seen."""
+    with the largest run it has seen.
+
+    The first call in a process then freezes what survived (``gc.freeze``): the imported libraries' objects,
+    about 180,000, which every later full collection would otherwise walk again for nothing (a collection
+    took 0.06-0.13 s per run, most of a smoke point's time besides its solves). A forked worker inherits
+    the frozen set and the flag. Later runs' cyclic garbage is collected as before."""
+    global _frozen
     gc.collect()
+    if not _frozen:
+        gc.freeze()
+        _frozen = True
     if _MALLOC_TRIM is not None:
         _MALLOC_TRIM(0)
 

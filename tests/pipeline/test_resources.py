@@ -37,3 +37,22 @@ def test_each_run_starts_from_a_released_heap(monkeypatch):
     monkeypatch.setattr(resources, "release_heap", lambda: calls.append(1))
     resources.PeakMemory().start()
     assert calls == [1]
+
+
+def test_the_start_up_objects_are_frozen_and_later_cycles_still_collected():
+    """After release_heap the objects alive at its first call are out of the collections (frozen), and a
+    reference cycle made afterwards is still freed by the next release_heap."""
+    import weakref
+
+    resources.release_heap()
+    assert gc.get_freeze_count() > 0
+
+    class Node:
+        pass
+
+    a, b = Node(), Node()
+    a.other, b.other = b, a                    # a cycle: only the collector frees it
+    alive = weakref.ref(a)
+    del a, b
+    resources.release_heap()
+    assert alive() is None
