@@ -36,6 +36,7 @@ import numpy as np
 from irs_lib.config.schema import EvaluationParams
 from irs_lib.core.chunks import chunk_size, slot_chunks
 from irs_lib.core.errors import ConfigError
+from irs_lib.core.selection import top_k_stable
 from irs_lib.core.units import linear_to_db
 from irs_lib.evaluation.certify import CertifySettings, certify_per_slot, certify_worst_case, check_certifiable
 from irs_lib.evaluation.certify.several import certify_several
@@ -231,7 +232,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     for sl in chunks:
         gm = pool.gain(uav[sl], theta[sl])                                 # (n, P)
         total = _slot_mean(total, rates_from_gain(gm, sl))
-        top[sl] = np.sort(np.argsort(-gm, axis=1, kind="stable")[:, :c_pool], axis=1)
+        top[sl] = np.sort(top_k_stable(gm, c_pool), axis=1)
         top_gain[sl] = np.take_along_axis(gm, top[sl], axis=1)
     avg_pool = total / n                                                   # (P,)
     avg_mc = avg_pool[len(candidates):]
@@ -259,7 +260,7 @@ def sampled_evaluation(solution: Solution, system: System, settings: EvaluationP
     extra = static_x                                                       # static candidates for every slot
     gains = np.concatenate([top_gain, shared_gains(extra)], axis=1)       # (N, c_pool + k_static)
     index = np.concatenate([top, np.broadcast_to(len(pool) + np.arange(len(extra)), (n, len(extra)))], axis=1)
-    best = np.argsort(-gains, axis=1, kind="stable")[:, :c]               # (N, c)
+    best = top_k_stable(gains, c)                                         # (N, c)
     pts_all = np.concatenate([pool.tx_m, extra])
     x0 = pts_all[np.take_along_axis(index, best, axis=1)]                 # (N, c, 3)
     f0 = np.take_along_axis(gains, best, axis=1)

@@ -103,6 +103,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from irs_lib.core.errors import ConfigError, SolverError
+from irs_lib.core.selection import top_k_stable
 from irs_lib.core.units import linear_to_db
 from irs_lib.model.gains import unit_modulus_vector
 from irs_lib.model.jamming_samples import FactoredJamming
@@ -514,7 +515,7 @@ def _harmful_sample_starts(a, b, chunk, s, k) -> list[np.ndarray]:
     The dense B of a start is (M, M), so the starts are solved _START_BATCH_ENTRIES / M^2 at a time.
     """
     power = np.abs(_amplitudes(b[chunk], s)) ** 2
-    top = np.argsort(-power, axis=1, kind="stable")[:, :k]                   # (n, k)
+    top = top_k_stable(power, k)                                             # (n, k)
     n, m = chunk.size, a.shape[1]
     slots = np.repeat(chunk, k)
     v = _sample_vectors(b, slots, top.reshape(-1, 1))[:, 0, :]                # (n k, M)
