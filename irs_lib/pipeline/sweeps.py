@@ -440,13 +440,18 @@ def run_point(point_params: dict, out_dir: str, key: str, rrd: bool = True,
                     raise MemoryError(memory_event(run.result.events))
                 provenance = {} if far_field_dir is None else {
                     "far_field_design_from": os.path.relpath(far_field_dir, out)}
-                write_run(out, run, time.perf_counter() - t0, rrd=rrd,
-                          resources=lambda: {**peak.record(), **provenance})
+                recorded: dict = {}          # the peak timing.json records is the one the point reports
+
+                def resources() -> dict:
+                    recorded.update(peak.record(), **provenance)
+                    return recorded
+                write_run(out, run, time.perf_counter() - t0, rrd=rrd, resources=resources)
                 metrics = run.metrics()
             atomic.write_json(out / KEY_FILE, {"key": key, "design_key": own_design_key,
                                                "files": _file_hashes(out)})   # last: the point is complete
             (out / ATTEMPTS_FILE).unlink(missing_ok=True)
-            return PointResult(_metrics_row(metrics), attempt, None if copied else peak.gb(), from_twin=copied)
+            return PointResult(_metrics_row(metrics), attempt, None if copied else recorded["peak_rss_gb"],
+                               from_twin=copied)
         except DiskFullError:
             raise
         except Exception as exc:  # noqa: BLE001 - a failing point must not stop the sweep
