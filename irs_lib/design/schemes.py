@@ -204,6 +204,8 @@ def _warm_started(params: Params, system: System, designer: Designer, design_sys
     result = run_design(params, design_system, designer=designer, progress=progress, on_iteration=on_iteration,
                         start=far_field.solution)
     evaluation = evaluate(result.solution, system, params.evaluation)   # reported, on the true system
-    ff_evaluation = evaluate(far_field.solution, system, params.evaluation)
+    # a run that kept the warm start as it was ends on the far-field design itself: the same certificate
+    same = result.solution.same_as(far_field.solution)
+    ff_evaluation = evaluation if same else evaluate(far_field.solution, system, params.evaluation)
     return SchemeRun(params=params, system=system, design_system=design_system, result=result,
                      evaluation=evaluation, warm_start=WarmStart(far_field, ff_evaluation))

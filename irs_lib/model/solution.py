@@ -39,3 +39,8 @@ class Solution:
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"q": self.q_m, "p": self.p_w, "theta": self.theta}
+
+    def same_as(self, other: "Solution") -> bool:
+        """Whether ``other`` holds exactly these numbers (every array equal element by element, same shapes)."""
+        return all(a.shape == b.shape and np.array_equal(a, b)
+                   for a, b in zip(self.arrays().values(), other.arrays().values()))

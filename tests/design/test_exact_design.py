@@ -73,3 +73,45 @@ def test_the_warm_started_exact_design_is_never_below_the_far_field_design(irs, 
     assert "kept" not in m["warm_start"]
     assert m["rate_per_slot_worst_bps_hz"] == run.evaluation.rate_per_slot_worst_bps_hz
     assert np.all(JammerRegion.from_system(system).admissible(run.evaluation.slot_worst_jammer_m))
+
+
+@pytest.mark.parametrize("kept", [True, False])
+def test_a_run_that_ends_on_its_warm_start_is_certified_once(monkeypatch, kept):
+    """When the exact run ends on the far-field design itself (the warm start kept, nothing accepted after),
+    that one solution is certified once and its certificate serves both; otherwise both are certified."""
+    from dataclasses import replace
+
+    from irs_lib.design import schemes
+
+    params, _ = system_for("smoke.yaml", f"scenario.irs.position_m={IRS_G}", "scenario.jammer_radius_m=20",
+                           "scenario.channel_model=exact", "design.warm_start=far_field", "design.max_ao_iterations=1")
+    real_run, real_evaluate, certified = schemes.run_design, schemes.evaluate, []
+
+    def run_design(*args, start=None, **kwargs):
+        result = real_run(*args, start=start, **kwargs)
+        return replace(result, solution=start) if kept and start is not None else result
+
+    def counted(solution, *args, **kwargs):
+        certified.append(solution)
+        return real_evaluate(solution, *args, **kwargs)
+
+    monkeypatch.setattr(schemes, "run_design", run_design)
+    monkeypatch.setattr(schemes, "evaluate", counted)
+    run = run_scheme(params)
+    assert run.result.solution.same_as(run.warm_start.far_field.solution) is kept
+    assert len(certified) == (1 if kept else 2)
+    assert (run.warm_start.far_field_evaluation is run.evaluation) is kept
+    alone = real_evaluate(run.warm_start.far_field.solution, run.system, params.evaluation)
+    assert alone.metrics() == run.warm_start.far_field_evaluation.metrics()
+
+
+def test_same_as_compares_every_array_exactly():
+    from irs_lib.model.solution import Solution
+
+    q, p, theta = np.zeros((3, 3)), np.ones(2), np.zeros((2, 4))
+    sol = Solution(q, p, theta)
+    assert sol.same_as(Solution(q.copy(), p.copy(), theta.copy()))
+    nudged = theta.copy()
+    nudged[1, 3] = np.nextafter(0.0, 1.0)
+    assert not sol.same_as(Solution(q, p, nudged))
+    assert not sol.same_as(Solution(q, p, np.zeros((2, 5))))
