@@ -9,6 +9,9 @@ parentheses, how many of them were copied from another sweep's identical point: 
 ``computed_in``) and the summed wall time of the ones it computed (``timing.json``'s ``wall_s``): the points run
 in parallel inside the stage, so that sum exceeds the stage's time by about the number of worker processes.
 
+The machine's speed (:mod:`benchmarks.machine_speed`) is measured before and after the command and written under
+the table: a shared machine's speed drifts, and runs are compared only at equal speed.
+
 The table (markdown) is printed and written to ``--out`` (default ``reports/reproduce.md``, atomically); the
 command's own output goes to ``--log`` (default ``reports/reproduce.log``). Exit status: the command's.
 """
@@ -24,6 +27,7 @@ import sys
 import time
 from pathlib import Path
 
+from benchmarks.machine_speed import describe, loop_cpu_s
 from irs_lib.io import atomic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,6 +81,7 @@ def main(argv=None) -> int:
     repo = Path(args.repo).resolve()
     lines: list[tuple[float, str]] = []
     Path(args.log).parent.mkdir(parents=True, exist_ok=True)
+    speed_before = describe(loop_cpu_s())
     t0 = time.perf_counter()
     with open(args.log, "w") as log:
         proc = subprocess.Popen(args.command, cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -91,6 +96,7 @@ def main(argv=None) -> int:
     total = time.perf_counter() - t0
     setup, stages = stage_times(lines, total)
     text = table(repo, setup, stages, total, " ".join(args.command))
+    text += f"\nMachine speed: {speed_before} before, {describe(loop_cpu_s())} after.\n"
     if rc != 0:
         text += f"\nThe command failed (exit status {rc}); see {args.log}.\n"
     print(text)

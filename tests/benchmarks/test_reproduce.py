@@ -23,3 +23,15 @@ def test_the_table_gives_each_sweeps_points_and_their_summed_wall_time(tmp_path)
     assert "| sweep@fig2 | 30 | 60% | 3 (1 copied) | 6 |" in text
     assert "| report | 10 | 20% |  |  |" in text
     assert "| set-up (before the first stage) | 10 | 20% | | |" in text and "**50** (0.8 min)" in text
+
+
+def test_the_run_records_the_machine_speed_before_and_after(tmp_path, monkeypatch):
+    """main writes the table with the loop's times measured before and after the command (here ``true``)."""
+    from benchmarks import reproduce
+
+    speeds = iter([[0.5, 0.6], [0.9, 1.1]])
+    monkeypatch.setattr(reproduce, "loop_cpu_s", lambda: next(speeds))
+    out = tmp_path / "reproduce.md"
+    assert reproduce.main(["--repo", str(tmp_path), "--out", str(out), "--log", str(tmp_path / "log"), "true"]) == 0
+    assert ("Machine speed: Python loop 0.50-0.60 s (2 runs of 1e+07 additions) before, "
+            "Python loop 0.90-1.10 s (2 runs of 1e+07 additions) after.") in out.read_text()
