@@ -83,9 +83,11 @@ def link_vectors(system: System, uav_m: np.ndarray, tx_m: np.ndarray) -> np.ndar
     direct = los_channel(tx_b, uav_b, system.rho, system.wavelength_m)
     h_ru = channel(uav_b, system)              # (N, [1,] L)
     h_xr = channel(tx_b, system)               # ([N|1], [M|K], L) or (L,)
-    reflected = cascade_factor(system, h_xr) * h_ru
-    direct = np.broadcast_to(direct, reflected.shape[:-1])
-    return np.concatenate([reflected, direct[..., None]], axis=-1)
+    shape = np.broadcast_shapes(h_xr.shape, h_ru.shape)
+    w = np.empty(shape[:-1] + (shape[-1] + 1,), dtype=complex)     # written in place: no concatenated copy
+    np.multiply(cascade_factor(system, h_xr), h_ru, out=w[..., :-1])
+    w[..., -1] = direct
+    return w
 
 
 class SharedTransmitters:
@@ -137,7 +139,7 @@ def received_amplitude(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_
     s = unit_modulus_vector(theta)
     if tx.ndim == 3:
         s = s[:, None, :]
-    return np.sum(w * s, axis=-1)
+    return np.multiply(w, s, out=w).sum(axis=-1)           # w is this call's own array
 
 
 def channel_gain(system: System, uav_m: np.ndarray, theta: np.ndarray, tx_m: np.ndarray) -> np.ndarray:
