@@ -34,6 +34,9 @@ JAMMER_EXCLUSIONS = ("reference_element", "every_element")
 # region's boundary (a few units in the last place of coordinates up to ~1e5 m) and nothing more. The certified
 # evaluator projects every position it reports onto the region, so those lie inside up to that rounding.
 ADMISSIBLE_TOL_M = 1e-10
+# the margin of the admissibility test's shortcut for points far from every element (JammerRegion.admissible):
+# 10^4 times the tolerance, far above the rounding of distances of up to ~1e5 m
+FAR_MARGIN_M = 1e-6
 
 
 def _upper_directions(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -109,8 +112,26 @@ class JammerRegion:
         within ADMISSIBLE_TOL_M."""
         ok = self.in_hemisphere(points_m)
         if self.excludes:
-            ok &= self.exclusion_distance_m(points_m) >= self.min_irs_distance_m - ADMISSIBLE_TOL_M
+            limit = self.min_irs_distance_m - ADMISSIBLE_TOL_M
+            ok &= (self._clear_of_every_element(points_m, limit) if self.every_element
+                   else distance_m(points_m, self.irs_m) >= limit)
         return ok
+
+    def _clear_of_every_element(self, points_m: np.ndarray, limit_m: float) -> np.ndarray:
+        """``exclusion_distance_m(points_m) >= limit_m``, (...,) bool, with the L element distances formed only for
+        the points near the array. A point more than ``limit_m`` + FAR_MARGIN_M beyond the smallest ball about the
+        elements' bounding-box centre that holds them all is at least that far from each element (triangle
+        inequality); the margin is far above the distances' rounding, so the answer is the full test's."""
+        pts = np.asarray(points_m, dtype=float)
+        flat = pts.reshape(-1, 3)
+        centres = self.exclusion_centers_m
+        middle = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+        reach = float(np.max(distance_m(centres, middle)))
+        clear = distance_m(flat, middle) - reach >= limit_m + FAR_MARGIN_M
+        near = ~clear
+        if near.any():
+            clear[near] = self.exclusion_distance_m(flat[near]) >= limit_m
+        return clear.reshape(pts.shape[:-1])
 
     def project_to_hemisphere(self, points_m: np.ndarray) -> np.ndarray:
         """Nearest point of the hemisphere (clip z to the base, then the radius): exact for a convex set."""

@@ -146,3 +146,32 @@ def test_same_admissible_region_knows_the_exact_models_balls():
         exact = with_channel_model(far, "exact")
         assert same_admissible_region(far, far.jammer_irs_min_distance_m)
         assert same_admissible_region(exact, exact.jammer_irs_min_distance_m) is not inside
+
+
+def test_the_exact_regions_shortcut_for_far_points_gives_the_full_tests_answer():
+    """admissible under every_element skips the L element distances for points well clear of the array's
+    bounding ball: on points on and about the balls (within 1e-9 m of r_min), about the shortcut's own threshold
+    and spread over the hemisphere, and for a single point and a (..., 10, 3) batch, its answer is the full test's
+    (the nearest element's distance against r_min - ADMISSIBLE_TOL_M)."""
+    from irs_lib.model.channel_model import with_channel_model
+    from irs_lib.model.jammer import FAR_MARGIN_M
+
+    _, far = system_for("paper.yaml", f"scenario.irs.position_m={IRS_M}", "scenario.irs.lx=4", "scenario.irs.lz=4")
+    reg = JammerRegion.from_system(with_channel_model(far, "exact"))
+    centres, r_min = reg.exclusion_centers_m, reg.min_irs_distance_m
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal((6000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    on_balls = centres[rng.integers(0, len(centres), 3000)] + u[:3000] * (
+        r_min + rng.choice([-1e-9, -1e-10, 0.0, 1e-10, 1e-9, 0.3], 3000))[:, None]
+    middle = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+    reach = np.max(np.linalg.norm(centres - middle, axis=1))
+    at_threshold = middle + u[3000:] * (reach + r_min + rng.choice([-FAR_MARGIN_M, 0.0, FAR_MARGIN_M, 1e-3],
+                                                                   3000))[:, None]
+    spread = reg.sample_volume(3000, rng)
+    pts = np.concatenate([on_balls, at_threshold, spread]).reshape(-1, 10, 3)
+    full = reg.in_hemisphere(pts) & (reg.exclusion_distance_m(pts) >= r_min - ADMISSIBLE_TOL_M)
+    got = reg.admissible(pts)
+    assert got.shape == (900, 10) and np.array_equal(got, full)
+    assert 0 < full.sum() < full.size                          # both answers occur
+    assert reg.admissible(pts[0, 0]).shape == () and bool(reg.admissible(pts[0, 0])) == bool(full[0, 0])
