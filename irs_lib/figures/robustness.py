@@ -34,15 +34,21 @@ def robustness_panels(summary: pd.DataFrame, min_distance: pd.DataFrame | None):
                 continue
             st = style(label)
             grp = grp.sort_values("min_irs_distance_m")
+            # a deployment's two designs share its colour: the non-robust one (dashed) has open markers and a
+            # dash-dotted static line, so that no two legend entries look alike
+            dashed = st["linestyle"] != "-"
+            face = "none" if dashed else st["color"]
             ax.plot(grp["min_irs_distance_m"], grp["rate_per_slot_worst_bps_hz"], color=st["color"],
-                    marker=st["marker"], linestyle=st["linestyle"], label=f"{st['name']}: per-slot worst")
+                    marker=st["marker"], markerfacecolor=face, linestyle=st["linestyle"],
+                    label=f"{st['name']}: per-slot worst")
             ax.plot(grp["min_irs_distance_m"], grp["rate_static_worst_bps_hz"], color=st["color"], marker=st["marker"],
-                    linestyle=":", alpha=0.7, label=f"{st['name']}: static worst")
+                    markerfacecolor=face, linestyle="-." if dashed else ":", alpha=0.7,
+                    label=f"{st['name']}: static worst")
         ax.set_xscale("log")
         ticks = sorted(min_distance["min_irs_distance_m"].unique())
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
         ax.minorticks_off()
     label_axis(ax, "minimum admissible jammer-IRS distance (m)", "evaluated worst-case rate (bit/s/Hz)",
-               "How the worst case moves with the admissible region")
+               "How the worst case moves with the admissible region", handlelength=3.5)
     fig.tight_layout()
     return fig
