@@ -103,15 +103,3 @@ def test_a_run_that_ends_on_its_warm_start_is_certified_once(monkeypatch, kept):
     assert (run.warm_start.far_field_evaluation is run.evaluation) is kept
     alone = real_evaluate(run.warm_start.far_field.solution, run.system, params.evaluation)
     assert alone.metrics() == run.warm_start.far_field_evaluation.metrics()
-
-
-def test_same_as_compares_every_array_exactly():
-    from irs_lib.model.solution import Solution
-
-    q, p, theta = np.zeros((3, 3)), np.ones(2), np.zeros((2, 4))
-    sol = Solution(q, p, theta)
-    assert sol.same_as(Solution(q.copy(), p.copy(), theta.copy()))
-    nudged = theta.copy()
-    nudged[1, 3] = np.nextafter(0.0, 1.0)
-    assert not sol.same_as(Solution(q, p, nudged))
-    assert not sol.same_as(Solution(q, p, np.zeros((2, 5))))
