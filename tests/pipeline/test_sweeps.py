@@ -146,6 +146,18 @@ def test_the_longest_points_are_submitted_first(monkeypatch):
     assert order[0].startswith("proposed-irs_") and "_D20_" in order[0] and order[-2] == "no_irs_D0_pm30_L0"
 
 
+@pytest.mark.parametrize("sweep, longest", [
+    ("robustness", "random_phases-irs_g_D20_pm30_L10x10"),     # its static search runs to its box budget
+    ("exact_fig2", "proposed-irs_m_D20_pm30_L10x10"),          # exact channel, IRS inside the jammer's reach
+    ("ablation_maxmin_L", "proposed-irs_m_D20_pm15_L10x10"),
+])
+def test_the_measured_longest_point_is_expected_longest(sweep, longest):
+    """The point that took longest in a paper run of the sweep has the largest expected_cost, so it starts
+    first (a pool that starts it last ends with one worker on it while the other idles)."""
+    points = sweep_points(load_params(PARAMS / f"{sweep}.yaml"))
+    assert max(points, key=sweeps.expected_cost).point_id == longest
+
+
 @pytest.mark.parametrize("override, word", [
     ("sweep.jammer_power_dbm=[]", "empty"),
     ("sweep.jammer_radius_m=[0, 20, 0]", "duplicate"),
