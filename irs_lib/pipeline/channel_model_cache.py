@@ -27,8 +27,9 @@ from irs_lib.evaluation.channel_models import (
 )
 from irs_lib.io import atomic
 from irs_lib.io.results import lower_bound_column, read_json, read_point, read_summary
-from irs_lib.io.solution import METRICS_FILE
+from irs_lib.io.solution import CONFIG_FILE, METRICS_FILE
 from irs_lib.model.jammer import same_admissible_region
+from irs_lib.pipeline.cost import expected_cost
 from irs_lib.pipeline.reuse import KEY_FILE, PACKAGE_DIR, close_executor, code_fingerprint, make_executor
 
 CHANNEL_MODEL_SWEEPS = ("fig2", "fig3", "fig4")      # every final design of the figures
@@ -40,7 +41,7 @@ CHANNEL_MODEL_COLUMNS = ["sweep", "point", "label", "scheme", "deployment", "jam
 # The code behind the cached rows that code_fingerprint() leaves out (relative to the package): this module
 # and the modules it imports, directly or not, outside the fingerprint (tests/pipeline checks the list
 # against the imports). Plotting and prose are not in it: editing them reuses every cached point.
-ROW_CODE = ("pipeline/channel_model_cache.py", "pipeline/reuse.py", "io/results.py")
+ROW_CODE = ("pipeline/channel_model_cache.py", "pipeline/cost.py", "pipeline/reuse.py", "io/results.py")
 
 
 def _rate_bounds(metrics: dict) -> dict[str, tuple[float, float]]:
@@ -136,7 +137,8 @@ def channel_model_sweep(results_dir: str | Path, sweeps=CHANNEL_MODEL_SWEEPS, ca
             except (OSError, ValueError, KeyError, TypeError):
                 pass
             jobs.append(((sweep, row["point"]), (str(point_dir), str(cache_file), key, threshold)))
-    if jobs:
+    if jobs:       # the longest first (a stable sort: equal costs keep the sweeps' order)
+        jobs.sort(key=lambda job: -expected_cost(read_json(Path(job[1][0]) / CONFIG_FILE)["params"]))
         ex, submit, result = make_executor(workers, None)
         try:
             futs = [(k, submit(_channel_model_job, *args)) for k, args in jobs]

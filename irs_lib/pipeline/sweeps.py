@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import shutil
 import socket
@@ -44,6 +43,7 @@ from irs_lib.io.results import SUMMARY_COLUMNS_FIRST
 from irs_lib.io.run import HISTORY_FILE, RECORDING_FILE, TIMING_FILE, write_run
 from irs_lib.io.solution import METRICS_FILE, SOLUTION_FILE, load_solution, save_config
 from irs_lib.model.jammer import same_admissible_region
+from irs_lib.pipeline.cost import expected_cost
 from irs_lib.pipeline.limits import check_memory_limit
 from irs_lib.pipeline.locks import sweep_lock
 from irs_lib.pipeline.resources import PeakMemory, hit_memory_limit, memory_event, memory_limit
@@ -197,38 +197,6 @@ def sweep_points(params: Params) -> list[Point]:
         params_from_dict(d)  # validate every point before any work
         out.setdefault(pid, Point(pid, label, scheme, dep or None, d, bits_axis, jammers_axis))
     return list(out.values())
-
-
-def expected_cost(point: Point) -> float:
-    """A rough relative cost of computing ``point``, only to start the longest points first: a pool that
-    takes the points in their file order can end with one worker on a long point while the others idle.
-
-    Factors fitted (least squares on the logarithm) to the per-point wall times of a whole paper run, not a
-    model of the algorithms: an IRS of L elements ((1 + L/10)^0.7: Algorithm 1's P2 and the certification grow
-    with L), a jammer region of non-zero radius (x4: the sampled search and the branch and bound; D_m = 0 is
-    one position), an IRS within 2 D_m of the region's centre (x1.7, the IRS-M deployment: the reflected
-    jamming varies fastest there, and under the exact channel x2.7 more), the max-min phases (x2.3), fixed
-    random phases (x10: their static search runs to its budget), K jammers (K^0.8) and b-bit phases (x2).
-    Only the order of submission depends on it; every point's numbers are its own (each runs alone, seeded
-    by its parameters)."""
-    d = point.params
-    scenario = d["scenario"]
-    irs = scenario.get("irs")
-    radius = float(scenario["jammer_radius_m"])
-    cost = (1.0 + (irs.get("lx") or 1) * (irs.get("lz") or 1) / 10.0) ** 0.7 if irs else 1.0
-    if radius > 0:
-        cost *= 4.0
-        near = irs is not None and math.dist(irs["position_m"], scenario["jammer_center_m"]) <= 2.0 * radius
-        if near:
-            cost *= 1.7 * (2.7 if scenario.get("channel_model") == "exact" else 1.0)
-    if d["design"].get("p2_method") == "maxmin":
-        cost *= 2.3
-    if point.scheme == "random_phases":
-        cost *= 10.0
-    cost *= max(1, len(scenario.get("jammers") or ())) ** 0.8
-    if d["design"].get("phase_bits") is not None:
-        cost *= 2.0
-    return cost
 
 
 def point_key(point: Point, fingerprint: str, environment: str | None = None) -> str:
@@ -528,7 +496,7 @@ def _compute(todo: list[tuple[Point, str, str | None, str | None]], out: Path, r
     while len(done) < len(todo):
         # the longest first, the points copied from a twin last (a stable sort: equal costs keep the file order)
         pending = sorted((t for t in todo if t[0].point_id not in done),
-                         key=lambda t: (t[3] is not None, -expected_cost(t[0])))
+                         key=lambda t: (t[3] is not None, -expected_cost(t[0].params)))
         # under a memory cap each worker starts fresh (irs_lib.pipeline.reuse.LOCAL_START_METHOD)
         ex, submit, result = make_executor(workers, scheduler, fresh=max_memory_gb is not None)
         cancel, futs = True, {}

@@ -15,6 +15,7 @@ from irs_lib.config.resolve import resolve
 from irs_lib.core.errors import ConfigError, SweepLockedError
 from irs_lib.model.channel_model import with_channel_model
 from irs_lib.pipeline import sweeps
+from irs_lib.pipeline.cost import expected_cost
 from irs_lib.pipeline.locks import SWEEP_LOCK_FILE, sweep_lock
 from irs_lib.pipeline.resources import PeakMemory
 from irs_lib.pipeline.reuse import code_fingerprint
@@ -137,25 +138,13 @@ def test_the_longest_points_are_submitted_first(monkeypatch):
         def update(self, n):
             pass
 
-    twinned = max(points, key=sweeps.expected_cost).point_id          # the longest, but copied from its twin
+    twinned = max(points, key=lambda p: expected_cost(p.params)).point_id    # the longest, but copied from its twin
     done = sweeps._compute([(p, "k", None, "/twin" if p.point_id == twinned else None) for p in points],
                            Path("/nonexistent"), False, None, 1, None, Bar(), ("f", "e"))
     assert sorted(order) == sorted(p.point_id for p in points) and done == {pid: pid for pid in order}
-    costs = [sweeps.expected_cost(next(p for p in points if p.point_id == pid)) for pid in order[:-1]]
+    costs = [expected_cost(next(p for p in points if p.point_id == pid).params) for pid in order[:-1]]
     assert costs == sorted(costs, reverse=True) and order[-1] == twinned
     assert order[0].startswith("proposed-irs_") and "_D20_" in order[0] and order[-2] == "no_irs_D0_pm30_L0"
-
-
-@pytest.mark.parametrize("sweep, longest", [
-    ("robustness", "random_phases-irs_g_D20_pm30_L10x10"),     # its static search runs to its box budget
-    ("exact_fig2", "proposed-irs_m_D20_pm30_L10x10"),          # exact channel, IRS inside the jammer's reach
-    ("ablation_maxmin_L", "proposed-irs_m_D20_pm15_L10x10"),
-])
-def test_the_measured_longest_point_is_expected_longest(sweep, longest):
-    """The point that took longest in a paper run of the sweep has the largest expected_cost, so it starts
-    first (a pool that starts it last ends with one worker on it while the other idles)."""
-    points = sweep_points(load_params(PARAMS / f"{sweep}.yaml"))
-    assert max(points, key=sweeps.expected_cost).point_id == longest
 
 
 @pytest.mark.parametrize("override, word", [
