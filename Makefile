@@ -33,14 +33,16 @@ export MKL_NUM_THREADS := 1
 PYTEST_WORKERS ?= auto
 PYTEST_PARALLEL = -n $(PYTEST_WORKERS) --dist loadscope --no-loadscope-reorder
 
+# pip unpacks without compiling, then compileall compiles the bytecode on every core (imports then need no
+# recompiling under PYTHONDONTWRITEBYTECODE): 59 s against 77 s for pip compiling as it installs, measured here
 $(VENV)/.installed: environment.lock pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found: install Python 3.11 or run make PYTHON=/path/to/python3.11"; exit 1; }
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --no-deps --require-hashes -r environment.lock
+	$(PY) -m pip install --quiet --no-compile --no-deps --require-hashes -r environment.lock
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(KERNEL_INSTALL)
-	$(PY) -m compileall -q $(VENV)/lib >/dev/null 2>&1 || true
+	$(PY) -m compileall -q -j 0 $(VENV)/lib >/dev/null 2>&1 || true
 	touch $@
 
 venv: $(VENV)/.installed
