@@ -62,6 +62,7 @@ class WarmStart:
                 "far_field_design_rate_per_slot_worst_bps_hz": ev.rate_per_slot_worst_bps_hz,
                 "far_field_design_rate_per_slot_worst_lower_bound_bps_hz": ev.rate_per_slot_worst_lower_bound_bps_hz,
                 "far_field_design_rate_static_worst_bps_hz": ev.rate_static_worst_bps_hz,
+                "far_field_design_rate_static_worst_lower_bound_bps_hz": ev.rate_static_worst_lower_bound_bps_hz,
                 "far_field_design_rate_nominal_bps_hz": ev.rate_nominal_bps_hz,
                 "far_field_design_ao_iterations": self.far_field.ao_iterations}
 
