@@ -73,7 +73,8 @@ def test_the_warm_started_exact_design_is_never_below_the_far_field_design(irs, 
     ws = m["warm_start"]          # the far-field start's certificate on the exact channel, both brackets
     assert ws["far_field_design_rate_static_worst_lower_bound_bps_hz"] == \
         warm.far_field_evaluation.rate_static_worst_lower_bound_bps_hz
-    assert ws["far_field_design_rate_static_worst_lower_bound_bps_hz"] <= ws["far_field_design_rate_static_worst_bps_hz"]
+    assert (ws["far_field_design_rate_static_worst_lower_bound_bps_hz"]
+            <= ws["far_field_design_rate_static_worst_bps_hz"])
     assert "kept" not in m["warm_start"]
     assert m["rate_per_slot_worst_bps_hz"] == run.evaluation.rate_per_slot_worst_bps_hz
     assert np.all(JammerRegion.from_system(system).admissible(run.evaluation.slot_worst_jammer_m))
