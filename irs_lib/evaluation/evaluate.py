@@ -75,7 +75,8 @@ class Evaluation:
     method: str = "sampled"                 # "certified" (reported) or "sampled" (design side)
     certify_tolerance_bps_hz: float = float("nan")
     certify_converged: bool = False
-    certify_boxes: int = 0
+    certify_boxes: int = 0                  # the per-slot search's (box, slot) pairs plus the static search's boxes
+    certify_static_boxes: int = 0           # the static search's boxes alone (its budget: max_boxes_static)
     # several jammers only (None for one): the static worst positions (K, 3) and each slot's (K, N, 3); the
     # gain arrays above are then effective gains at jammer 0's power, sum_k (p_k / p_0) g_k, and the position
     # fields above jammer 0's
@@ -108,6 +109,7 @@ class Evaluation:
             "certify_tolerance_bps_hz": self.certify_tolerance_bps_hz,
             "certify_converged": self.certify_converged,
             "certify_boxes": self.certify_boxes,
+            "certify_static_boxes": self.certify_static_boxes,
             "evaluator_candidates": self.n_candidates,
             "evaluator_mc_samples": self.n_mc,
             **({} if self.static_worst_jammers_m is None else {
@@ -454,6 +456,7 @@ def _certified_evaluation(g0, gm_nominal, rate_nominal_slots, avg_mc, n_mc: int,
         certify_tolerance_bps_hz=tolerance_bps_hz,
         certify_converged=bool(ps.converged and st.converged),
         certify_boxes=int(np.sum(ps.boxes_explored) + st.boxes_explored),
+        certify_static_boxes=int(st.boxes_explored),
         **several,
     )
 

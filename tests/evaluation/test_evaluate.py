@@ -253,3 +253,16 @@ def test_a_model_without_a_bound_is_refused_by_every_entry_point(monkeypatch):
         with pytest.raises(CertificationError, match="'pattern'") as err:
             call()
         assert "\n" not in str(err.value) and "certified" in str(err.value)
+
+
+def test_the_static_search_reports_its_own_boxes_against_its_budget():
+    """certify_static_boxes is the static search's box count: part of certify_boxes, and at most its budget,
+    which a budget smaller than the search needs reaches (the run then reports converged false)."""
+    params, s, sol = _setup(IRS_M, 20.0)
+    ev = evaluate(sol, s, params.evaluation)
+    m = ev.metrics()
+    assert 0 < m["certify_static_boxes"] < m["certify_boxes"]
+    budget = m["certify_static_boxes"] // 4
+    capped = evaluate(sol, s, params.evaluation.model_copy(update={"certify_max_boxes_static": budget}))
+    assert capped.certify_static_boxes <= budget and not capped.certify_converged
+    assert capped.rate_static_worst_lower_bound_bps_hz <= ev.rate_static_worst_lower_bound_bps_hz + 1e-12
