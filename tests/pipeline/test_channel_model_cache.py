@@ -140,3 +140,28 @@ def test_the_row_code_hash_follows_every_row_module_and_nothing_else(tmp_path, m
         assert C.row_code_hash() != base, rel
         (pkg / rel).write_text("x = 1\n")
     assert C.row_code_hash() == base
+
+
+def test_channel_model_sweep_submits_the_longest_design_first(tmp_path, monkeypatch):
+    """The designs go to the pool by expected_cost, not in the sweeps' order: the IRS-M design (the IRS inside
+    the jammer's reach) before the IRS-G one listed above it."""
+    res = tmp_path / "results"
+    rows = []
+    for dep, irs in (("irs_g", IRS_G), ("irs_m", IRS_M)):
+        row = summary_row(f"proposed@{dep}", dep, 20.0, 30.0, 1.0)
+        params, s = system_for("smoke.yaml", f"scenario.irs.position_m={irs}", "scenario.jammer_radius_m=20")
+        save_solution(res / "fig2" / row["point"], baseline_solution(s), params, s)
+        (res / "fig2" / row["point"] / KEY_FILE).write_text(json.dumps({"key": dep, "files": {}}))
+        rows.append(row)
+    pd.DataFrame(rows).to_csv(res / "fig2.csv", index=False)
+    submitted = []
+
+    def job(point_dir, *rest):
+        submitted.append(Path(point_dir).name)
+        return []
+
+    monkeypatch.setattr(C, "_channel_model_job", job)
+    monkeypatch.setattr(C, "make_executor", lambda workers, scheduler: (None, lambda fn, *a: fn(*a), lambda f: f))
+    monkeypatch.setattr(C, "close_executor", lambda ex: None)
+    C.channel_model_sweep(res, ["fig2"], workers=1, progress=False)
+    assert submitted == [rows[1]["point"], rows[0]["point"]]
